@@ -1,0 +1,39 @@
+"""``hybridroute reduce``: the Routhian, the Routh equations and Θ of a spec."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from .main import app, exit_on_error
+
+
+@app.command()
+@exit_on_error
+def reduce(
+    spec: Annotated[Path, typer.Argument(help="A spec file (YAML).", show_default=False)],
+    latex: Annotated[bool, typer.Option("--latex", help="Print LaTeX to paste into a paper.")] = False,
+    as_json: Annotated[bool, typer.Option("--json", help="Print JSON (sympy string forms).")] = False,
+) -> None:
+    """Routh-reduce SPEC: momentum, Routhian, Routh equations and the reconstruction of theta_dot.
+
+    The Routhian follows the paper's sign, R = L - mu*theta_dot at p_theta = mu. Expressions in
+    --json are sympy string forms of the spec's own names; read them back with
+    hybridroute.parse_expression, not sympify (a parameter named I is a symbol, not sqrt(-1)).
+    """
+    if latex and as_json:
+        raise typer.BadParameter("choose one of --latex and --json")
+    from ..reduction import reduce_spec
+    from ..spec import load_spec
+    from . import render
+
+    system = reduce_spec(load_spec(spec))
+    if as_json:
+        print(json.dumps(render.reduction_json(system), indent=2))
+    elif latex:
+        print(render.reduction_latex(system))
+    else:
+        render.print_reduction(system)

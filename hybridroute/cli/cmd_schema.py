@@ -1,0 +1,20 @@
+"""``hybridroute schema``: the JSON Schema of the spec format."""
+
+from __future__ import annotations
+
+import json
+
+from .main import app, exit_on_error
+
+
+@app.command()
+@exit_on_error
+def schema() -> None:
+    """Print the JSON Schema of the spec format (version 1).
+
+    Save it and point your editor at it, e.g. for the YAML language server put
+    `# yaml-language-server: $schema=hybridroute-spec.json` at the top of a spec.
+    """
+    from ..specformat import json_schema
+
+    print(json.dumps(json_schema(), indent=2))

@@ -1,0 +1,82 @@
+"""The ``hybridroute`` command. It only parses arguments, calls the library and renders.
+
+Errors of the library are turned into exit codes in one place, :func:`exit_on_error`; nothing
+here prints a traceback for bad input.
+"""
+
+from __future__ import annotations
+
+import functools
+import sys
+from collections.abc import Callable
+from typing import Any, TypeVar
+
+import typer
+
+from ..errors import EXIT_INTERNAL, HybridRouteError
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+app = typer.Typer(
+    name="hybridroute",
+    help=(
+        "Periodic orbits of simple hybrid Routhian systems, from a YAML spec.\n\n"
+        "Start with a shipped spec:  hybridroute reduce specs/slip.yaml\n\n"
+        "Exit codes: 0 success; 1 a check, simulation or expectation failed; "
+        "2 a spec or the command line could not be used; 3 an internal error (a bug: please report it)."
+    ),
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+    rich_markup_mode=None,
+    context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100},
+)
+
+
+def print_errors(error: HybridRouteError) -> None:
+    """One line per problem, on stderr."""
+    problems = getattr(error, "problems", None)
+    lines = [str(p) for p in problems] if problems else [f"error: {error}"]
+    for line in lines:
+        print(line, file=sys.stderr)
+
+
+def exit_on_error(fn: F) -> F:
+    """Map :class:`HybridRouteError` to its exit code, and any other exception to EXIT_INTERNAL."""
+
+    @functools.wraps(fn)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        try:
+            return fn(*args, **kwargs)
+        except HybridRouteError as exc:
+            print_errors(exc)
+            raise typer.Exit(code=exc.exit_code) from None
+        except (typer.Exit, typer.Abort, KeyboardInterrupt):
+            raise
+        except Exception as exc:  # a bug: say so in one line, no traceback unless asked
+            if "--debug" in sys.argv or _debug():
+                raise
+            print(f"internal error: {type(exc).__name__}: {exc} (set HYBRIDROUTE_DEBUG=1 for a traceback)",
+                  file=sys.stderr)
+            raise typer.Exit(code=EXIT_INTERNAL) from None
+
+    return wrapper  # type: ignore[return-value]
+
+
+def _debug() -> bool:
+    import os
+
+    return os.environ.get("HYBRIDROUTE_DEBUG", "") not in ("", "0")
+
+
+# Each command lives in its own module and registers itself on ``app`` when imported.
+from . import cmd_reduce, cmd_schema  # noqa: E402,F401
+
+
+def main() -> None:
+    """Console-script entry point."""
+    app()
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()

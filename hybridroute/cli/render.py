@@ -1,0 +1,141 @@
+"""Terminal, LaTeX and JSON renderings. The only module that imports rich."""
+
+from __future__ import annotations
+
+import os
+from typing import Any
+
+import sympy
+from rich.console import Console
+from rich.panel import Panel
+from rich.table import Table
+from rich.text import Text
+
+from ..reduction import ReducedSystem
+from ..spec import MU, Spec
+
+
+def console(stderr: bool = False) -> Console:
+    """A console whose width is fixed when ``COLUMNS`` is set (tests, CI logs)."""
+    width = int(os.environ["COLUMNS"]) if os.environ.get("COLUMNS", "").isdigit() else None
+    return Console(stderr=stderr, width=width, highlight=False)
+
+
+# -- names ---------------------------------------------------------------------------------------
+
+def latex_names(spec: Spec) -> dict[sympy.Symbol, str]:
+    """LaTeX for every symbol: ``xi_dot`` → ``\\dot{\\xi}``, ``mu`` → ``\\mu``."""
+    out: dict[sympy.Symbol, str] = {MU: r"\mu"}
+    for c in spec.coordinates:
+        base = sympy.latex(sympy.Symbol(c))
+        out[spec.symbols[c]] = base
+        out[spec.symbols[c + "_dot"]] = rf"\dot{{{base}}}"
+        out[spec.symbols[c + "_ddot"]] = rf"\ddot{{{base}}}"
+    for name, _ in spec.parameters:
+        out[spec.symbols[name]] = sympy.latex(sympy.Symbol(name))
+    return out
+
+
+def display_names(spec: Spec) -> dict[sympy.Symbol, sympy.Symbol]:
+    """Symbols for the terminal: ``xi_dot`` is shown as ξ̇ (sympy's pretty printer reads the
+    suffixes ``dot``/``ddot`` without an underscore as accents)."""
+    out: dict[sympy.Symbol, sympy.Symbol] = {}
+    for c in spec.coordinates:
+        out[spec.symbols[c + "_dot"]] = sympy.Symbol(c + "dot")
+        out[spec.symbols[c + "_ddot"]] = sympy.Symbol(c + "ddot")
+    return out
+
+
+def _pretty(expr: sympy.Basic, names: dict[sympy.Symbol, sympy.Symbol] | None = None) -> str:
+    if names:
+        expr = expr.xreplace(names)
+    return sympy.pretty(expr, use_unicode=True, wrap_line=False)
+
+
+# -- reduce ---------------------------------------------------------------------------------------
+
+def reduction_json(system: ReducedSystem) -> dict[str, Any]:
+    """The ``reduce --json`` object: sympy string forms, in the spec's own names."""
+    spec = system.spec
+    return {
+        "spec": spec.name,
+        "file": spec.file,
+        "coordinates": list(spec.coordinates),
+        "cyclic": spec.cyclic,
+        "state": list(spec.state_names),
+        "parameters": {n: str(v) for n, v in spec.parameters},
+        "mu": str(spec.momentum),
+        "momentum": str(system.momentum),
+        "routhian": str(system.routhian),
+        "theta_dot": str(system.theta_dot),
+        "mass_matrix": [[str(e) for e in row] for row in system.mass_matrix.tolist()],
+        "routh_equations": [str(e) for e in system.routh_equations],
+        "accelerations": {str(a): str(e) for a, e in zip(spec.xddot, system.accelerations)},
+        "vector_field": [str(e) for e in system.vector_field],
+        "guard": str(system.guard),
+        "reset": {n: str(e) for n, e in zip(spec.state_names, system.reset)},
+        "mu_plus": None if system.mu_plus is None else str(system.mu_plus),
+        "phi": {n: str(e) for n, e in zip(spec.state_names, system.phi)},
+        "fixed_point": {n: str(v) for n, v in zip(spec.state_names, system.fixed_point)},
+        "simplified": system.complete,
+    }
+
+
+def reduction_latex(system: ReducedSystem) -> str:
+    """LaTeX lines a user can paste into a paper (an ``align*`` environment)."""
+    spec = system.spec
+    names = latex_names(spec)
+    th = names[spec.theta]
+
+    def tex(e: sympy.Expr) -> str:
+        return sympy.latex(e, symbol_names=names)
+
+    lines = [
+        r"\begin{align*}",
+        rf"p_{{{th}}} &= {tex(system.momentum)} = \mu, \\",
+        rf"\dot{{{th}}} &= {tex(system.theta_dot)}, \\",
+        rf"R^{{\mu}} &= {tex(system.routhian)}, \\",
+    ]
+    for a, e in zip(spec.xddot, system.accelerations):
+        lines.append(rf"{names[a]} &= {tex(e)}, \\")
+    lines[-1] = lines[-1].rstrip(", \\") + "."
+    lines.append(r"\end{align*}")
+    return "\n".join(lines)
+
+
+def print_reduction(system: ReducedSystem) -> None:
+    spec = system.spec
+    out = console()
+    title = f"{spec.name}: Routh reduction of {spec.cyclic}"
+    body = Text()
+    d = display_names(spec)
+    th = _pretty(spec.theta)
+    p_th = sympy.Symbol("p_" + spec.cyclic) if len(spec.cyclic) == 1 else sympy.Symbol("p")
+    body.append(f"Momentum  p_{th} = ∂L/∂{th}̇ = μ   (μ = {spec.momentum})\n", style="bold")
+    body.append(_pretty(sympy.Eq(p_th, system.momentum), d) + "\n\n")
+    body.append(f"Reconstruction  {th}̇ = Θ(x, ẋ; μ)\n", style="bold")
+    body.append(_pretty(sympy.Eq(spec.theta_dot, system.theta_dot), d) + "\n\n")
+    body.append(f"Routhian  R^μ = (L − μ {th}̇) at {th}̇ = Θ   (the paper's sign convention)\n", style="bold")
+    body.append(_pretty(sympy.Eq(sympy.Symbol("R"), system.routhian), d) + "\n\n")
+    body.append("Routh equations  d/dt ∂R/∂ẋ − ∂R/∂x = 0\n", style="bold")
+    for e in system.routh_equations:
+        body.append(_pretty(sympy.Eq(e, 0), d) + "\n")
+    body.append("\nSolved for ẍ with M = ∂²R/∂ẋ² (the Hessian of R, not of L)\n", style="bold")
+    for a, e in zip(spec.xddot, system.accelerations):
+        body.append(_pretty(sympy.Eq(a, e), d) + "\n")
+    body.append("\nGuard on TP\n", style="bold")
+    body.append(_pretty(sympy.Eq(sympy.Symbol("h"), system.guard), d) + f"   (impacts: h {spec.guard_direction})\n")
+    table = Table(show_header=True, box=None, pad_edge=False)
+    table.add_column("state")
+    table.add_column("Δ (reset)")
+    table.add_column("Φ (symmetry)")
+    table.add_column("γ*")
+    for n, d, p, g in zip(spec.state_names, system.reset, system.phi, system.fixed_point):
+        table.add_row(n, str(d), str(p), str(g))
+    if system.mu_plus is not None:
+        body.append(f"full-space reset: μ⁺ = {system.mu_plus}\n")
+    if not system.complete:
+        body.append("\nnote: some simplifications ran out of time; the expressions are correct but not simplified\n",
+                    style="yellow")
+    out.print(Panel(body, title=title, expand=False))
+    out.print(table)

@@ -1,0 +1,77 @@
+"""One exception tree for the whole library, and the exit codes the CLI maps it to.
+
+Outcomes of a computation (a check that fails, a guard never reached) are *data*, not
+exceptions; exceptions are reserved for input that cannot be used at all.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+#: Exit codes of the ``hybridroute`` command (documented in README.md, "Exit codes").
+EXIT_OK = 0  #: every spec read, certified, and met its expectations
+EXIT_FAILED = 1  #: a check failed, a simulation failed, or an expectation was missed
+EXIT_INPUT = 2  #: a spec (or the command line) could not be used
+EXIT_INTERNAL = 3  #: a bug in hybridroute: please report it
+
+
+class HybridRouteError(Exception):
+    """Base of every error hybridroute raises on purpose."""
+
+    exit_code = EXIT_INTERNAL
+
+
+@dataclass(frozen=True)
+class SpecProblem:
+    """One thing wrong with a spec, located as precisely as the input allows.
+
+    ``line`` and ``col`` are 1-based; 0 means "unknown" (for instance a field that is missing
+    altogether is reported at the mapping that should hold it).
+    """
+
+    file: str
+    line: int
+    col: int
+    field: str
+    message: str
+    expected: str = ""
+
+    def __str__(self) -> str:
+        where = f"{self.file}:{self.line}:{self.col}"
+        tail = f" ({self.expected})" if self.expected else ""
+        field = self.field or "<document>"
+        return f"{where}: {field}: {self.message}{tail}"
+
+
+class SpecError(HybridRouteError):
+    """A spec that cannot be used. Carries *every* problem found, not just the first."""
+
+    exit_code = EXIT_INPUT
+
+    def __init__(self, problems: list[SpecProblem] | tuple[SpecProblem, ...]):
+        if not problems:
+            raise ValueError("SpecError needs at least one problem")
+        self.problems: tuple[SpecProblem, ...] = tuple(problems)
+        super().__init__("\n".join(str(p) for p in self.problems))
+
+
+class ExpressionError(HybridRouteError):
+    """An expression string that is not allowed. ``offset`` is the 0-based column in the text.
+
+    Raised by :mod:`hybridroute.expr`; the spec loader turns it into a located
+    :class:`SpecProblem`.
+    """
+
+    exit_code = EXIT_INPUT
+
+    def __init__(self, message: str, offset: int = 0, expected: str = ""):
+        self.message = message
+        self.offset = offset
+        self.expected = expected
+        super().__init__(message)
+
+
+class SymbolicTimeout(HybridRouteError):
+    """A symbolic computation ran past its time bound (see :mod:`hybridroute.timebox`)."""
+
+    exit_code = EXIT_FAILED

@@ -1,0 +1,208 @@
+"""Routh reduction (MATH.md §1–2): a :class:`~hybridroute.spec.Spec` → a :class:`ReducedSystem`.
+
+Sign convention: the paper's, ``R^μ = L − μ θ̇`` at ``θ̇ = Θ(x, ẋ; μ)``. (SICM/scmutils define
+the Routhian with the opposite sign; their equations of motion are the same.)
+
+The first-order vector field uses the Hessian of **R**, ``M = ∂²R/∂ẋ²``:
+``ẍ = M⁻¹ (∂R/∂x − (∂²R/∂ẋ∂x) ẋ)``. The paper writes the Hessian of L there, which is wrong as
+soon as L couples ẋ and θ̇.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import sympy
+
+from .errors import SpecError, SpecProblem, SymbolicTimeout
+from .spec import MU, Spec
+from .symbolic import SIMPLIFY_SECONDS, simplify_bounded, zero_test
+from .timebox import timeboxed
+
+
+@dataclass(frozen=True)
+class ReducedSystem:
+    """The reduced simple hybrid Routhian system on TP, with parameters and μ kept symbolic.
+
+    Attributes (MATH.md notation):
+        spec: the spec it came from.
+        momentum: p_θ = ∂L/∂θ̇ as a function of (q, q̇).
+        theta_dot: Θ(x, ẋ; μ), the solution of p_θ = μ (the reconstruction θ̇ = Θ).
+        routhian: R^μ(x, ẋ).
+        lagrangian_hessian: ∂²L/∂q̇² (L regular when its determinant is not 0).
+        mass_matrix: M = ∂²R/∂ẋ² (R regular when its determinant is not 0).
+        routh_equations: d/dt ∂R/∂ẋ − ∂R/∂x, one per shape coordinate, in the symbols x, ẋ, ẍ
+            (each is 0 along solutions).
+        accelerations: ẍ(s), the Routh equations solved for ẍ.
+        vector_field: X(s) = (ẋ, ẍ(s)), in state order.
+        guard: h on TP (θ̇ replaced by Θ); it still contains θ if the spec's guard does.
+        reset: Δ(s) on TP, in state order (θ̇ replaced by Θ of the pre-impact state).
+        theta_reset: θ⁺ as an expression of the pre-impact state and θ, for a full-space reset
+            that names θ; None otherwise (θ is continuous through the impact).
+        mu_plus: p_θ after a full-space reset, μ⁺(s⁻; μ); None for a reset on TP, which keeps μ.
+        involution: F(x); phi: Φ(s) = (F(x), −DF(x)·ẋ).
+        fixed_point: γ*, exact, in state order.
+        complete: False if some simplification ran out of time (results are then correct but
+            possibly unsimplified).
+    """
+
+    spec: Spec
+    momentum: sympy.Expr
+    theta_dot: sympy.Expr
+    routhian: sympy.Expr
+    lagrangian_hessian: sympy.ImmutableMatrix
+    mass_matrix: sympy.ImmutableMatrix
+    routh_equations: tuple[sympy.Expr, ...]
+    accelerations: tuple[sympy.Expr, ...]
+    vector_field: tuple[sympy.Expr, ...]
+    guard: sympy.Expr
+    reset: tuple[sympy.Expr, ...]
+    theta_reset: sympy.Expr | None
+    mu_plus: sympy.Expr | None
+    involution: tuple[sympy.Expr, ...]
+    phi: tuple[sympy.Expr, ...]
+    fixed_point: tuple[sympy.Expr, ...]
+    complete: bool
+
+    @property
+    def state(self) -> tuple[sympy.Symbol, ...]:
+        return self.spec.state
+
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        return self.spec.state_names
+
+    @property
+    def n(self) -> int:
+        """Number of shape coordinates; the reduced state has dimension 2n."""
+        return len(self.spec.shape)
+
+    @property
+    def mu(self) -> sympy.Symbol:
+        return MU
+
+    @property
+    def guard_depends_on_theta(self) -> bool:
+        return self.spec.theta in self.guard.free_symbols
+
+    @property
+    def reset_depends_on_theta(self) -> bool:
+        return any(self.spec.theta in e.free_symbols for e in self.reset)
+
+    def numeric(self, expr: sympy.Expr) -> sympy.Expr:
+        """``expr`` with every parameter and μ replaced by its exact value."""
+        return expr.subs(self.spec.values)
+
+
+def _fail(spec: Spec, field: str, message: str, expected: str) -> SpecError:
+    loc = spec.where(field)
+    return SpecError([SpecProblem(spec.file, loc.line, loc.col, field, message, expected)])
+
+
+def reduce_spec(spec: Spec, seconds: float = SIMPLIFY_SECONDS) -> ReducedSystem:
+    """Routh-reduce ``spec``.
+
+    Args:
+        spec: a validated spec.
+        seconds: the time bound of each simplification.
+
+    Returns:
+        the :class:`ReducedSystem`.
+
+    Raises:
+        SpecError: located at the field to blame, when θ is not cyclic, L is singular or not
+            G-regular, p_θ = μ has no unique solution for θ̇, or R is singular.
+    """
+    L = spec.lagrangian
+    theta, theta_dot = spec.theta, spec.theta_dot
+    x, xdot, xddot = spec.x, spec.xdot, spec.xddot
+    q_all = spec.q + spec.qdot + spec.parameter_symbols
+    complete = True
+
+    def simp(e: sympy.Expr) -> sympy.Expr:
+        nonlocal complete
+        out, finished = simplify_bounded(e, seconds)
+        complete = complete and finished
+        return out
+
+    # θ must be cyclic: ∂L/∂θ ≡ 0.
+    dL_dtheta = sympy.diff(L, theta)
+    cyc = zero_test(dL_dtheta, q_all, seconds)
+    if cyc.zero is False:
+        raise _fail(spec, "cyclic", f"'{spec.cyclic}' is not cyclic: dL/d{spec.cyclic} = {simp(dL_dtheta)} is not 0",
+                    "a coordinate that does not appear in the lagrangian")
+
+    # L regular: det ∂²L/∂q̇² ≢ 0.
+    H_L = sympy.hessian(L, spec.qdot)
+    reg = zero_test(H_L.det(method="berkowitz"), q_all, seconds)
+    if reg.zero is True:
+        raise _fail(spec, "lagrangian", "the Lagrangian is singular: det d2L/dq_dot2 = 0",
+                    "a regular Lagrangian, whose velocity Hessian is invertible")
+
+    # G-regular: ∂²L/∂θ̇² ≢ 0; then solve p_θ = μ for θ̇.
+    p_theta = sympy.diff(L, theta_dot)
+    d2 = sympy.diff(p_theta, theta_dot)
+    if zero_test(d2, q_all, seconds).zero is True:
+        raise _fail(spec, "lagrangian", f"the Lagrangian is not G-regular: d2L/d{spec.cyclic}_dot2 = 0",
+                    f"a Lagrangian quadratic (or at least strictly convex) in {spec.cyclic}_dot")
+    if zero_test(sympy.diff(d2, theta_dot), q_all, seconds).zero is True:
+        Theta = (MU - p_theta.subs(theta_dot, 0)) / d2
+    else:
+        try:
+            roots = timeboxed(lambda: sympy.solve(sympy.Eq(p_theta, MU), theta_dot), seconds,
+                              f"solving p_{spec.cyclic} = mu")
+        except SymbolicTimeout:
+            raise _fail(spec, "lagrangian", f"p_{spec.cyclic} = mu could not be solved for {spec.cyclic}_dot in {seconds:g} s",
+                        f"a Lagrangian whose momentum can be solved for {spec.cyclic}_dot") from None
+        except NotImplementedError:
+            roots = []
+        if len(roots) != 1:
+            raise _fail(spec, "lagrangian",
+                        f"p_{spec.cyclic} = mu has {len(roots)} solutions for {spec.cyclic}_dot, not exactly one",
+                        f"a Lagrangian whose momentum determines {spec.cyclic}_dot uniquely")
+        Theta = roots[0]
+    Theta = simp(Theta)
+
+    # Routhian R^μ = (L − μ θ̇)|θ̇=Θ and its Routh equations.
+    R = simp((L - MU * theta_dot).subs(theta_dot, Theta))
+    M = sympy.hessian(R, xdot)
+    det_M = M.det(method="berkowitz")
+    if zero_test(det_M, x + xdot + spec.parameter_symbols + (MU,), seconds).zero is True:
+        raise _fail(spec, "lagrangian", "the Routhian is singular: det d2R/dx_dot2 = 0",
+                    "a Routhian whose velocity Hessian is invertible")
+    dR_dx = sympy.Matrix([sympy.diff(R, xi) for xi in x])
+    dR_dxdot = sympy.Matrix([sympy.diff(R, v) for v in xdot])
+    mixed = dR_dxdot.jacobian(sympy.Matrix(x))  # (∂²R/∂ẋ∂x)_{ab} = ∂²R/∂ẋ_a∂x_b
+    xdot_vec = sympy.Matrix(xdot)
+    rhs = dR_dx - mixed * xdot_vec
+    routh = tuple(simp(e) for e in (M * sympy.Matrix(xddot) + mixed * xdot_vec - dR_dx))
+    acc = M.LUsolve(rhs)
+    accelerations = tuple(simp(a) for a in acc)
+    vector_field = tuple(xdot) + accelerations
+
+    # Guard and reset on TP: θ̇ is replaced by Θ of the (pre-impact) state.
+    guard = simp(spec.guard.subs(theta_dot, Theta))
+    given = dict(spec.reset)
+    state_names = spec.state_names
+    reset = tuple(simp(given[name].subs(theta_dot, Theta)) if name in given else s
+                  for name, s in zip(state_names, spec.state))
+    theta_reset = mu_plus = None
+    if spec.full_space_reset:
+        td_plus = given.get(spec.cyclic + "_dot", theta_dot).subs(theta_dot, Theta)
+        post = dict(zip(spec.state, reset))
+        post[theta_dot] = td_plus
+        mu_plus = simp(p_theta.subs(post, simultaneous=True))
+        if spec.cyclic in given:
+            theta_reset = simp(given[spec.cyclic].subs(theta_dot, Theta))
+
+    F = spec.involution
+    DF = sympy.Matrix(F).jacobian(sympy.Matrix(x))
+    phi = tuple(F) + tuple(-(DF * xdot_vec))
+
+    return ReducedSystem(
+        spec=spec, momentum=p_theta, theta_dot=Theta, routhian=R,
+        lagrangian_hessian=sympy.ImmutableMatrix(H_L), mass_matrix=sympy.ImmutableMatrix(M.applyfunc(simp)),
+        routh_equations=routh, accelerations=accelerations, vector_field=vector_field, guard=guard,
+        reset=reset, theta_reset=theta_reset, mu_plus=mu_plus, involution=tuple(F), phi=phi,
+        fixed_point=spec.fixed_point, complete=complete,
+    )

@@ -1,0 +1,618 @@
+"""Reading a spec: YAML text → a validated, immutable :class:`Spec`.
+
+Stages: strict YAML (:mod:`hybridroute.yamlio`) → structure against the format table
+(:mod:`hybridroute.specformat`) → meaning: names, expressions (:mod:`hybridroute.expr`),
+parameter values, and the completion of γ* from Φ(s) = s. Every problem of a spec is collected
+and raised at once as a :class:`~hybridroute.errors.SpecError`.
+
+Symbols: each coordinate ``q`` gives the symbols ``q``, ``q_dot`` and ``q_ddot``; parameters
+keep their names; the momentum value is the symbol ``mu``. Numbers are exact sympy numbers
+(``0.1`` is ``1/10``), so the symbolic stage never sees floats.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path as FsPath
+from types import MappingProxyType
+from typing import Any
+
+import sympy
+
+from . import specformat as fmt
+from .errors import ExpressionError, SpecError, SpecProblem, SymbolicTimeout
+from .expr import name_problem, parse_expression
+from .timebox import timeboxed
+from .yamlio import Document, Location, Path, read_yaml
+
+MU = sympy.Symbol("mu")  #: the momentum value μ of p_θ, kept symbolic in the reduction
+
+FIX_SOLVE_SECONDS = 5.0  #: time bound for completing γ* from Φ(s) = s
+
+
+@dataclass(frozen=True)
+class Tolerance:
+    """An expected number with its tolerance: ``|got - value| <= atol + rtol*|value|``."""
+
+    value: float
+    rtol: float = 1e-6
+    atol: float = 0.0
+
+    def accepts(self, got: float) -> bool:
+        return abs(got - self.value) <= self.atol + self.rtol * abs(self.value)
+
+
+@dataclass(frozen=True)
+class Expectations:
+    """The ``expect:`` section: results a user has established (all optional)."""
+
+    period: Tolerance | None = None
+    t_impact: Tolerance | None = None
+    theta_advance: Tolerance | None = None
+    Lambda0: int | None = None
+    Lambda1: int | None = None
+    fix_dim: int | None = None
+    reset_rank: int | None = None
+    certified: bool | None = None
+    verdict: str | None = None
+    checks: Mapping[str, str] = field(default_factory=lambda: MappingProxyType({}))
+
+
+@dataclass(frozen=True)
+class SimulationOptions:
+    """The ``simulation:`` section, with defaults filled in (see the format table for each)."""
+
+    periods: int = 3
+    rtol: float = 1e-10
+    atol: float = 1e-12
+    t_max: float = 100.0
+    method: str = "DOP853"
+    max_step: float | None = None
+    max_impacts: int = 1000
+    tolerance: float | None = None
+    fd_step: float | None = None
+
+
+@dataclass(frozen=True)
+class CheckOptions:
+    """The ``check:`` section, with defaults filled in."""
+
+    timeout: float = 10.0
+    samples: int = 64
+    seed: int = 0
+    digits: int = 50
+
+
+@dataclass(frozen=True)
+class Spec:
+    """A validated spec. Expressions are sympy; numbers are exact.
+
+    Attributes:
+        file: the path it was read from (or ``<string>``).
+        name, description: as given (name defaults to the file's stem).
+        coordinates: q, in the order given; ``cyclic`` is θ; ``shape`` is x (the rest, in order).
+        symbols: every declared name → its sympy Symbol (coordinates, ``*_dot``, ``*_ddot``,
+            parameters, and ``mu``).
+        parameters: (name, exact value) in declaration order.
+        lagrangian: L(q, q̇), with parameters as symbols.
+        momentum: μ, the exact value of p_θ.
+        guard, guard_direction: h and which crossings count ('rising', 'falling', 'either').
+        reset: (component, post-impact expression) for every component the spec names; the
+            components are coordinate or velocity names, θ and θ̇ included.
+        involution: F(x), one expression per shape coordinate (identity where not given).
+        fixed_point: γ* = (x*, ẋ*) in state order, exact; ``fixed_point_given`` says which
+            components the user gave (the rest were completed from Φ(s) = s).
+        locations: field path (e.g. ``"guard.h"``) → where it is in the file.
+    """
+
+    file: str
+    name: str
+    description: str
+    coordinates: tuple[str, ...]
+    cyclic: str
+    shape: tuple[str, ...]
+    symbols: Mapping[str, sympy.Symbol]
+    parameters: tuple[tuple[str, sympy.Expr], ...]
+    lagrangian: sympy.Expr
+    momentum: sympy.Expr
+    guard: sympy.Expr
+    guard_direction: str
+    reset: tuple[tuple[str, sympy.Expr], ...]
+    involution: tuple[sympy.Expr, ...]
+    fixed_point: tuple[sympy.Expr, ...]
+    fixed_point_given: frozenset[str]
+    simulation: SimulationOptions
+    check: CheckOptions
+    expect: Expectations | None
+    locations: Mapping[str, Location]
+
+    # -- views in the notation of MATH.md ----------------------------------------------------
+    @property
+    def x(self) -> tuple[sympy.Symbol, ...]:
+        """Shape coordinates x."""
+        return tuple(self.symbols[c] for c in self.shape)
+
+    @property
+    def xdot(self) -> tuple[sympy.Symbol, ...]:
+        """Shape velocities ẋ."""
+        return tuple(self.symbols[c + "_dot"] for c in self.shape)
+
+    @property
+    def xddot(self) -> tuple[sympy.Symbol, ...]:
+        return tuple(self.symbols[c + "_ddot"] for c in self.shape)
+
+    @property
+    def state(self) -> tuple[sympy.Symbol, ...]:
+        """The reduced state s = (x, ẋ): all shape coordinates, then their velocities."""
+        return self.x + self.xdot
+
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        return tuple(str(s) for s in self.state)
+
+    @property
+    def theta(self) -> sympy.Symbol:
+        return self.symbols[self.cyclic]
+
+    @property
+    def theta_dot(self) -> sympy.Symbol:
+        return self.symbols[self.cyclic + "_dot"]
+
+    @property
+    def q(self) -> tuple[sympy.Symbol, ...]:
+        return tuple(self.symbols[c] for c in self.coordinates)
+
+    @property
+    def qdot(self) -> tuple[sympy.Symbol, ...]:
+        return tuple(self.symbols[c + "_dot"] for c in self.coordinates)
+
+    @property
+    def parameter_symbols(self) -> tuple[sympy.Symbol, ...]:
+        return tuple(self.symbols[n] for n, _ in self.parameters)
+
+    @property
+    def values(self) -> dict[sympy.Symbol, sympy.Expr]:
+        """Exact values of every parameter and of ``mu``: substitute these for numbers."""
+        out: dict[sympy.Symbol, sympy.Expr] = {self.symbols[n]: v for n, v in self.parameters}
+        out[MU] = self.momentum
+        return out
+
+    @property
+    def full_space_reset(self) -> bool:
+        """Whether Δ names θ or θ̇ (MATH.md §2): then the hybrid-action conditions apply."""
+        names = {k for k, _ in self.reset}
+        return self.cyclic in names or self.cyclic + "_dot" in names
+
+    def where(self, field_path: str) -> Location:
+        """Where a field is in the file (1, 1 when unknown)."""
+        return self.locations.get(field_path, Location(1, 1))
+
+
+# ------------------------------------------------------------------------------------------------
+
+
+def load_spec(path: str | os.PathLike[str]) -> Spec:
+    """Read and validate the spec file at ``path``.
+
+    Raises:
+        SpecError: with every problem of the spec, each located by file, line, column and field.
+    """
+    p = FsPath(path)
+    try:
+        if p.is_dir():
+            raise SpecError([SpecProblem(str(p), 0, 0, "", "is a directory", "a spec file")])
+        with open(p, "rb") as fh:
+            raw = fh.read(1 << 20 + 1)
+    except FileNotFoundError:
+        raise SpecError([SpecProblem(str(p), 0, 0, "", "no such file", "a readable spec file")]) from None
+    except OSError as exc:
+        raise SpecError([SpecProblem(str(p), 0, 0, "", f"cannot be read: {exc.strerror}", "a readable spec file")]) from None
+    return parse_spec(raw, str(p), default_name=p.stem)
+
+
+def parse_spec(text: str | bytes, file: str = "<string>", default_name: str | None = None) -> Spec:
+    """Validate spec ``text``; ``file`` is the name used in error messages."""
+    doc = read_yaml(text, file)
+    return _Builder(doc, default_name or FsPath(file).stem or "spec").build()
+
+
+class _Builder:
+    """Collects every problem while it turns a :class:`Document` into a :class:`Spec`."""
+
+    def __init__(self, doc: Document, default_name: str):
+        self.doc = doc
+        self.default_name = default_name
+        self.problems: list[SpecProblem] = []
+        self.structural: list[Path] = []  # paths already reported as malformed
+        self.locations: dict[str, Location] = {}
+        for p in doc.values:
+            self.locations[_dotted(p)] = doc.values[p]
+
+    # -- problem reporting ----------------------------------------------------------------------
+    def add(self, path: Path, message: str, expected: str = "", *, key: bool = False, offset: int = 0) -> None:
+        if any(path[: len(bad)] == bad for bad in self.structural):
+            return  # its shape is wrong, already said: meaning would only repeat it
+        loc = self.doc.where(path, key=key)
+        col = loc.col
+        if offset and self.doc.plain.get(path, False):
+            col += offset
+        self.problems.append(SpecProblem(self.doc.file, loc.line, col, _dotted(path), message, expected))
+
+    def expr(self, path: Path, value: Any, names: Mapping[str, sympy.Symbol]) -> sympy.Expr | None:
+        try:
+            return parse_expression(value, names)
+        except ExpressionError as exc:
+            self.add(path, exc.message, exc.expected, offset=exc.offset)
+            return None
+
+    def value(self, path: Path, value: Any, names: Mapping[str, sympy.Symbol],
+              subs: Mapping[sympy.Symbol, sympy.Expr], what: str = "a number") -> sympy.Expr | None:
+        """An expression that must evaluate to a finite real number once ``subs`` is applied."""
+        e = self.expr(path, value, names)
+        if e is None:
+            return None
+        v = e.subs(subs)
+        if not v.is_number:
+            free = ", ".join(sorted(str(s) for s in v.free_symbols))
+            self.add(path, f"must be {what}, but depends on {free}", f"{what}: numbers and parameters only")
+            return None
+        try:
+            f = complex(v.evalf(30))
+        except (TypeError, ValueError):
+            self.add(path, "cannot be evaluated to a number", what)
+            return None
+        if abs(f.imag) > 1e-12 * max(1.0, abs(f.real)) or not sympy.Float(f.real).is_finite:
+            self.add(path, f"must be a finite real number, got {v}", what)
+            return None
+        return v
+
+    # -- the build ---------------------------------------------------------------------------------
+    def build(self) -> Spec:
+        data = self.doc.data
+        for sp in fmt.validate_structure(data):
+            self.add(sp.path, sp.message, sp.expected, key=sp.key)
+            self.structural.append(sp.path)
+        if not isinstance(data, dict) or self.problems and _fatal(self.problems):
+            raise SpecError(self.problems)
+        symbols, coords, cyclic, shape = self.names(data)
+        params = self.parameters(data, symbols)
+        values = {symbols[n]: v for n, v in params}
+        all_names = {k: v for k, v in symbols.items() if not k.endswith("_ddot")}
+        param_names = {n: symbols[n] for n, _ in params}
+        q_names = {k: v for k, v in all_names.items()}
+
+        lagrangian = self.expr(("lagrangian",), data.get("lagrangian"), q_names) if "lagrangian" in data else None
+        momentum = (self.value(("momentum",), data["momentum"], param_names, values)
+                    if "momentum" in data else None)
+        guard = direction = None
+        if isinstance(data.get("guard"), dict) and "h" in data["guard"]:
+            guard = self.expr(("guard", "h"), data["guard"]["h"], q_names)
+            direction = data["guard"].get("direction", "rising")
+        reset = self.reset(data, symbols, coords, q_names)
+        involution = self.involution(data, symbols, shape, cyclic, param_names)
+        fixed = given = None
+        if involution is not None and "fixed_point" in data and isinstance(data["fixed_point"], dict):
+            fixed, given = self.fixed_point(data, symbols, shape, involution, param_names, values)
+        sim = self.options(data, "simulation", fmt.SPEC.child("simulation"), SimulationOptions, param_names, values)
+        chk = self.options(data, "check", fmt.SPEC.child("check"), CheckOptions, param_names, values)
+        expect = self.expectations(data, param_names, values)
+        name = data.get("name") or self.default_name
+        if self.problems:
+            raise SpecError(self.problems)
+        assert lagrangian is not None and momentum is not None and guard is not None and direction is not None
+        assert reset is not None and involution is not None and fixed is not None and given is not None
+        assert sim is not None and chk is not None
+        return Spec(
+            file=self.doc.file, name=str(name), description=str(data.get("description", "")),
+            coordinates=tuple(coords), cyclic=cyclic, shape=tuple(shape),
+            symbols=MappingProxyType(dict(symbols)), parameters=tuple(params), lagrangian=lagrangian,
+            momentum=momentum, guard=guard, guard_direction=direction, reset=reset, involution=involution,
+            fixed_point=fixed, fixed_point_given=given, simulation=sim, check=chk, expect=expect,
+            locations=MappingProxyType(self.locations),
+        )
+
+    def names(self, data: dict[str, Any]) -> tuple[dict[str, sympy.Symbol], list[str], str, list[str]]:
+        coords: list[str] = []
+        seen: dict[str, int] = {}
+        raw = data.get("coordinates")
+        for i, c in enumerate(raw if isinstance(raw, list) else []):
+            why = name_problem(c)
+            if why:
+                self.add(("coordinates", i), why, "a coordinate name")
+                continue
+            if c.endswith("_dot") or c.endswith("_ddot"):
+                self.add(("coordinates", i), f"'{c}' ends in _dot or _ddot, which name velocities and accelerations",
+                         "a coordinate name without that ending")
+                continue
+            if c in seen:
+                self.add(("coordinates", i), f"coordinate '{c}' is named twice", f"each coordinate once; first at position {seen[c] + 1}")
+                continue
+            seen[c] = i
+            coords.append(c)
+        cyclic = data.get("cyclic")
+        if isinstance(cyclic, str) and coords and cyclic not in coords:
+            self.add(("cyclic",), f"'{cyclic}' is not one of the coordinates", "one of: " + ", ".join(coords))
+        if isinstance(cyclic, str) and cyclic in coords and len(coords) < 2:
+            self.add(("coordinates",), "there is no shape coordinate besides the cyclic one", "at least two coordinates")
+        shape = [c for c in coords if c != cyclic]
+        symbols: dict[str, sympy.Symbol] = {}
+        for c in coords:
+            for suffix in ("", "_dot", "_ddot"):
+                symbols[c + suffix] = sympy.Symbol(c + suffix, real=True)
+        symbols["mu"] = MU
+        return symbols, coords, cyclic if isinstance(cyclic, str) else "", shape
+
+    def parameters(self, data: dict[str, Any], symbols: dict[str, sympy.Symbol]) -> list[tuple[str, sympy.Expr]]:
+        out: list[tuple[str, sympy.Expr]] = []
+        raw = data.get("parameters") or {}
+        if not isinstance(raw, dict):
+            return out
+        earlier: dict[str, sympy.Symbol] = {}
+        values: dict[sympy.Symbol, sympy.Expr] = {}
+        for name, text in raw.items():
+            path = ("parameters", name)
+            why = name_problem(name)
+            if why:
+                self.add(path, why, "a parameter name", key=True)
+                continue
+            if name in symbols:
+                self.add(path, f"parameter '{name}' clashes with the coordinate symbol '{name}'", "a different name", key=True)
+                continue
+            sym = sympy.Symbol(name, real=True)
+            v = self.value(path, text, earlier, values, "a number or an expression of earlier parameters")
+            if v is None:
+                continue
+            earlier[name] = sym
+            values[sym] = v
+            symbols[name] = sym
+            out.append((name, v))
+        return out
+
+    def reset(self, data: dict[str, Any], symbols: dict[str, sympy.Symbol], coords: list[str],
+              names: Mapping[str, sympy.Symbol]) -> tuple[tuple[str, sympy.Expr], ...] | None:
+        raw = data.get("reset")
+        if not isinstance(raw, dict):
+            return None
+        components = [c + s for c in coords for s in ("", "_dot")]
+        out: list[tuple[str, sympy.Expr]] = []
+        ok = True
+        for key, text in raw.items():
+            path = ("reset", key)
+            if key not in components:
+                hint = _closest(str(key), components)
+                self.add(path, f"reset names unknown coordinate '{key}'",
+                         f"did you mean '{hint}'?" if hint else "a coordinate or velocity name: " + ", ".join(components),
+                         key=True)
+                ok = False
+                continue
+            e = self.expr(path, text, names)
+            if e is None:
+                ok = False
+                continue
+            out.append((str(key), e))
+        if not ok:
+            return None
+        order = {c: i for i, c in enumerate(components)}
+        return tuple(sorted(out, key=lambda kv: order[kv[0]]))
+
+    def involution(self, data: dict[str, Any], symbols: dict[str, sympy.Symbol], shape: list[str], cyclic: str,
+                   params: Mapping[str, sympy.Symbol]) -> tuple[sympy.Expr, ...] | None:
+        raw = data.get("involution")
+        if not isinstance(raw, dict):
+            return None
+        names = dict(params)
+        names.update({c: symbols[c] for c in shape})
+        images = {c: symbols[c] for c in shape}
+        ok = True
+        for key, text in raw.items():
+            path = ("involution", key)
+            if key == cyclic:
+                self.add(path, f"'{key}' is the cyclic coordinate; F acts on the shape coordinates only",
+                         "one of: " + ", ".join(shape), key=True)
+                ok = False
+                continue
+            if key not in images:
+                hint = _closest(str(key), shape)
+                self.add(path, f"involution names unknown shape coordinate '{key}'",
+                         f"did you mean '{hint}'?" if hint else "one of: " + ", ".join(shape), key=True)
+                ok = False
+                continue
+            e = self.expr(path, text, names)
+            if e is None:
+                ok = False
+                continue
+            images[key] = e
+        return tuple(images[c] for c in shape) if ok else None
+
+    def fixed_point(self, data: dict[str, Any], symbols: dict[str, sympy.Symbol], shape: list[str],
+                    involution: tuple[sympy.Expr, ...], params: Mapping[str, sympy.Symbol],
+                    values: Mapping[sympy.Symbol, sympy.Expr]) -> tuple[tuple[sympy.Expr, ...] | None, frozenset[str]]:
+        raw = data["fixed_point"]
+        state = [c for c in shape] + [c + "_dot" for c in shape]
+        given: dict[str, sympy.Expr] = {}
+        ok = True
+        for key, text in raw.items():
+            path = ("fixed_point", key)
+            if key not in state:
+                hint = _closest(str(key), state)
+                self.add(path, f"'{key}' is not a component of the reduced state",
+                         f"did you mean '{hint}'?" if hint else "one of: " + ", ".join(state), key=True)
+                ok = False
+                continue
+            v = self.value(path, text, params, values)
+            if v is None:
+                ok = False
+                continue
+            given[str(key)] = v
+        if not ok:
+            return None, frozenset(given)
+        completed = complete_fixed_point(
+            tuple(symbols[c] for c in shape), tuple(symbols[c + "_dot"] for c in shape),
+            tuple(e.subs(values) for e in involution), {symbols[k]: v for k, v in given.items()},
+        )
+        if isinstance(completed, str):
+            self.add(("fixed_point",), completed, "a point with F(x) = x and DF(x) x_dot = -x_dot")
+            return None, frozenset(given)
+        return completed, frozenset(given)
+
+    def options(self, data: dict[str, Any], section: str, spec_field: fmt.Field | None, cls: Any,
+                params: Mapping[str, sympy.Symbol], values: Mapping[sympy.Symbol, sympy.Expr]) -> Any:
+        assert spec_field is not None
+        raw = data.get(section) or {}
+        if not isinstance(raw, dict):
+            return None
+        kwargs: dict[str, Any] = {}
+        for f in spec_field.children:
+            if f.name not in raw:
+                continue
+            v = self.scalar((section, f.name), f, raw[f.name], params, values)
+            if v is not None:
+                kwargs[f.name] = v
+        return cls(**kwargs)
+
+    def scalar(self, path: Path, f: fmt.Field, value: Any, params: Mapping[str, sympy.Symbol],
+               values: Mapping[sympy.Symbol, sympy.Expr]) -> Any:
+        """Evaluate a NUMBER / INT field (which may be an expression string) to a Python number."""
+        if f.kind in (fmt.ENUM, fmt.STR, fmt.BOOL):
+            return value
+        v = self.value(path, value, params, values)
+        if v is None:
+            return None
+        x = float(v.evalf(20))
+        if f.kind == fmt.INT:
+            if not (v.is_integer or x.is_integer()):
+                self.add(path, f"must be an integer, got {v}", "an integer")
+                return None
+            x = int(round(x))
+        if f.minimum is not None and x < f.minimum:
+            self.add(path, f"{x:g} is too small", f"at least {f.minimum:g}")
+            return None
+        if f.exclusive_minimum is not None and x <= f.exclusive_minimum:
+            self.add(path, f"{x:g} is too small", f"greater than {f.exclusive_minimum:g}")
+            return None
+        return x
+
+    def expectations(self, data: dict[str, Any], params: Mapping[str, sympy.Symbol],
+                     values: Mapping[sympy.Symbol, sympy.Expr]) -> Expectations | None:
+        raw = data.get("expect")
+        if not isinstance(raw, dict):
+            return None
+        section = fmt.SPEC.child("expect")
+        assert section is not None
+        kwargs: dict[str, Any] = {}
+        for f in section.children:
+            if f.name not in raw:
+                continue
+            value = raw[f.name]
+            path = ("expect", f.name)
+            if f.kind == fmt.TOLERANCE:
+                tol = self.tolerance(path, value, params, values)
+                if tol is not None:
+                    kwargs[f.name] = tol
+            elif f.kind == fmt.ENUM_MAP:
+                kwargs[f.name] = MappingProxyType({str(k): str(v) for k, v in value.items()})
+            else:
+                v = self.scalar(path, f, value, params, values)
+                if v is not None:
+                    kwargs[f.name] = v
+        return Expectations(**kwargs)
+
+    def tolerance(self, path: Path, value: Any, params: Mapping[str, sympy.Symbol],
+                  values: Mapping[sympy.Symbol, sympy.Expr]) -> Tolerance | None:
+        parts = value if isinstance(value, dict) else {"value": value}
+        out: dict[str, float] = {}
+        for f in fmt.TOLERANCE_FIELDS:
+            if f.name in parts:
+                sub = path + (f.name,) if isinstance(value, dict) else path
+                v = self.scalar(sub, f, parts[f.name], params, values)
+                if v is None:
+                    return None
+                out[f.name] = float(v)
+        if "value" not in out:
+            return None
+        return Tolerance(**out)
+
+
+def complete_fixed_point(
+    x: tuple[sympy.Symbol, ...], xdot: tuple[sympy.Symbol, ...], F: tuple[sympy.Expr, ...],
+    given: Mapping[sympy.Symbol, sympy.Expr], seconds: float = FIX_SOLVE_SECONDS,
+) -> tuple[sympy.Expr, ...] | str:
+    """Complete γ* from Φ(s) = s, i.e. ``F(x) = x`` and ``DF(x)·ẋ = −ẋ`` (MATH.md §3).
+
+    Args:
+        x, xdot: the shape coordinates and velocities.
+        F: F(x) with numbers for parameters.
+        given: the components the user gave, with exact values.
+
+    Returns:
+        the point in state order (x, ẋ), or a message saying why there is none: the given
+        components are not in Fix(Φ), a missing component is not determined, or the equations
+        could not be solved in time.
+    """
+    state = x + xdot
+    DF = sympy.Matrix(F).jacobian(sympy.Matrix(x))
+    equations = list(sympy.Matrix(F) - sympy.Matrix(x)) + list(DF * sympy.Matrix(xdot) + sympy.Matrix(xdot))
+    equations = [sympy.expand(e.subs(given)) for e in equations]
+    unknowns = [s for s in state if s not in given]
+
+    def residual_text(eqs: list[sympy.Expr], point: Mapping[sympy.Symbol, sympy.Expr]) -> str | None:
+        worst = 0.0
+        for e in eqs:
+            r = abs(complex(sympy.N(e.subs(point), 30)))
+            worst = max(worst, r)
+        if worst > 1e-12:
+            return f"{worst:.3g}"
+        return None
+
+    if not unknowns:
+        bad = residual_text(equations, {})
+        if bad:
+            return f"the given point is not in Fix(Phi): |Phi(s) - s| = {bad}"
+        return tuple(given[s] for s in state)
+    nontrivial = [e for e in equations if e != 0]
+    try:
+        solutions = timeboxed(lambda: sympy.solve(nontrivial, unknowns, dict=True), seconds, "solving Phi(s) = s")
+    except SymbolicTimeout:
+        return "could not complete the point from Phi(s) = s in time; give every component"
+    except (NotImplementedError, ValueError, TypeError):
+        return "could not complete the point from Phi(s) = s; give every component"
+    real = [s for s in solutions if all(sympy.im(v.subs(given)) == 0 for v in s.values())]
+    if not real:
+        return "the given components are not in Fix(Phi): Phi(s) = s has no solution with them"
+    if len(real) > 1:
+        names = sorted({str(k) for s in real for k in s})
+        return f"Phi(s) = s has {len(real)} solutions for {', '.join(names)}; give them to choose one"
+    sol = real[0]
+    undetermined = [str(u) for u in unknowns if u not in sol or sol[u].free_symbols]
+    if undetermined:
+        return f"{', '.join(undetermined)} not determined by Phi(s) = s; give a value"
+    point = dict(given)
+    point.update(sol)
+    bad = residual_text(equations, point)
+    if bad:  # pragma: no cover - solve returned a non-solution
+        return f"the completed point is not in Fix(Phi): |Phi(s) - s| = {bad}"
+    return tuple(sympy.nsimplify(point[s]) if point[s].is_Float else point[s] for s in state)
+
+
+def _dotted(path: Path) -> str:
+    out = ""
+    for p in path:
+        if isinstance(p, int):
+            out += f"[{p}]"
+        else:
+            out += ("." if out else "") + p
+    return out
+
+
+def _closest(name: str, candidates: list[str]) -> str | None:
+    import difflib
+
+    m = difflib.get_close_matches(name, candidates, n=1, cutoff=0.6)
+    return m[0] if m else None
+
+
+def _fatal(problems: list[SpecProblem]) -> bool:
+    """Structural problems after which meaning cannot be checked (the document is not a mapping)."""
+    return any(p.field == "" for p in problems)

@@ -1,0 +1,312 @@
+"""The spec format, version 1, as one table of fields.
+
+This table is the single source of the format: the loader's structural validation
+(:func:`validate_structure`) and the JSON Schema (:func:`json_schema`) are both generated from
+it, so they cannot drift apart. Meaning (declared names, Fix(Φ), ...) is checked afterwards by
+:mod:`hybridroute.spec`.
+"""
+
+from __future__ import annotations
+
+import difflib
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+FORMAT_VERSION = 1
+
+# kinds of field
+STR = "str"
+INT = "int"  # an integer, or an expression string that evaluates to one
+BOOL = "bool"
+NAME = "name"  # an identifier
+NAMES = "names"  # a non-empty list of identifiers
+EXPR = "expr"  # an expression string, or a number
+NUMBER = "number"  # a number, or an expression string of parameters
+ENUM = "enum"
+EXPR_MAP = "expr_map"  # a mapping of names to expressions (keys checked by meaning later)
+ENUM_MAP = "enum_map"  # a mapping of names to one of ``choices``
+SECTION = "section"  # a mapping with the fixed ``children``
+TOLERANCE = "tolerance"  # a number, or {value, rtol, atol}
+
+
+@dataclass(frozen=True)
+class Field:
+    """One field of the format: its kind, whether it is required, its default and its doc."""
+
+    name: str
+    kind: str
+    doc: str
+    required: bool = False
+    default: Any = None
+    choices: tuple[str, ...] = ()
+    children: tuple[Field, ...] = ()
+    minimum: float | None = None
+    exclusive_minimum: float | None = None
+    const: Any = None
+
+    def child(self, name: str) -> Field | None:
+        for c in self.children:
+            if c.name == name:
+                return c
+        return None
+
+
+CHECK_STATUSES = ("pass", "fail", "warn", "undecided")
+VERDICTS = ("asymptotically-stable", "neutrally-stable", "unstable")
+METHODS = ("DOP853", "RK45", "Radau", "BDF", "LSODA")
+
+_TOL_DOC = "an expected value: a number (compared with rtol 1e-6), or {value, rtol, atol}"
+
+SPEC = Field(
+    "spec", SECTION, "A hybridroute spec: a simple hybrid Routhian system.", children=(
+        Field("hybridroute", INT, "Format version. Must be 1.", required=True, const=FORMAT_VERSION),
+        Field("name", STR, "Short name of the system. Default: the file's stem."),
+        Field("description", STR, "One line describing the system."),
+        Field("coordinates", NAMES, "Generalized coordinates q (shape coordinates and the cyclic one). "
+              "The velocity of q is named q_dot, its acceleration q_ddot.", required=True),
+        Field("cyclic", NAME, "The cyclic coordinate theta (dL/dtheta = 0); the others are the shape coordinates x.",
+              required=True),
+        Field("parameters", EXPR_MAP, "Constants: numbers, or expressions of parameters declared above them."),
+        Field("lagrangian", EXPR, "The Lagrangian L(q, q_dot).", required=True),
+        Field("momentum", NUMBER, "The value mu of the conserved momentum p_theta = dL/dtheta_dot.", required=True),
+        Field("guard", SECTION, "The switching surface S = {h = 0}.", required=True, children=(
+            Field("h", EXPR, "The guard function h of the shape coordinates and velocities.", required=True),
+            Field("direction", ENUM, "Which crossings of h = 0 are impacts: rising (h goes from < 0 to > 0), "
+                  "falling, or either.", default="rising", choices=("rising", "falling", "either")),
+        )),
+        Field("reset", EXPR_MAP, "The impact map Delta: the post-impact value of each shape coordinate and velocity, "
+              "as expressions of the pre-impact state. Components left out are unchanged. Naming the cyclic "
+              "coordinate or its velocity makes it a full-space reset.", required=True),
+        Field("involution", EXPR_MAP, "The involution F of the shape space: the image of each shape coordinate. "
+              "Coordinates left out are mapped to themselves.", required=True),
+        Field("fixed_point", EXPR_MAP, "The starting point gamma* in Fix(Phi): some or all of the shape coordinates "
+              "and velocities; the rest are completed from Phi(s) = s.", required=True),
+        Field("simulation", SECTION, "Numerical settings of the simulation.", children=(
+            Field("periods", INT, "How many periods to simulate.", default=3, minimum=1),
+            Field("rtol", NUMBER, "Relative tolerance of the integrator.", default=1e-10, exclusive_minimum=0),
+            Field("atol", NUMBER, "Absolute tolerance of the integrator.", default=1e-12, exclusive_minimum=0),
+            Field("t_max", NUMBER, "Give up when no impact has happened after this much time.", default=100,
+                  exclusive_minimum=0),
+            Field("method", ENUM, "scipy integrator.", default="DOP853", choices=METHODS),
+            Field("max_step", NUMBER, "Largest integrator step. Default: no limit.", exclusive_minimum=0),
+            Field("max_impacts", INT, "Stop (as Zeno) after this many impacts.", default=1000, minimum=1),
+            Field("tolerance", NUMBER, "The tolerance tau for counting eigenvalues with |lambda| = 0 or 1. "
+                  "Default: chosen from the achieved accuracy.", exclusive_minimum=0),
+            Field("fd_step", NUMBER, "Step of the finite-difference cross-check of the Poincare map. "
+                  "Default: chosen from rtol.", exclusive_minimum=0),
+        )),
+        Field("check", SECTION, "Settings of the certification (hybridroute check).", children=(
+            Field("timeout", NUMBER, "Seconds allowed for each symbolic proof before falling back to numeric evidence.",
+                  default=10, exclusive_minimum=0),
+            Field("samples", INT, "Random points for numeric evidence.", default=64, minimum=1),
+            Field("seed", INT, "Seed of the random points.", default=0, minimum=0),
+            Field("digits", INT, "Decimal digits of the mpmath evaluation of numeric evidence.", default=50, minimum=15),
+        )),
+        Field("expect", SECTION, "Results established by the user; hybridroute report fails when one moves.", children=(
+            Field("period", TOLERANCE, "Expected period 2 t_i. " + _TOL_DOC),
+            Field("t_impact", TOLERANCE, "Expected impact time t_i. " + _TOL_DOC),
+            Field("theta_advance", TOLERANCE, "Expected advance of theta per period. " + _TOL_DOC),
+            Field("Lambda0", INT, "Expected number of eigenvalues with |lambda| = 0.", minimum=0),
+            Field("Lambda1", INT, "Expected number of eigenvalues with |lambda| = 1.", minimum=0),
+            Field("fix_dim", INT, "Expected r = dim Fix(Phi).", minimum=0),
+            Field("reset_rank", INT, "Expected beta = rank of DDelta on TS.", minimum=0),
+            Field("certified", BOOL, "Whether the spec is expected to be certified."),
+            Field("verdict", ENUM, "Expected stability verdict.", choices=VERDICTS),
+            Field("checks", ENUM_MAP, "Expected status of checks, by check id.", choices=CHECK_STATUSES),
+        )),
+    ),
+)
+
+TOLERANCE_FIELDS = (
+    Field("value", NUMBER, "The expected value.", required=True),
+    Field("rtol", NUMBER, "Relative tolerance.", default=1e-6, minimum=0),
+    Field("atol", NUMBER, "Absolute tolerance.", default=0, minimum=0),
+)
+
+
+# --------------------------------------------------------------------------------------------
+# structural validation
+
+@dataclass
+class StructureProblem:
+    """A problem found by :func:`validate_structure`; ``key`` says to point at the key, not the value."""
+
+    path: tuple[str | int, ...]
+    message: str
+    expected: str
+    key: bool = False
+
+
+@dataclass
+class _Walker:
+    problems: list[StructureProblem] = field(default_factory=list)
+
+    def add(self, path: tuple[str | int, ...], message: str, expected: str, key: bool = False) -> None:
+        self.problems.append(StructureProblem(path, message, expected, key))
+
+
+def _type_name(value: Any) -> str:
+    if value is None:
+        return "nothing (null)"
+    if isinstance(value, bool):
+        return "a boolean"
+    if isinstance(value, int):
+        return "an integer"
+    if isinstance(value, float):
+        return "a number"
+    if isinstance(value, str):
+        return "a string"
+    if isinstance(value, list):
+        return "a list"
+    if isinstance(value, dict):
+        return "a mapping"
+    return type(value).__name__
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+_CHECKERS: dict[str, tuple[Callable[[Any], bool], str]] = {
+    STR: (lambda v: isinstance(v, str), "a string"),
+    INT: (lambda v: (isinstance(v, int) and not isinstance(v, bool)) or isinstance(v, str), "an integer"),
+    BOOL: (lambda v: isinstance(v, bool), "true or false"),
+    NAME: (lambda v: isinstance(v, str), "a name"),
+    NAMES: (lambda v: isinstance(v, list), "a list of names"),
+    EXPR: (lambda v: isinstance(v, str) or _is_number(v), "an expression"),
+    NUMBER: (lambda v: isinstance(v, str) or _is_number(v), "a number or an expression"),
+    ENUM: (lambda v: isinstance(v, str), "one of the listed values"),
+    EXPR_MAP: (lambda v: isinstance(v, dict), "a mapping of names to expressions"),
+    ENUM_MAP: (lambda v: isinstance(v, dict), "a mapping of names to values"),
+    SECTION: (lambda v: isinstance(v, dict), "a mapping"),
+    TOLERANCE: (lambda v: _is_number(v) or isinstance(v, (str, dict)), "a number or {value, rtol, atol}"),
+}
+
+
+def _walk(f: Field, value: Any, path: tuple[str | int, ...], w: _Walker) -> None:
+    check, expected = _CHECKERS[f.kind]
+    if not check(value):
+        if f.kind == ENUM and f.choices:
+            expected = "one of: " + ", ".join(f.choices)
+        w.add(path, f"expected {expected}, got {_type_name(value)}", expected)
+        return
+    if f.const is not None and value != f.const:
+        w.add(path, f"unsupported value {value!r}", f"{f.const}")
+    if f.kind == INT and _is_number(value):
+        if f.minimum is not None and value < f.minimum:
+            w.add(path, f"{value} is too small", f"at least {f.minimum:g}")
+    if f.kind in (NUMBER,) and _is_number(value):
+        if f.exclusive_minimum is not None and value <= f.exclusive_minimum:
+            w.add(path, f"{value} is too small", f"greater than {f.exclusive_minimum:g}")
+        if f.minimum is not None and value < f.minimum:
+            w.add(path, f"{value} is too small", f"at least {f.minimum:g}")
+    if f.kind == ENUM and value not in f.choices:
+        hint = difflib.get_close_matches(str(value), f.choices, n=1)
+        extra = f"; did you mean '{hint[0]}'?" if hint else ""
+        w.add(path, f"unknown value '{value}'", "one of: " + ", ".join(f.choices) + extra)
+    if f.kind == NAMES:
+        if not value:
+            w.add(path, "the list is empty", "at least one name")
+        for i, item in enumerate(value):
+            if not isinstance(item, str):
+                w.add(path + (i,), f"expected a name, got {_type_name(item)}", "a name")
+    if f.kind == EXPR_MAP:
+        for k, v in value.items():
+            if not (isinstance(v, str) or _is_number(v)):
+                w.add(path + (k,), f"expected an expression, got {_type_name(v)}", "an expression")
+    if f.kind == ENUM_MAP:
+        for k, v in value.items():
+            if not isinstance(v, str) or v not in f.choices:
+                w.add(path + (k,), f"unknown value {v!r}", "one of: " + ", ".join(f.choices))
+    if f.kind == TOLERANCE and isinstance(value, dict):
+        _walk(Field(f.name, SECTION, f.doc, children=TOLERANCE_FIELDS), value, path, w)
+    if f.kind == SECTION:
+        names = [c.name for c in f.children]
+        for k, v in value.items():
+            c = f.child(k)
+            if c is None:
+                hint = difflib.get_close_matches(str(k), names, n=1)
+                expected = f"did you mean '{hint[0]}'?" if hint else "one of: " + ", ".join(names)
+                w.add(path + (k,), f"unknown field '{k}'", expected, key=True)
+                continue
+            _walk(c, v, path + (k,), w)
+        for c in f.children:
+            if c.required and c.name not in value:
+                w.add(path + (c.name,), f"missing required field '{c.name}'", c.doc.split(".")[0].lower())
+
+
+def validate_structure(data: Any) -> list[StructureProblem]:
+    """Check ``data`` (parsed YAML) against the field table: types, required and unknown fields.
+
+    Returns every problem found; an empty list means the document has the right shape.
+    """
+    w = _Walker()
+    if not isinstance(data, dict):
+        w.add((), f"the spec must be a mapping of fields, got {_type_name(data)}", "a YAML mapping")
+        return w.problems
+    _walk(SPEC, data, (), w)
+    return w.problems
+
+
+# --------------------------------------------------------------------------------------------
+# JSON Schema
+
+def _schema(f: Field) -> dict[str, Any]:
+    out: dict[str, Any]
+    number_or_expr = {"anyOf": [{"type": "number"}, {"type": "string", "minLength": 1}]}
+    if f.kind == STR:
+        out = {"type": "string"}
+    elif f.kind == INT:
+        out = {"anyOf": [{"type": "integer"}, {"type": "string", "minLength": 1}]}
+        if f.minimum is not None:
+            out["anyOf"][0]["minimum"] = f.minimum
+        if f.const is not None:
+            out = {"const": f.const}
+    elif f.kind == BOOL:
+        out = {"type": "boolean"}
+    elif f.kind == NAME:
+        out = {"type": "string", "pattern": "^[A-Za-z][A-Za-z0-9_]*$"}
+    elif f.kind == NAMES:
+        out = {"type": "array", "minItems": 1, "items": {"type": "string", "pattern": "^[A-Za-z][A-Za-z0-9_]*$"}}
+    elif f.kind in (EXPR, NUMBER):
+        out = {"anyOf": [dict(number_or_expr["anyOf"][0]), dict(number_or_expr["anyOf"][1])]}
+        if f.exclusive_minimum is not None:
+            out["anyOf"][0]["exclusiveMinimum"] = f.exclusive_minimum
+        if f.minimum is not None:
+            out["anyOf"][0]["minimum"] = f.minimum
+    elif f.kind == ENUM:
+        out = {"type": "string", "enum": list(f.choices)}
+    elif f.kind == EXPR_MAP:
+        out = {"type": "object", "additionalProperties": number_or_expr}
+    elif f.kind == ENUM_MAP:
+        out = {"type": "object", "additionalProperties": {"type": "string", "enum": list(f.choices)}}
+    elif f.kind == TOLERANCE:
+        out = {"anyOf": [{"type": "number"}, {"type": "string", "minLength": 1},
+                         _schema(Field(f.name, SECTION, f.doc, children=TOLERANCE_FIELDS))]}
+    elif f.kind == SECTION:
+        out = {
+            "type": "object",
+            "properties": {c.name: _schema(c) for c in f.children},
+            "additionalProperties": False,
+        }
+        required = [c.name for c in f.children if c.required]
+        if required:
+            out["required"] = required
+    else:  # pragma: no cover - the table only uses the kinds above
+        raise AssertionError(f.kind)
+    out["description"] = f.doc
+    if f.default is not None:
+        out["default"] = f.default
+    return out
+
+
+def json_schema() -> dict[str, Any]:
+    """The JSON Schema (draft 2020-12) of the spec format, for editors and validators."""
+    schema = _schema(SPEC)
+    schema = {
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "title": "hybridroute spec, format version 1",
+        **schema,
+    }
+    return schema

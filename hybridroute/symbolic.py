@@ -1,0 +1,105 @@
+"""Time-bounded symbolic helpers shared by the reduction and the checks."""
+
+from __future__ import annotations
+
+import random
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+
+import sympy
+
+from .errors import SymbolicTimeout
+from .timebox import timeboxed
+
+SIMPLIFY_SECONDS = 5.0  #: default bound for one simplification in the reduction
+
+
+def simplify_bounded(expr: sympy.Expr, seconds: float = SIMPLIFY_SECONDS) -> tuple[sympy.Expr, bool]:
+    """``sympy.simplify(expr)`` within ``seconds``.
+
+    Returns:
+        (result, finished). When the bound is reached, a cheaper normal form (``cancel``, itself
+        bounded) or ``expr`` unchanged is returned with ``finished=False``.
+    """
+    try:
+        simplified = timeboxed(lambda: sympy.simplify(expr), seconds, "simplify")
+        # simplify may merge a readable sum into one fraction: keep the form with fewer operations
+        if sympy.count_ops(expr) <= sympy.count_ops(simplified):
+            return expr, True
+        return simplified, True
+    except SymbolicTimeout:
+        pass
+    try:
+        return timeboxed(lambda: sympy.cancel(expr), seconds / 2, "cancel"), False
+    except SymbolicTimeout:
+        return expr, False
+
+
+@dataclass(frozen=True)
+class ZeroTest:
+    """Whether an expression vanishes identically, and how that was decided.
+
+    ``zero`` is True, False, or None (undecided). ``method`` is ``"symbolic"`` (exact) or
+    ``"numeric"`` (sampled); ``points`` and ``max_residual`` describe numeric evidence, and
+    ``counterexample`` is a point where the expression is not zero (when ``zero`` is False).
+    """
+
+    zero: bool | None
+    method: str
+    points: int = 0
+    max_residual: float = 0.0
+    counterexample: Mapping[str, float] | None = None
+    timed_out: bool = False
+
+
+def sample_point(variables: Iterable[sympy.Symbol], rng: random.Random,
+                 low: float = 0.3, high: float = 1.7) -> dict[sympy.Symbol, sympy.Expr]:
+    """A random point with rational coordinates of random sign and magnitude in [low, high]."""
+    out: dict[sympy.Symbol, sympy.Expr] = {}
+    for v in variables:
+        mag = sympy.Rational(int(rng.uniform(low, high) * 10**6), 10**6)
+        out[v] = mag if rng.random() < 0.5 else -mag
+    return out
+
+
+def zero_test(expr: sympy.Expr, variables: Iterable[sympy.Symbol], seconds: float = SIMPLIFY_SECONDS,
+              samples: int = 24, seed: int = 0, digits: int = 30) -> ZeroTest:
+    """Decide whether ``expr`` is identically zero in ``variables``.
+
+    First exactly (``simplify`` within ``seconds``); if that does not reach 0 or runs out of time,
+    by evaluating at ``samples`` random points with ``digits`` significant digits. A non-zero
+    value at a point where the expression is defined is a counterexample, so a numeric "not
+    zero" is conclusive; a numeric "zero" is evidence, not proof.
+    """
+    variables = list(variables)
+    if expr == 0:
+        return ZeroTest(True, "symbolic")
+    timed_out = False
+    try:
+        simplified = timeboxed(lambda: sympy.simplify(expr), seconds, "simplify")
+        if simplified == 0:
+            return ZeroTest(True, "symbolic")
+    except SymbolicTimeout:
+        timed_out = True
+    rng = random.Random(seed)
+    worst = 0.0
+    used = 0
+    for _ in range(samples * 3):
+        if used >= samples:
+            break
+        point = sample_point(variables, rng)
+        try:
+            value = complex(sympy.N(expr.subs(point), digits))
+        except (TypeError, ValueError, ZeroDivisionError):
+            continue
+        if value != value or abs(value) == float("inf"):  # NaN or inf: not a usable point
+            continue
+        used += 1
+        r = abs(value)
+        if r > 10.0 ** (-(digits // 2)):  # far above the rounding of a digits-digit evaluation
+            ce = {str(k): float(v) for k, v in point.items()}
+            return ZeroTest(False, "numeric", used, r, ce, timed_out)
+        worst = max(worst, r)
+    if used == 0:
+        return ZeroTest(None, "numeric", 0, 0.0, None, timed_out)
+    return ZeroTest(True, "numeric", used, worst, None, timed_out)
