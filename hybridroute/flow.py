@@ -1,0 +1,354 @@
+"""The continuous flow of X up to its next impact with the guard S = {h = 0} (MATH.md §2).
+
+The integration steps one of scipy's solvers (the ``OdeSolver`` classes that
+``scipy.integrate.solve_ivp`` drives: DOP853 by default, the spec's rtol/atol/max_step), so that
+it can stop at the first impact instead of running to t_max. After each accepted step the guard
+is checked on the step's dense output, not only at the step ends:
+
+* h and L_X h are evaluated at interior sample points of the step; between two samples,
+  a cubic Hermite model of h(t) from those values and slopes reveals a dip of |h| towards 0,
+  which is then resolved by evaluating the dense output there. So a guard crossed twice within
+  one large step (an even number of sign changes between step ends) is found.
+* A sign change in the stated direction is an impact; its time is refined by ``brentq`` on the
+  dense output. A crossing in the other direction is not an impact.
+* A start on S (|h(s₀)| at rounding level, e.g. a post-reset state when Δ(S) ⊂ S, as for the
+  SLIP) counts as being on the side it moves to, sign(L_X h(s₀)); it is not an impact, so a
+  state that lies on S and moves away from it does not re-trigger (MATH.md §2 caveat).
+
+Failures are outcomes (:class:`FlowFailure`), never exceptions: the guard not reached before
+t_max, a non-finite state, a grazing impact (L_X h ≈ 0), a solver that cannot step.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from .numeric import NumericSystem
+from .spec import SimulationOptions
+
+Array = np.ndarray
+
+SAMPLES_PER_STEP = 4  #: interior points of each step where h is sampled on the dense output
+DIP_DEPTH = 12  #: how often a dip of |h| towards 0 is bisected before it is taken as resolved
+GRAZING_TOL = 1e-7  #: |L_X h| <= GRAZING_TOL * |∇h| |X| is a grazing impact
+MAX_STEPS = 1_000_000  #: a flow that needs more accepted steps is stopped (stiff or runaway)
+
+
+class FlowFailureKind(enum.Enum):
+    """Why a flow ended without an impact. Each value is the message shown to the user."""
+
+    guard_not_reached = ("The guard was not reached before t_max. Try increasing simulation.t_max, or check "
+                         "guard.h and guard.direction.")
+    non_finite = ("The state became non-finite (nan or inf): the flow left the domain of the model "
+                  "(for instance a coordinate reached a singularity).")
+    grazing = ("Grazing impact: the flow touches the guard tangentially (L_X h = 0), where the impact "
+               "time and the saltation matrix are not defined.")
+    step_failed = "The integrator could not take a step (the step size fell below the spacing of floats)."
+    too_many_steps = "The integrator took too many steps; the problem may be stiff: try method Radau or BDF."
+    zeno = ("Zeno: impacts accumulate, their spacing shrinking geometrically; the hybrid flow does not "
+            "continue past the accumulation time.")
+
+
+@dataclass(frozen=True)
+class FlowFailure:
+    """An outcome: the flow stopped without a usable impact.
+
+    Attributes:
+        kind: the reason (its value is the generic message).
+        message: the message for the user, with the figures of this case.
+        t: the time reached.
+        state: the last good state s (None when there is none).
+    """
+
+    kind: FlowFailureKind
+    message: str
+    t: float
+    state: Array | None = None
+
+    ok = False
+
+
+@dataclass(frozen=True)
+class Crossing:
+    """An impact: the first crossing of S in the stated direction.
+
+    Attributes:
+        t: the impact time t_i⁻ (measured from the start of the flow, plus ``t0``).
+        state: the pre-impact state s⁻.
+        lie_derivative: L_X h(s⁻) = ∇h(s⁻)ᵀ X(s⁻).
+        extra: the extra components integrated along (θ, a variational matrix, ...) at t_i⁻;
+            empty when there are none.
+        steps: accepted integrator steps.
+        trajectory: the dense solution on [t0, t] (all components) when asked for, else None.
+    """
+
+    t: float
+    state: Array
+    lie_derivative: float
+    extra: Array
+    steps: int
+    trajectory: Callable[[float | Array], Array] | None = None
+
+    ok = True
+
+
+@dataclass(frozen=True)
+class Extra:
+    """Components integrated along with s that do not feed back: ``ė = rhs(t, s, e, mu)``."""
+
+    y0: Array
+    rhs: Callable[[float, Array, Array, float], Array]
+
+
+class _NonFinite(Exception):
+    """Raised inside the right-hand side to stop a step at once (scipy would retry forever on nan)."""
+
+
+def _solver_class(method: str) -> type:
+    from scipy import integrate
+
+    return getattr(integrate, method)
+
+
+def _hermite_dip(a: float, ha: float, da: float, b: float, hb: float, db: float, sign: float) -> tuple[float, float]:
+    """Where the cubic Hermite model of h on [a, b] has its minimum of ``sign*h``: (time, model value)."""
+    L = b - a
+    c1 = L * da
+    c2 = 3 * (hb - ha) - 2 * L * da - L * db
+    c3 = 2 * (ha - hb) + L * da + L * db
+    # p'(u) = c1 + 2 c2 u + 3 c3 u^2 = 0, solved without cancellation (c3 is ~0 when h is quadratic in t)
+    qa, qb, qc = 3 * c3, 2 * c2, c1
+    roots: list[float] = []
+    if abs(qa) <= 1e-12 * (abs(qb) + abs(qc)):
+        if qb != 0:
+            roots = [-qc / qb]
+    else:
+        disc = qb * qb - 4 * qa * qc
+        if disc >= 0:
+            q = -0.5 * (qb + math.copysign(math.sqrt(disc), qb))
+            roots = [q / qa] + ([qc / q] if q != 0 else [])
+    def p(u: float) -> float:
+        return ha + c1 * u + c2 * u * u + c3 * u ** 3
+
+    inside = [u for u in roots if 0.0 < u < 1.0] or [0.5]
+    u = min(inside, key=lambda v: sign * p(v))
+    return a + L * u, p(u)
+
+
+def flow_to_guard(ns: NumericSystem, s0: Array, mu: float, options: SimulationOptions,
+                  extra: Extra | None = None, t0: float = 0.0, keep_trajectory: bool = False,
+                  direction: str | None = None) -> Crossing | FlowFailure:
+    """Integrate ṡ = X(s; μ) from ``s0`` at ``t0`` to the first impact with S.
+
+    Args:
+        ns: the numeric system.
+        s0: the initial state (state order).
+        mu: the momentum of this flow (R^μ).
+        options: rtol, atol, method, max_step, t_max (the flow gives up after t_max).
+        extra: components integrated along (e.g. θ, or the variational matrix Y).
+        t0: the start time.
+        keep_trajectory: return the dense solution in ``Crossing.trajectory``.
+        direction: override the guard's direction ('rising', 'falling', 'either').
+
+    Returns:
+        a :class:`Crossing`, or a :class:`FlowFailure` saying why there is none.
+    """
+    from scipy.integrate import OdeSolution
+    from scipy.optimize import brentq
+
+    d = ns.dim
+    direction = direction or ns.direction
+    f, h_lie = ns._f, ns._h_lie
+    s0 = np.asarray(s0, dtype=float)
+    y0 = s0 if extra is None else np.concatenate((s0, extra.y0))
+
+    def checked(v: list[float] | Array) -> list[float] | Array:
+        try:
+            if not math.isfinite(math.fsum(v)):
+                raise _NonFinite
+        except OverflowError:
+            raise _NonFinite from None
+        return v
+
+    if extra is None:
+        def fun(t: float, y: Array) -> list[float] | Array:
+            try:
+                return checked(f(y, mu))
+            except (ArithmeticError, ValueError):
+                raise _NonFinite from None
+    else:
+        g = extra.rhs
+
+        def fun(t: float, y: Array) -> list[float] | Array:
+            s = y[:d]
+            try:
+                return checked(np.concatenate((f(s, mu), g(t, s, y[d:], mu))))
+            except (ArithmeticError, ValueError):
+                raise _NonFinite from None
+
+    def guard(s: Array) -> tuple[float, float]:
+        try:
+            return h_lie(s, mu)
+        except (ArithmeticError, ValueError):
+            raise _NonFinite from None
+
+    def fail(kind: FlowFailureKind, detail: str, t: float, state: Array | None) -> FlowFailure:
+        return FlowFailure(kind, f"{kind.value} {detail}".strip(), t, None if state is None else np.array(state[:d]))
+
+    if not np.all(np.isfinite(y0)):
+        return fail(FlowFailureKind.non_finite, "(the initial state is not finite)", t0, y0)
+    kwargs: dict[str, object] = {"rtol": options.rtol, "atol": options.atol}
+    if options.max_step is not None:
+        kwargs["max_step"] = options.max_step
+    if extra is None and options.method in ("Radau", "BDF", "LSODA"):
+        kwargs["jac"] = lambda t, y: ns.jac(y, mu)
+    try:
+        h0, lie0 = guard(s0)
+        fun(t0, y0)
+        solver = _solver_class(options.method)(fun, t0, y0, t0 + options.t_max, **kwargs)
+    except _NonFinite:
+        return fail(FlowFailureKind.non_finite, f"(X, h or L_X h cannot be evaluated at the start, t = {t0:g})",
+                    t0, y0)
+
+    # A start on S counts as being on the side it moves to (MATH.md §2 caveat).
+    grad0 = ns.grad_h(s0, mu)
+    eps_h = 10 * options.atol * float(np.linalg.norm(grad0, 1)) + 1e-12 * float(np.linalg.norm(grad0)) * (
+        1.0 + float(np.linalg.norm(s0)))
+    start_on_s = abs(h0) <= eps_h
+    h_start = math.copysign(max(eps_h, 1e-300), lie0) if start_on_s and lie0 != 0 else h0
+
+    def h_of(t: float, dense: Callable[[float], Array]) -> float:
+        if start_on_s and t <= t0:
+            return h_start
+        return guard(dense(t)[:d])[0]
+
+    def wanted(ha: float, hb: float) -> bool:
+        if direction == "rising":
+            return ha < 0 < hb
+        if direction == "falling":
+            return ha > 0 > hb
+        return True
+
+    ts: list[float] = [t0]
+    interps: list[object] = []
+    steps = 0
+    t_prev, h_prev, d_prev = t0, h_start, lie0
+    while True:
+        if steps >= MAX_STEPS:
+            return fail(FlowFailureKind.too_many_steps, f"({steps} steps, t = {solver.t:g})", solver.t, solver.y)
+        try:
+            message = solver.step()
+        except _NonFinite:
+            return fail(FlowFailureKind.non_finite, f"(after t = {solver.t:g})", solver.t, solver.y)
+        if solver.status == "failed":
+            size = float(np.linalg.norm(solver.y[:d]))
+            if size > 1e8 * (1.0 + float(np.linalg.norm(s0))):  # running off to infinity in finite time
+                return fail(FlowFailureKind.non_finite, f"(the state blows up: |s| = {size:.3g} at t = {solver.t:g})",
+                            solver.t, solver.y)
+            return fail(FlowFailureKind.step_failed, f"(at t = {solver.t:g}: {message})", solver.t, solver.y)
+        steps += 1
+        t_new, y_new = solver.t, solver.y
+        if not np.all(np.isfinite(y_new)):
+            return fail(FlowFailureKind.non_finite, f"(after t = {t_prev:g})", t_prev, None)
+        try:
+            dense = solver.dense_output()
+            if keep_trajectory:
+                ts.append(t_new)
+                interps.append(dense)
+            t_samples = np.linspace(t_prev, t_new, SAMPLES_PER_STEP + 2)[1:-1]
+            y_samples = dense(t_samples)
+            points = [(t_prev, h_prev, d_prev)]
+            for k, tk in enumerate(t_samples):
+                points.append((float(tk), *guard(y_samples[:d, k])))
+            points.append((t_new, *guard(y_new[:d])))
+            bracket, touch = _scan(points, dense, d, guard, eps_h, wanted)
+        except _NonFinite:
+            return fail(FlowFailureKind.non_finite, f"(between t = {t_prev:g} and {t_new:g})", t_prev, None)
+        if touch is not None:
+            return fail(FlowFailureKind.grazing, f"(h comes within {eps_h:.2g} of 0 tangentially at t = {touch:.12g})",
+                        touch, dense(touch))
+        if bracket is not None:
+            a, b = bracket
+            try:
+                t_star = brentq(h_of, a, b, args=(dense,), xtol=1e-15 * max(1.0, abs(b)),
+                                rtol=4 * np.finfo(float).eps)
+            except _NonFinite:
+                return fail(FlowFailureKind.non_finite, f"(near the impact at t = {a:g})", a, dense(a))
+            y_star = dense(t_star)
+            s_star = np.array(y_star[:d])
+            _, lie = guard(s_star)
+            scale = float(np.linalg.norm(ns.grad_h(s_star, mu)) * np.linalg.norm(ns.f(s_star, mu)))
+            if abs(lie) <= GRAZING_TOL * scale:
+                return fail(FlowFailureKind.grazing, f"(at t = {t_star:.12g}: L_X h = {lie:.3g}, "
+                            f"|grad h| |X| = {scale:.3g})", t_star, s_star)
+            traj = None
+            if keep_trajectory:
+                ts[-1] = t_star  # the last step is used up to the impact only
+                traj = OdeSolution(np.array(ts), interps) if len(ts) > 1 and ts[-1] > ts[-2] else dense
+            return Crossing(float(t_star), s_star, float(lie), np.array(y_star[d:]), steps, traj)
+        if solver.status == "finished":
+            return fail(FlowFailureKind.guard_not_reached,
+                        f"(t_max = {options.t_max:g}; h = {points[-1][1]:.3g} at the end)", t_new, y_new)
+        t_prev, h_prev, d_prev = points[-1]
+
+
+def _scan(points: list[tuple[float, float, float]], dense: Callable[[float], Array], d: int,
+          guard: Callable[[Array], tuple[float, float]], eps_h: float,
+          wanted: Callable[[float, float], bool]) -> tuple[tuple[float, float] | None, float | None]:
+    """The first bracket [a, b] of a wanted sign change of h among ``points`` (t, h, dh/dt).
+
+    Between two points of the same sign, a dip of |h| towards 0 (dh/dt pointing at 0 at the
+    left end and away at the right) is resolved by evaluating the dense output at the minimum of
+    the Hermite model; while the model mispredicts that value by more than 10 %, both halves are
+    examined again, up to :data:`DIP_DEPTH` times. Returns (bracket, touch): touch is
+    the time of a tangential touch |h| <= eps_h without a sign change (a grazing impact).
+    """
+    stack = list(reversed(list(zip(points[:-1], points[1:], [0] * (len(points) - 1), strict=True))))
+    while stack:
+        (a, ha, da), (b, hb, db), depth = stack.pop()
+        if ha * hb < 0 or (hb == 0 and ha != 0):
+            if wanted(ha, hb):
+                return (a, b), None
+            continue
+        if ha == 0:
+            continue
+        sign = 1.0 if ha > 0 else -1.0
+        if not (sign * da < 0 < sign * db):
+            continue  # |h| does not dip between a and b
+        tm, predicted = _hermite_dip(a, ha, da, b, hb, db, sign)
+        hm, dm = guard(dense(tm)[:d])
+        if sign * hm <= 0:
+            # two sign changes in [a, b]: the first, then the second
+            stack.append(((tm, hm, dm), (b, hb, db), depth + 1))
+            stack.append(((a, ha, da), (tm, hm, dm), depth + 1))
+            continue
+        if abs(hm) <= eps_h and abs(dm) * (b - a) <= 10 * eps_h:
+            return None, tm
+        # the model predicted the dip well and it stays clear of 0: resolved
+        if depth < DIP_DEPTH and abs(hm - predicted) > 0.1 * sign * hm:
+            stack.append(((tm, hm, dm), (b, hb, db), depth + 1))
+            stack.append(((a, ha, da), (tm, hm, dm), depth + 1))
+    return None, None
+
+
+def first_impact(ns: NumericSystem, s0: Array, mu: float | None = None,
+                 options: SimulationOptions | None = None) -> Crossing | FlowFailure:
+    """The first impact of the flow from ``s0``: t_i⁻, s⁻ and L_X h(s⁻) (MATH.md §4).
+
+    Args:
+        ns: the numeric system.
+        s0: the start (e.g. γ*, or a post-reset state Δ(s⁻)).
+        mu: the momentum (default: the spec's μ₀).
+        options: integration settings (default: :class:`SimulationOptions` defaults).
+
+    Returns:
+        a :class:`Crossing` (``t``, ``state`` = s⁻, ``lie_derivative``), or a
+        :class:`FlowFailure` (guard not reached before t_max, non-finite state, grazing, ...).
+    """
+    return flow_to_guard(ns, np.asarray(s0, dtype=float), ns.mu0 if mu is None else float(mu),
+                         options or SimulationOptions())

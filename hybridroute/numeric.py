@@ -1,0 +1,221 @@
+"""The numeric system: a :class:`~hybridroute.reduction.ReducedSystem` compiled to fast callables.
+
+Parameters are replaced by their values; the momentum μ stays an *argument*, because a
+full-space reset changes it (μ⁺ = p_θ(Δ(s⁻))) and the flow after the impact uses R^{μ⁺}
+(MATH.md §2). Every callable takes ``(s, mu)`` with ``s`` in state order (``system.state``:
+all x, then all ẋ) and returns floats or numpy float arrays.
+
+Code generation never sees the user's names: the state, μ and θ are replaced (``xreplace``)
+by generated :class:`sympy.Dummy` symbols, and the functions are lambdified in the fixed
+argument order ``(s, mu)`` taken from the model's tuples, with common subexpressions
+eliminated (``cse=True``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import sympy
+
+from .errors import SpecError, SpecProblem
+from .reduction import ReducedSystem
+
+Array = np.ndarray
+
+
+class ThetaDependenceError(SpecError):
+    """The guard or the reset depends on the cyclic coordinate θ.
+
+    A simple hybrid Routhian system needs a cyclic guard and a reset that commutes with shifts
+    of θ (MATH.md §2); otherwise the reduced system on TP does not exist.
+    """
+
+
+def _refuse(system: ReducedSystem, field: str, what: str) -> ThetaDependenceError:
+    spec = system.spec
+    loc = spec.where(field)
+    return ThetaDependenceError([SpecProblem(
+        spec.file, loc.line, loc.col, field,
+        f"{what} depends on the cyclic coordinate '{spec.cyclic}', so it does not reduce to TP",
+        f"an expression free of {spec.cyclic} (only {spec.cyclic}_dot may appear, through p_{spec.cyclic})")])
+
+
+@dataclass(frozen=True)
+class NumericSystem:
+    """Fast numeric callables of the reduced system (MATH.md notation).
+
+    Attributes:
+        n: number of shape coordinates (the state has dimension 2n).
+        state_names: names of the state components, in state order.
+        mu0: the spec's momentum μ₀.
+        fixed_point: γ*, as floats.
+        direction: which crossings of h = 0 are impacts ('rising', 'falling', 'either').
+        full_space_reset: whether Δ names θ or θ̇ (then μ may change at impacts).
+
+    Methods (``s``: a state, ``mu``: the momentum of the current flow):
+        f(s, mu): X(s), the Routh vector field. jac(s, mu): DX(s).
+        h(s, mu): the guard h(s). grad_h(s, mu): ∇h(s). h_lie(s, mu): (h(s), L_X h(s)) at once.
+        reset(s, mu): Δ(s). reset_jac(s, mu): DΔ(s).
+        phi(s): Φ(s). phi_jac(s): DΦ(s).
+        theta_dot(s, mu): Θ(s; μ), the reconstruction θ̇ = Θ.
+        mu_plus(s, mu): μ⁺ = p_θ after a full-space reset at s; None for a reset on TP.
+        theta_plus(s, theta, mu): θ⁺ after a full-space reset that names θ; None otherwise.
+    """
+
+    n: int
+    state_names: tuple[str, ...]
+    mu0: float
+    fixed_point: Array
+    direction: str
+    full_space_reset: bool
+    _f: Callable[..., Any]
+    _jac: Callable[..., Any]
+    _h: Callable[..., Any]
+    _grad_h: Callable[..., Any]
+    _h_lie: Callable[..., Any]
+    _reset: Callable[..., Any]
+    _reset_jac: Callable[..., Any]
+    _phi: Callable[..., Any]
+    _phi_jac: Callable[..., Any]
+    _theta_dot: Callable[..., Any]
+    _mu_plus: Callable[..., Any] | None
+    _theta_plus: Callable[..., Any] | None
+
+    def f(self, s: Sequence[float], mu: float) -> Array:
+        return np.array(self._f(s, mu), dtype=float)
+
+    def jac(self, s: Sequence[float], mu: float) -> Array:
+        return np.array(self._jac(s, mu), dtype=float)
+
+    def h(self, s: Sequence[float], mu: float) -> float:
+        return float(self._h(s, mu))
+
+    def grad_h(self, s: Sequence[float], mu: float) -> Array:
+        return np.array(self._grad_h(s, mu), dtype=float)
+
+    def h_lie(self, s: Sequence[float], mu: float) -> tuple[float, float]:
+        h, lie = self._h_lie(s, mu)
+        return float(h), float(lie)
+
+    def reset(self, s: Sequence[float], mu: float) -> Array:
+        return np.array(self._reset(s, mu), dtype=float)
+
+    def reset_jac(self, s: Sequence[float], mu: float) -> Array:
+        return np.array(self._reset_jac(s, mu), dtype=float)
+
+    def phi(self, s: Sequence[float]) -> Array:
+        return np.array(self._phi(s), dtype=float)
+
+    def phi_jac(self, s: Sequence[float]) -> Array:
+        return np.array(self._phi_jac(s), dtype=float)
+
+    def theta_dot(self, s: Sequence[float], mu: float) -> float:
+        return float(self._theta_dot(s, mu))
+
+    def mu_plus(self, s: Sequence[float], mu: float) -> float | None:
+        if self._mu_plus is None:
+            return None
+        return float(self._mu_plus(s, mu))
+
+    def theta_plus(self, s: Sequence[float], theta: float, mu: float) -> float | None:
+        if self._theta_plus is None:
+            return None
+        return float(self._theta_plus(s, theta, mu))
+
+    @property
+    def dim(self) -> int:
+        """The state dimension 2n."""
+        return 2 * self.n
+
+
+def _lambdify(args: list[Any], exprs: Any, cse: bool) -> Callable[..., Any]:
+    """Lambdify ``exprs`` in ``args`` (Dummy symbols only), for scalar float arguments.
+
+    The ``math`` module is used (it is several times faster than numpy on scalars and raises
+    on domain errors instead of warning); an expression ``math`` cannot print falls back to
+    numpy. Either way the result is checked to be callable code, not evaluated here.
+    """
+    try:
+        return sympy.lambdify(args, exprs, modules="math", cse=cse, docstring_limit=0)
+    except (NameError, TypeError, KeyError):  # pragma: no cover - functions math has no name for
+        return sympy.lambdify(args, exprs, modules="numpy", cse=cse, docstring_limit=0)
+
+
+def compile_system(system: ReducedSystem, cse: bool = True) -> NumericSystem:
+    """Compile ``system`` to a :class:`NumericSystem`.
+
+    Args:
+        system: the reduced system.
+        cse: eliminate common subexpressions (the default; ``False`` exists so a test can check
+            that both give the same numbers).
+
+    Returns:
+        the numeric system.
+
+    Raises:
+        ThetaDependenceError: when the guard or the reduced reset depends on θ.
+    """
+    spec = system.spec
+    if system.guard_depends_on_theta:
+        raise _refuse(system, "guard.h", "the guard")
+    if system.reset_depends_on_theta:
+        bad = next((name for name, e in spec.reset if spec.theta in e.free_symbols), None)
+        raise _refuse(system, f"reset.{bad}" if bad else "reset", "the reset")
+
+    dim = 2 * system.n
+    s_d = [sympy.Dummy(f"s{i}") for i in range(dim)]
+    mu_d = sympy.Dummy("mu")
+    theta_d = sympy.Dummy("theta")
+    rename: dict[sympy.Basic, sympy.Basic] = dict(zip(system.state, s_d, strict=True))
+    rename[system.mu] = mu_d
+    rename[spec.theta] = theta_d
+    values = {spec.symbols[name]: v for name, v in spec.parameters}
+
+    def prep(e: sympy.Expr) -> sympy.Expr:
+        out = sympy.sympify(e).xreplace(values).xreplace(rename)
+        stray = out.free_symbols - set(s_d) - {mu_d, theta_d}
+        if stray:  # pragma: no cover - the reduction leaves only the state, parameters and mu
+            raise AssertionError(f"unexpected symbols {stray} in a compiled expression")
+        return out
+
+    S = sympy.Matrix(s_d)
+    X = sympy.Matrix([prep(e) for e in system.vector_field])
+    DX = X.jacobian(S)
+    h = prep(system.guard)
+    grad = sympy.Matrix([sympy.diff(h, v) for v in s_d])
+    lie = (grad.T * X)[0, 0]
+    D = sympy.Matrix([prep(e) for e in system.reset])
+    Phi = sympy.Matrix([prep(e) for e in system.phi])
+    theta_dot = prep(system.theta_dot)
+
+    args = [s_d, mu_d]
+
+    def rows(M: sympy.Matrix) -> list[list[sympy.Expr]]:
+        return [list(M.row(i)) for i in range(M.rows)]
+
+    mu_plus = None if system.mu_plus is None else _lambdify(args, prep(system.mu_plus), cse)
+    theta_plus = None if system.theta_reset is None else \
+        _lambdify([s_d, theta_d, mu_d], prep(system.theta_reset), cse)
+    return NumericSystem(
+        n=system.n,
+        state_names=tuple(system.state_names),
+        mu0=float(spec.momentum),
+        fixed_point=np.array([float(v) for v in system.fixed_point], dtype=float),
+        direction=spec.guard_direction,
+        full_space_reset=spec.full_space_reset,
+        _f=_lambdify(args, list(X), cse),
+        _jac=_lambdify(args, rows(DX), cse),
+        _h=_lambdify(args, h, cse),
+        _grad_h=_lambdify(args, list(grad), cse),
+        _h_lie=_lambdify(args, [h, lie], cse),
+        _reset=_lambdify(args, list(D), cse),
+        _reset_jac=_lambdify(args, rows(D.jacobian(S)), cse),
+        _phi=_lambdify([s_d], list(Phi), cse),
+        _phi_jac=_lambdify([s_d], rows(Phi.jacobian(S)), cse),
+        _theta_dot=_lambdify(args, theta_dot, cse),
+        _mu_plus=mu_plus,
+        _theta_plus=theta_plus,
+    )

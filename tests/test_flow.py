@@ -1,0 +1,176 @@
+"""flow.first_impact: impact times against closed forms and plain scipy, and the guard logic."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+from scipy.integrate import solve_ivp
+
+from hybridroute.flow import Crossing, FlowFailure, FlowFailureKind, first_impact, flow_to_guard
+from hybridroute.numeric import compile_system
+from hybridroute.reduction import reduce_spec
+from hybridroute.spec import SimulationOptions, load_spec, parse_spec
+
+# The spring pendulum inside a wall, started at its smallest radius r0 with r_dot = 0.
+SPRING = """
+hybridroute: 1
+coordinates: [r, theta]
+cyclic: theta
+parameters: {{m: 1.0, k: 4.0, r_w: {r_w}}}
+lagrangian: m/2*(r_dot**2 + r**2*theta_dot**2) - k/2*r**2
+momentum: 1.0
+guard: {{h: r - r_w, direction: rising}}
+reset: {{r_dot: -r_dot}}
+involution: {{r: r}}
+fixed_point: {{r: {r0}}}
+"""
+
+# A free particle x with a cyclic theta: x(t) = t from gamma* = (0, 1); DOP853 integrates it exactly,
+# so its steps grow as fast as the step-size controller allows.
+FREE = """
+hybridroute: 1
+coordinates: [x, theta]
+cyclic: theta
+lagrangian: x_dot**2/2 + theta_dot**2/2
+momentum: 1
+guard: {{h: "{h}", direction: {direction}}}
+reset: {{x_dot: -x_dot}}
+involution: {{x: -x}}
+fixed_point: {{x: 0, x_dot: 1}}
+simulation: {{t_max: {t_max}}}
+"""
+
+
+def numeric(text):
+    return compile_system(reduce_spec(parse_spec(text)))
+
+
+def spring_impact_time(r0, r_w, m=1.0, k=4.0, mu=1.0):
+    """Closed form: the isotropic oscillator from (r0, 0) with tangential speed v0 = mu/(m r0) moves on
+    x = r0 cos wt, y = (v0/w) sin wt, so r^2 = A + B cos 2wt with A, B = (r0^2 +- b^2)/2, b = v0/w."""
+    w = math.sqrt(k / m)
+    b = mu / (m * r0) / w
+    A, B = (r0**2 + b**2) / 2, (r0**2 - b**2) / 2
+    return math.acos((r_w**2 - A) / B) / (2 * w)
+
+
+@pytest.mark.parametrize("r0,r_w", [(0.5, 0.9), (0.6, 0.7), (0.5, 0.99)])
+def test_spring_pendulum_impact_time_matches_closed_form(r0, r_w):
+    ns = numeric(SPRING.format(r0=r0, r_w=r_w))
+    c = first_impact(ns, ns.fixed_point)
+    assert isinstance(c, Crossing)
+    # rtol 1e-10 per step over ~10 steps: the impact time is good to ~1e-9 relative
+    assert_allclose(c.t, spring_impact_time(r0, r_w), rtol=1e-8)
+    assert_allclose(c.state[0], r_w, rtol=1e-12)  # s- lies on S: r = r_w
+    assert c.lie_derivative > 0  # rising crossing: r_dot > 0
+    assert_allclose(c.lie_derivative, c.state[1], rtol=1e-12)  # L_X h = r_dot for h = r - r_w
+
+
+def slip_reference(s0, rtol=1e-12):
+    """Plain solve_ivp on the SLIP equations of MATH.md §6 written out by hand, with an event at xi = l0."""
+    m, g, kappa, l0 = 1.0, 9.81, 200.0, 1.0
+
+    def rhs(t, y):
+        xi, phi, xid, phid = y
+        return [xid, phid, xi * phid**2 - g * math.cos(phi) - kappa * (xi - l0) / m,
+                (g / xi) * math.sin(phi) - 2 * phid * xid / xi]
+
+    def event(t, y):
+        return y[0] - l0
+    event.terminal, event.direction = True, 1
+    sol = solve_ivp(rhs, (0, 10), s0, method="DOP853", rtol=rtol, atol=1e-14, events=event)
+    return sol.t_events[0][0], sol.y_events[0][0]
+
+
+def test_slip_first_impact_matches_plain_scipy():
+    ns = compile_system(reduce_spec(load_spec("specs/slip.yaml")))
+    c = first_impact(ns, ns.fixed_point)
+    t_ref, s_ref = slip_reference(ns.fixed_point)
+    # ours at rtol 1e-10, the reference at 1e-12: they differ by the coarser one's error
+    assert_allclose(c.t, t_ref, rtol=1e-8)
+    assert_allclose(c.state, s_ref, rtol=1e-8, atol=1e-9)
+
+
+@pytest.mark.parametrize("direction", ["rising", "either"])
+def test_post_reset_state_on_the_guard_moving_away_does_not_retrigger(direction):
+    """SLIP: Delta = Phi maps S into S (MATH.md §2 caveat). The flow from Delta(s-) starts on S moving
+    inwards (xi_dot < 0); its next impact is the lift-off after the whole stance, at 2 t_i."""
+    system = reduce_spec(load_spec("specs/slip.yaml"))
+    ns = compile_system(system)
+    c = first_impact(ns, ns.fixed_point)
+    s_plus = ns.reset(c.state, ns.mu0)
+    assert abs(ns.h(s_plus, ns.mu0)) < 1e-12  # on S
+    d = flow_to_guard(ns, s_plus, ns.mu0, SimulationOptions(), direction=direction)
+    assert isinstance(d, Crossing)
+    # by reversibility the stance from gamma(-t_i) to gamma(t_i) lasts 2 t_i (to integration accuracy)
+    assert_allclose(d.t, 2 * c.t, rtol=1e-8)
+
+
+def test_guard_never_reached_is_an_outcome():
+    ns = numeric(SPRING.format(r0=0.5, r_w=1.2))  # the orbit stays within r <= 1 < r_w
+    out = first_impact(ns, ns.fixed_point, options=SimulationOptions(t_max=20.0))
+    assert isinstance(out, FlowFailure)
+    assert out.kind is FlowFailureKind.guard_not_reached
+    assert "t_max = 20" in out.message
+    assert out.t == pytest.approx(20.0)
+
+
+def _step_ends(h, direction, t_max):
+    """Step ends of plain solve_ivp on x_dot = 1 (the same solver and tolerances, no max_step)."""
+    sol = solve_ivp(lambda t, y: [y[1], 0.0], (0, t_max), [0.0, 1.0], method="DOP853", rtol=1e-10, atol=1e-12)
+    return sol.t
+
+
+@pytest.mark.parametrize("h,direction,t_impact", [
+    # crossed rising at x = 30 and falling at x = 31: one large step holds both
+    ("-(x - 30)*(x - 31)", "falling", 31.0),
+    ("-(x - 30)*(x - 31)", "rising", 30.0),
+    # a narrow dip below 0 between two interior sample points: x in (40 - 0.01, 40 + 0.01)
+    ("(x - 40)**2 - 0.0001", "falling", 40 - 0.01),
+    ("(x - 40)**2 - 0.0001", "rising", 40 + 0.01),
+])
+def test_crossing_within_one_large_step_is_found(h, direction, t_impact):
+    t_max = 100.0
+    ends = _step_ends(h, direction, t_max)
+    x = ends  # x(t) = t
+    hv = eval("lambda x: " + h)  # test-only: our own literal, not user input
+    signs = np.sign([hv(v) for v in x])
+    assert np.all(signs == signs[0]), "precondition: h has the same sign at every step end"
+    ns = numeric(FREE.format(h=h, direction=direction, t_max=t_max))
+    c = first_impact(ns, ns.fixed_point)
+    assert isinstance(c, Crossing), c
+    assert_allclose(c.t, t_impact, rtol=1e-12)  # x(t) = t exactly, root by brentq to ~1e-15
+
+
+def test_grazing_touch_is_reported():
+    """h = -(x - 50)^2 touches 0 at x = 50 without crossing: the impact is not transversal."""
+    ns = numeric(FREE.format(h="-(x - 50)**2", direction="either", t_max=100))
+    out = first_impact(ns, ns.fixed_point)
+    assert isinstance(out, FlowFailure)
+    assert out.kind is FlowFailureKind.grazing
+    assert_allclose(out.t, 50.0, rtol=1e-4)
+
+
+@pytest.mark.parametrize("potential,kind", [
+    # x_ddot = 4 x^3: x runs off to infinity in finite time (energy: x_dot = sqrt(1 + 2 x^4))
+    ("+ x**4", FlowFailureKind.non_finite),
+    # x_ddot = 1/(2 sqrt(2 - x)) > 0 pushes x past 2, where sqrt(2 - x) is not real
+    ("- sqrt(2 - x)", FlowFailureKind.non_finite),
+    # x_ddot = 1/(x - 2)^2 pulls x into the pole at x = 2, its speed growing without bound
+    ("- 1/(x - 2)", None),
+])
+def test_leaving_the_domain_is_an_outcome(potential, kind):
+    text = FREE.replace("lagrangian: x_dot**2/2 + theta_dot**2/2",
+                        f"lagrangian: x_dot**2/2 + theta_dot**2/2 {potential}").format(
+        h="x + 1", direction="falling", t_max=100)
+    ns = numeric(text)
+    out = first_impact(ns, ns.fixed_point)
+    assert isinstance(out, FlowFailure)
+    if kind is not None:
+        assert out.kind is kind, out.message
+    else:
+        assert out.kind in (FlowFailureKind.non_finite, FlowFailureKind.step_failed), out.message
+    assert out.message.startswith(out.kind.value)
