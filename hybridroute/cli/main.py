@@ -70,7 +70,7 @@ def _debug() -> bool:
 
 
 # Each command lives in its own module and registers itself on ``app`` when imported.
-from . import cmd_reduce, cmd_schema  # noqa: E402,F401
+from . import cmd_reduce, cmd_schema, cmd_report  # noqa: E402,F401
 
 
 def main() -> None:

@@ -1,0 +1,280 @@
+"""The content of the human-readable report, built once and rendered twice.
+
+:func:`build_document` turns a :class:`~hybridroute.report.outcome.Report` into a list of plain
+blocks (headings, paragraphs, tables, code, figures); :mod:`.markdown` and :mod:`.html` only
+render those blocks. Both files therefore say the same thing, and the wording lives here.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from typing import Any
+
+from .expectations import format_value
+from .outcome import ERROR, FAILED, PASSED, SKIPPED, Plot, Report, SpecResult
+
+# tones colour a cell or a heading in HTML; Markdown shows the ✓/✗ in the text itself
+OK, BAD, WARN, MUTED, PLAIN = "ok", "bad", "warn", "muted", ""
+
+
+@dataclass(frozen=True)
+class Cell:
+    text: str
+    tone: str = PLAIN
+    link: str = ""  #: an anchor of a Heading in the same document
+
+
+@dataclass(frozen=True)
+class Heading:
+    level: int
+    text: str
+    anchor: str = ""
+    tone: str = PLAIN
+
+
+@dataclass(frozen=True)
+class Para:
+    text: str
+    tone: str = PLAIN
+
+
+@dataclass(frozen=True)
+class Table:
+    header: tuple[str, ...]
+    rows: tuple[tuple[Cell, ...], ...]
+
+
+@dataclass(frozen=True)
+class Code:
+    text: str
+    language: str = ""
+
+
+@dataclass(frozen=True)
+class Items:
+    items: tuple[Cell, ...]
+
+
+@dataclass(frozen=True)
+class Figures:
+    plots: tuple[Plot, ...]
+    note: str
+
+
+Block = Heading | Para | Table | Code | Items | Figures
+
+_STATUS_TONE = {PASSED: OK, FAILED: BAD, ERROR: BAD, SKIPPED: WARN}
+_CHECK_TONE = {"pass": OK, "fail": BAD, "warn": WARN, "undecided": WARN}
+_VERDICT_TONE = {"asymptotically-stable": OK, "neutrally-stable": OK, "unstable": WARN}
+
+
+def anchor(result: SpecResult) -> str:
+    """A stable HTML id for a spec's section, from its path."""
+    return "spec-" + re.sub(r"[^A-Za-z0-9]+", "-", result.path).strip("-").lower()
+
+
+def _num(value: Any, digits: int = 10) -> str:
+    if value is None:
+        return "—"
+    if isinstance(value, float):
+        return f"{value:.{digits}g}"
+    return format_value(value)
+
+
+def complex_text(pair: Any) -> str:
+    """``[re, im]`` → ``re ± im i``, 8 significant digits."""
+    try:
+        re_, im = float(pair[0]), float(pair[1])
+    except (TypeError, ValueError, IndexError):
+        return str(pair)
+    if im == 0:
+        return f"{re_:.8g}"
+    return f"{re_:.8g} {'+' if im > 0 else '−'} {abs(im):.8g}i"
+
+
+def _modulus(pair: Any) -> str:
+    try:
+        return f"{abs(complex(float(pair[0]), float(pair[1]))):.8g}"
+    except (TypeError, ValueError, IndexError):
+        return "—"
+
+
+def _poincare(result: SpecResult) -> dict[str, Any]:
+    sim = result.simulation or {}
+    return sim.get("poincare") if isinstance(sim.get("poincare"), dict) else {}
+
+
+def _bound(result: SpecResult, count: str) -> Cell:
+    """A count with its bound, e.g. ``3 (≥ 2)``, red when below it."""
+    value = _poincare(result).get(count)
+    case = next((c for c in result.cases_of("bounds") if c.name == count), None)
+    if value is None:
+        return Cell("—", MUTED)
+    if case is None or case.status == SKIPPED:
+        return Cell(f"{value} (no bound)")
+    least = case.expected or ""
+    mark = "✓" if case.status == PASSED else "✗"
+    return Cell(f"{value} ({least.replace('>=', '≥')}) {mark}", OK if case.status == PASSED else BAD)
+
+
+def _summary_row(result: SpecResult) -> tuple[Cell, ...]:
+    check = result.check
+    certified = result.cases_of("certified")
+    if check is None:
+        cert = Cell("—", MUTED)
+    else:
+        good = bool(certified) and certified[0].status == PASSED
+        cert = Cell(("✓ yes" if check.get("ok") else "✗ no"), OK if good else BAD)
+    sim = result.simulation or {}
+    verdict = _poincare(result).get("verdict")
+    failures = result.failures
+    outcome = Cell("✓ ok", OK) if result.ok else Cell(
+        "✗ " + (failures[0].message if failures else (result.error or "failed")).split("\n")[0]
+        + (f" (+{len(failures) - 1} more)" if len(failures) > 1 else ""), BAD)
+    return (
+        Cell(result.name, link=anchor(result)),
+        Cell(result.path, MUTED),
+        cert,
+        Cell(_num(sim.get("period"), 8)),
+        _bound(result, "Lambda0"),
+        _bound(result, "Lambda1"),
+        Cell(verdict or "—", _VERDICT_TONE.get(verdict or "", MUTED)),
+        outcome,
+    )
+
+
+def _summary(report: Report) -> list[Block]:
+    n, bad = len(report.results), len(report.failed)
+    blocks: list[Block] = [
+        Heading(1, "hybridroute report"),
+        Para(f"{n} spec{'s' if n != 1 else ''}: {n - bad} ok, {bad} failed." if bad else
+             f"{n} spec{'s' if n != 1 else ''}: all certified and as expected.", BAD if bad else OK),
+        Table(("Spec", "File", "Certified", "Period", "Λ₀ (bound)", "Λ₁ (bound)", "Verdict", "Result"),
+              tuple(_summary_row(r) for r in report.results)),
+        Para("Λ₀ = #{|λ| ≤ τ}, Λ₁ = #{||λ| − 1| ≤ τ} over the 2n − 1 eigenvalues of the guard-to-guard "
+             "Poincaré map; the bounds are the period theorem's, Λ₀ ≥ (2n − 1) − β and Λ₁ ≥ r "
+             "(the latter only where Δ = Φ near the impact point).", MUTED),
+    ]
+    if bad:
+        blocks.append(Heading(2, "Failures", "failures", BAD))
+        items = []
+        for r in report.failed:
+            for c in r.failures or ():
+                items.append(Cell(f"{r.path} — {c.title}: {c.message}", BAD, anchor(r)))
+            if not r.failures and r.error:
+                items.append(Cell(f"{r.path}: {r.error.splitlines()[0]}", BAD, anchor(r)))
+        blocks.append(Items(tuple(items)))
+    return blocks
+
+
+def _checks(result: SpecResult) -> list[Block]:
+    check = result.check
+    cert = result.cases_of("certified")
+    if check is None:
+        why = cert[0].detail if cert else "not run"
+        return [Heading(3, "Checks"), Para(f"Certification did not finish: {why}", BAD)]
+    rows = []
+    by_id = {c.name: c for c in result.cases_of("check")}
+    for item in check.get("checks", []):
+        cid, status = str(item.get("id")), str(item.get("status"))
+        case = by_id.get(cid)
+        expected = f" (expected {case.expected})" if case is not None and case.expected and case.expected != status \
+            else ""
+        detail = str(item.get("detail") or "")
+        if item.get("counterexample") is not None:
+            detail += f" — counterexample: {item['counterexample']}"
+        tone = _STATUS_TONE[case.status] if case is not None and case.status != PASSED else _CHECK_TONE.get(status, "")
+        rows.append((Cell(cid), Cell(status + expected, tone), Cell(str(item.get("method") or "")), Cell(detail)))
+    facts = [f"certified: {'yes' if check.get('ok') else 'no'}"]
+    if check.get("fix_dim") is not None:
+        facts.append(f"r = dim Fix(Φ) = {check['fix_dim']}")
+    if check.get("reset_rank") is not None:
+        facts.append(f"β = rank DΔ|TS = {check['reset_rank']}")
+    return [Heading(3, "Checks"), Para("; ".join(facts) + ".", OK if cert and cert[0].status == PASSED else BAD),
+            Table(("Check", "Status", "Method", "Evidence"), tuple(rows))]
+
+
+_SIM_ROWS = (
+    ("t_impact", "impact time t_i"),
+    ("period", "period 2 t_i"),
+    ("return_time", "return time to γ*"),
+    ("closure_error", "closure error |γ(2 t_i) − γ*|"),
+    ("reset_condition_residual", "reset condition residual |Δ(s⁻) − Φ(s⁻)|"),
+    ("theta_advance", "advance of θ per period"),
+)
+
+
+def _simulation(result: SpecResult) -> list[Block]:
+    sim = result.simulation
+    blocks: list[Block] = [Heading(3, "Simulation")]
+    if sim is None:
+        case = result.cases_of("simulation")
+        return blocks + [Para(f"The simulation did not finish: {case[0].detail if case else 'not run'}", BAD)]
+    if not sim.get("ok"):
+        blocks.append(Para(f"Simulation failed: {sim.get('error') or 'the periodic orbit was not confirmed'}", BAD))
+    rows = [(Cell(label), Cell(_num(sim.get(key)))) for key, label in _SIM_ROWS if key in sim]
+    if sim.get("impact_state") is not None and sim.get("state_names"):
+        state = ", ".join(f"{n} = {_num(v, 8)}" for n, v in zip(sim["state_names"], sim["impact_state"], strict=False))
+        rows.append((Cell("impact state s⁻"), Cell(state)))
+    if sim.get("mu_sequence"):
+        rows.append((Cell("momenta μ₀, μ₁, …"), Cell(", ".join(_num(m, 8) for m in sim["mu_sequence"]))))
+    blocks.append(Table(("Quantity", "Value"), tuple(rows)))
+    return blocks
+
+
+def _spectrum(result: SpecResult) -> list[Block]:
+    p = _poincare(result)
+    if not p:
+        return []
+    eig = p.get("eigenvalues") or []
+    rows = tuple((Cell(str(i + 1)), Cell(complex_text(e)), Cell(_modulus(e))) for i, e in enumerate(eig))
+    verdict = p.get("verdict")
+    facts = [f"Λ₀ = {p.get('Lambda0')}", f"Λ₁ = {p.get('Lambda1')}", f"τ = {_num(p.get('tolerance'), 3)}"]
+    if p.get("fd_disagreement") is not None:
+        facts.append(f"finite-difference disagreement {_num(p.get('fd_disagreement'), 3)}")
+    blocks: list[Block] = [
+        Heading(3, "Poincaré spectrum"),
+        Para(f"Verdict: {verdict or '—'}. " + ", ".join(facts) + ".", _VERDICT_TONE.get(verdict or "", MUTED)),
+        Table(("#", "λ (guard-to-guard map, 2n − 1 eigenvalues)", "|λ|"), rows),
+    ]
+    bound_rows = tuple((Cell(c.name), Cell(c.got or "—"), Cell((c.expected or "no bound").replace(">=", "≥")),
+                        Cell(c.detail, _STATUS_TONE[c.status] if c.status != PASSED else PLAIN))
+                       for c in result.cases_of("bounds"))
+    if bound_rows:
+        blocks.append(Table(("Count", "Computed", "Theorem's bound", "Why"), bound_rows))
+    return blocks
+
+
+def _expectations(result: SpecResult) -> list[Block]:
+    cases = result.cases_of("expect")
+    if not cases:
+        return []
+    rows = tuple((Cell(c.name), Cell(c.expected or ""), Cell(c.got if c.got is not None else "nothing"),
+                  Cell("✓ met" if c.status == PASSED else "✗ " + c.message, _STATUS_TONE[c.status]))
+                 for c in cases)
+    return [Heading(3, "Expectations"), Table(("Expectation", "Expected", "Got", "Result"), rows)]
+
+
+def _section(result: SpecResult) -> list[Block]:
+    status = "ok" if result.ok else "FAILED"
+    blocks: list[Block] = [Heading(2, f"{result.name} — {status}", anchor(result), OK if result.ok else BAD),
+                           Para(f"File: {result.path}" + (f". {result.description}" if result.description else ""))]
+    if result.error:
+        blocks += [Para(f"Error ({result.stage or 'spec'}):", BAD), Code(result.error)]
+    if result.routhian_latex:
+        blocks += [Heading(3, "Routhian"), Code(result.routhian_latex, "latex")]
+    if result.routhian is None:
+        return blocks + _expectations(result)
+    blocks += _checks(result) + _simulation(result) + _spectrum(result) + _expectations(result)
+    if result.simulation is not None:
+        blocks += [Heading(3, "Plots"), Figures(result.plots, result.plot_note)]
+    return blocks
+
+
+def build_document(report: Report) -> list[Block]:
+    """The report as blocks: the summary table, the failures, then one section per spec."""
+    blocks = _summary(report)
+    for r in report.results:
+        blocks += _section(r)
+    return blocks

@@ -1,0 +1,129 @@
+"""Compare the results of check and simulate with a spec's ``expect:`` section.
+
+Each expectation becomes one :class:`~hybridroute.report.outcome.Case` of kind ``expect``; a
+missed one carries the message ``expected X, got Y``. A result that was not computed (the
+simulation failed, the spec's reduction failed) misses every expectation about it, with the
+reason in the message: an expectation is a promise that the number exists.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any
+
+from hybridroute.spec import Expectations, Tolerance
+
+from .outcome import FAILED, PASSED, Case
+
+Result = dict[str, Any] | None
+
+
+def _get(result: Result, key: str) -> Any:
+    return result.get(key) if isinstance(result, dict) else None
+
+
+def _poincare(sim: Result, key: str) -> Any:
+    return _get(_get(sim, "poincare"), key)
+
+
+def _first(*values: Any) -> Any:
+    for v in values:
+        if v is not None:
+            return v
+    return None
+
+
+#: expectation field -> (where the result comes from, how to read it from (check, simulation))
+_SOURCES: dict[str, tuple[str, Callable[[Result, Result], Any]]] = {
+    "period": ("simulation", lambda c, s: _get(s, "period")),
+    "t_impact": ("simulation", lambda c, s: _get(s, "t_impact")),
+    "theta_advance": ("simulation", lambda c, s: _get(s, "theta_advance")),
+    "Lambda0": ("simulation", lambda c, s: _poincare(s, "Lambda0")),
+    "Lambda1": ("simulation", lambda c, s: _poincare(s, "Lambda1")),
+    "verdict": ("simulation", lambda c, s: _poincare(s, "verdict")),
+    "fix_dim": ("check", lambda c, s: _first(_get(c, "fix_dim"), _get(s, "fix_dim"))),
+    "reset_rank": ("check", lambda c, s: _first(_get(c, "reset_rank"), _get(s, "reset_rank"))),
+    "certified": ("check", lambda c, s: _get(c, "ok")),
+}
+
+
+def format_value(value: Any) -> str:
+    """A result as the report prints it: 10 significant digits for floats."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return f"{value:.10g}"
+    return str(value)
+
+
+def format_tolerance(tol: Tolerance) -> str:
+    parts = [f"rtol {tol.rtol:g}"]
+    if tol.atol:
+        parts.append(f"atol {tol.atol:g}")
+    return f"{tol.value:.10g} ({', '.join(parts)})"
+
+
+def _compare(name: str, expected: Any, got: Any, missing: str) -> Case:
+    if isinstance(expected, Tolerance):
+        exp_text = format_tolerance(expected)
+    else:
+        exp_text = format_value(expected)
+    if got is None:
+        return Case("expect", name, FAILED, f"expected {exp_text}, got nothing: {missing}", exp_text, None)
+    got_text = format_value(got)
+    if isinstance(expected, Tolerance):
+        try:
+            number = float(got)
+        except (TypeError, ValueError):
+            number = math.nan
+        if math.isfinite(number) and expected.accepts(number):
+            return Case("expect", name, PASSED, "", exp_text, got_text)
+        allowed = expected.atol + expected.rtol * abs(expected.value)
+        off = abs(number - expected.value)
+        return Case("expect", name, FAILED,
+                    f"expected {exp_text}, got {got_text} (off by {off:.3g}, allowed {allowed:.3g})",
+                    exp_text, got_text)
+    if isinstance(expected, bool):
+        same = isinstance(got, bool) and got == expected
+    elif isinstance(expected, int):
+        same = isinstance(got, int) and not isinstance(got, bool) and got == expected
+    else:
+        same = str(got) == str(expected)
+    if same:
+        return Case("expect", name, PASSED, "", exp_text, got_text)
+    return Case("expect", name, FAILED, f"expected {exp_text}, got {got_text}", exp_text, got_text)
+
+
+def evaluate_expectations(expect: Expectations | None, check: Result, simulation: Result,
+                          why_missing: dict[str, str]) -> tuple[Case, ...]:
+    """Judge every expectation of a spec.
+
+    Args:
+        expect: the spec's ``expect:`` section (None: no expectations).
+        check: the ``check --json`` object, or None when certification did not run.
+        simulation: the ``simulate --json`` object, or None when the simulation did not run.
+        why_missing: for ``"check"`` and ``"simulation"``, why that result is absent or
+            incomplete (e.g. ``"simulation failed: the guard was never reached"``).
+
+    Returns:
+        one case per expectation, in the order of the format table, then the checks by id.
+    """
+    if expect is None:
+        return ()
+    out: list[Case] = []
+    for name, (source, read) in _SOURCES.items():
+        expected = getattr(expect, name)
+        if expected is None:
+            continue
+        got = read(check, simulation)
+        out.append(_compare(name, expected, got, why_missing.get(source, f"no {source} result")))
+    statuses = {c.get("id"): c.get("status") for c in (check or {}).get("checks", []) if isinstance(c, dict)}
+    for check_id, status in sorted(expect.checks.items()):
+        got = statuses.get(check_id)
+        if got is None and check is not None:
+            missing = f"there is no check '{check_id}' (checks: {', '.join(sorted(map(str, statuses)))})"
+        else:
+            missing = why_missing.get("check", "no check result")
+        out.append(_compare(f"checks.{check_id}", status, got, missing))
+    return tuple(out)

@@ -1,0 +1,146 @@
+"""Turn the results of one spec into judged cases: what passed, what failed and why.
+
+The rules (each case is one JUnit testcase and one line of the report):
+
+- ``spec``: the spec was read and Routh-reduced; an error otherwise.
+- ``certified``: ``check`` certified the spec. Expected by default; ``expect: certified: false``
+  turns it around (a spec kept as a counterexample).
+- ``check``: one per check. ``fail`` fails, ``undecided`` is skipped (the ``certified`` case says
+  whether that matters), ``pass`` and ``warn`` pass; a status listed under ``expect: checks`` must
+  match exactly instead.
+- ``simulation``: the simulation ran and reports ``ok``.
+- ``bounds``: the counts Λ₀, Λ₁ of the computed spectrum against the theorem's lower bounds
+  (MATH.md §5), when a bound applies. Counts below a bound contradict the theorem: either the
+  numbers are not accurate enough or the hypotheses do not hold, and someone must look.
+- ``expect``: one per expectation (:mod:`hybridroute.report.expectations`).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from hybridroute.spec import Expectations
+
+from .expectations import evaluate_expectations, format_value
+from .outcome import ERROR, FAILED, PASSED, SKIPPED, Case
+
+
+def first_line(text: str) -> str:
+    lines = [ln for ln in str(text).splitlines() if ln.strip()]
+    if not lines:
+        return ""
+    return lines[0] + (f" (and {len(lines) - 1} more)" if len(lines) > 1 else "")
+
+
+def _check_cases(check: dict[str, Any], expect: Expectations | None) -> list[Case]:
+    wanted = dict(expect.checks) if expect is not None else {}
+    out: list[Case] = []
+    for item in check.get("checks", []):
+        cid, status = str(item.get("id")), str(item.get("status"))
+        detail = str(item.get("detail") or "")
+        if item.get("counterexample") is not None:
+            detail += f"\ncounterexample: {item['counterexample']}"
+        method = item.get("method")
+        if method:
+            detail = f"[{method}] {detail}"
+        if cid in wanted:
+            good = status == wanted[cid]
+            out.append(Case("check", cid, PASSED if good else FAILED,
+                            "" if good else f"expected {wanted[cid]}, got {status}: {first_line(detail)}",
+                            wanted[cid], status, detail))
+        elif status == "fail":
+            out.append(Case("check", cid, FAILED, f"expected pass, got fail: {first_line(detail)}", "pass", status,
+                            detail))
+        elif status == "undecided":
+            out.append(Case("check", cid, SKIPPED, f"undecided: {first_line(detail)}", None, status, detail))
+        else:
+            out.append(Case("check", cid, PASSED, f"warning: {first_line(detail)}" if status == "warn" else "",
+                            None, status, detail))
+    return out
+
+
+def _certified_case(check: dict[str, Any], expect: Expectations | None) -> Case:
+    wanted = True if expect is None or expect.certified is None else expect.certified
+    got = bool(check.get("ok"))
+    word = {True: "certified", False: "not certified"}
+    if got == wanted:
+        return Case("certified", "certified", PASSED, "", word[wanted], word[got])
+    by_status: dict[str, list[str]] = {}
+    for item in check.get("checks", []):
+        by_status.setdefault(str(item.get("status")), []).append(str(item.get("id")))
+    why = "; ".join(f"{s}: {', '.join(ids)}" for s, ids in sorted(by_status.items()) if s in ("fail", "undecided"))
+    return Case("certified", "certified", FAILED, f"expected {word[wanted]}, got {word[got]}" + (f" ({why})" if why else ""),
+                word[wanted], word[got])
+
+
+def _simulation_case(sim: dict[str, Any]) -> Case:
+    if sim.get("ok"):
+        return Case("simulation", "simulation", PASSED)
+    error = sim.get("error") or "the simulation did not confirm the periodic orbit"
+    facts = [f"{k} = {format_value(sim[k])}" for k in ("closure_error", "reset_condition_residual", "period")
+             if sim.get(k) is not None]
+    return Case("simulation", "simulation", FAILED, f"simulation failed: {first_line(error)}", "ok", "failed",
+                "\n".join([str(error)] + facts))
+
+
+def _bound_cases(sim: dict[str, Any], check: dict[str, Any] | None) -> list[Case]:
+    poincare = sim.get("poincare") if isinstance(sim.get("poincare"), dict) else None
+    bounds = sim.get("bounds") or (check or {}).get("bounds") or {}
+    if poincare is None or not isinstance(bounds, dict):
+        return []
+    out: list[Case] = []
+    for count in ("Lambda0", "Lambda1"):
+        got, least = poincare.get(count), bounds.get(f"{count}_min")
+        reason = str(bounds.get(f"{count}_reason") or "")
+        if got is None:
+            continue
+        if least is None:
+            out.append(Case("bounds", count, SKIPPED, f"no bound applies: {reason}" if reason else "no bound applies",
+                            None, str(got), reason))
+        elif got >= least:
+            out.append(Case("bounds", count, PASSED, "", f">= {least}", str(got), reason))
+        else:
+            out.append(Case("bounds", count, FAILED,
+                            f"expected {count} >= {least} (the theorem's bound), got {got}", f">= {least}", str(got),
+                            reason))
+    return out
+
+
+def judge(*, expect: Expectations | None, spec_error: str | None = None, check: dict[str, Any] | None = None,
+          check_error: str | None = None, simulation: dict[str, Any] | None = None,
+          simulation_error: str | None = None) -> tuple[Case, ...]:
+    """All cases of one spec.
+
+    Args:
+        expect: the spec's expectations (None when it has none or could not be read).
+        spec_error: why the spec could not be read or reduced (then nothing else ran).
+        check, check_error: the ``check --json`` object, or why certification did not finish.
+        simulation, simulation_error: the ``simulate --json`` object, or why it did not finish.
+    """
+    if spec_error is not None:
+        missing = {"check": f"the spec failed: {first_line(spec_error)}",
+                   "simulation": f"the spec failed: {first_line(spec_error)}"}
+        return (Case("spec", "spec", ERROR, first_line(spec_error), detail=spec_error),
+                *evaluate_expectations(expect, None, None, missing))
+    cases: list[Case] = [Case("spec", "spec", PASSED)]
+    missing = {}
+    if check is None:
+        why = check_error or "certification did not run"
+        cases.append(Case("certified", "certified", ERROR, f"certification did not finish: {first_line(why)}",
+                          detail=why))
+        missing["check"] = f"certification did not finish: {first_line(why)}"
+    else:
+        cases.append(_certified_case(check, expect))
+        cases.extend(_check_cases(check, expect))
+    if simulation is None:
+        why = simulation_error or "the simulation did not run"
+        cases.append(Case("simulation", "simulation", ERROR, f"simulation did not finish: {first_line(why)}",
+                          detail=why))
+        missing["simulation"] = f"simulation did not finish: {first_line(why)}"
+    else:
+        cases.append(_simulation_case(simulation))
+        cases.extend(_bound_cases(simulation, check))
+        if not simulation.get("ok"):
+            missing["simulation"] = f"simulation failed: {first_line(simulation.get('error') or 'not ok')}"
+    cases.extend(evaluate_expectations(expect, check, simulation, missing))
+    return tuple(cases)

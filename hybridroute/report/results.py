@@ -1,0 +1,56 @@
+"""Render the report as JSON (``results.json``), one object per spec.
+
+Each object carries the ``check --json`` and ``simulate --json`` objects unchanged (``check``,
+``simulation``; null when that stage did not finish), the expectations with expected and got, and
+every judged case. Non-finite numbers become null, so that any JSON parser reads the file.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from typing import Any
+
+from hybridroute import __version__
+
+from .outcome import Report, SpecResult
+
+
+def _finite(value: Any) -> Any:
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {str(k): _finite(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_finite(v) for v in value]
+    return value
+
+
+def spec_object(result: SpecResult) -> dict[str, Any]:
+    """The JSON object of one spec."""
+    return {
+        "spec": result.name,
+        "file": result.path,
+        "ok": result.ok,
+        "error": result.error,
+        "stage": result.stage,
+        "description": result.description,
+        "routhian": result.routhian,
+        "routhian_latex": result.routhian_latex,
+        "check": result.check,
+        "simulation": result.simulation,
+        "expectations": [dict(c.to_dict(), met=not c.bad) for c in result.cases_of("expect")],
+        "cases": [c.to_dict() for c in result.cases],
+    }
+
+
+def render_results(report: Report) -> str:
+    """The whole ``results.json``: a summary and the list ``specs``, sorted by file."""
+    doc = {
+        "hybridroute": __version__,
+        "ok": report.ok,
+        "total": len(report.results),
+        "failed": len(report.failed),
+        "specs": [spec_object(r) for r in report.results],
+    }
+    return json.dumps(_finite(doc), indent=2, allow_nan=False, ensure_ascii=False) + "\n"

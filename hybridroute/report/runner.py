@@ -1,0 +1,97 @@
+"""Run many specs, in parallel worker processes.
+
+Processes, not threads: the symbolic time bounds use SIGALRM (:mod:`hybridroute.timebox`), which
+is delivered only to a process's main thread, and sympy holds the GIL. Workers are started with
+``spawn`` (a fresh interpreter, no state inherited from the caller, the same on every platform).
+``jobs=1`` runs in the calling process, which is then the one whose main thread is bounded.
+
+Results are returned sorted by path, whatever order they finish in.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import threading
+import time
+from collections.abc import Callable, Sequence
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+
+from .judge import judge
+from .outcome import Report, SpecResult
+from .worker import evaluate_spec
+
+#: called in the caller's process after each spec: (result, number done, total)
+OnResult = Callable[[SpecResult, int, int], None]
+
+
+def default_jobs() -> int:
+    """The number of cores this process may use."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def _exit_with_parent(parent: int) -> None:
+    """In a worker: exit when the process that started the pool is gone (e.g. killed with SIGKILL),
+    instead of waiting forever for work that will never come."""
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(0.5)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="hybridroute-parent-watch", daemon=True).start()
+
+
+def _crashed(path: str, why: str) -> SpecResult:
+    message = f"internal error: {why}"
+    return SpecResult(path=path, name=os.path.splitext(os.path.basename(path))[0], stage="worker", error=message,
+                      cases=judge(expect=None, spec_error=message))
+
+
+def run_specs(paths: Sequence[str], jobs: int | None = None, timeout: float | None = None, plots: bool = True,
+              on_result: OnResult | None = None) -> Report:
+    """Evaluate every spec in ``paths`` (see :func:`hybridroute.report.worker.evaluate_spec`).
+
+    Args:
+        paths: spec files.
+        jobs: worker processes (None: :func:`default_jobs`); 1 runs in this process.
+        timeout: wall-clock seconds allowed per spec (None: no bound).
+        plots: whether to draw figures.
+        on_result: progress callback, called in this process as each spec finishes.
+
+    Returns:
+        the :class:`Report`, sorted by path. A worker that dies gives an error row for its spec.
+    """
+    paths = sorted(paths)
+    jobs = min(jobs or default_jobs(), len(paths)) or 1
+    results: list[SpecResult] = []
+
+    def done(result: SpecResult) -> None:
+        results.append(result)
+        if on_result is not None:
+            on_result(result, len(results), len(paths))
+
+    if jobs == 1:
+        for p in paths:
+            done(evaluate_spec(p, timeout, plots))
+    else:
+        ctx = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=_exit_with_parent,
+                                 initargs=(os.getpid(),)) as pool:
+            pending: dict[Future[SpecResult], str] = {pool.submit(evaluate_spec, p, timeout, plots): p for p in paths}
+            try:
+                while pending:
+                    finished, _ = wait(pending, return_when=FIRST_COMPLETED)
+                    for fut in finished:
+                        path = pending.pop(fut)
+                        try:
+                            done(fut.result())
+                        except Exception as exc:  # the worker died (BrokenProcessPool) or could not pickle
+                            done(_crashed(path, f"{type(exc).__name__}: {exc}"))
+            except BaseException:
+                pool.shutdown(wait=False, cancel_futures=True)
+                raise
+    return Report(tuple(sorted(results, key=lambda r: r.path)))
