@@ -118,10 +118,14 @@ def judge(*, expect: Expectations | None, spec_error: str | None = None, check: 
         simulation, simulation_error: the ``simulate --json`` object, or why it did not finish.
     """
     if spec_error is not None:
+        # Nothing was simulated. Checks may have run on the spec alone (a reduction that refuses
+        # the spec): they are shown, since they say which hypothesis is violated.
         missing = {"check": f"the spec failed: {first_line(spec_error)}",
                    "simulation": f"the spec failed: {first_line(spec_error)}"}
-        return (Case("spec", "spec", ERROR, first_line(spec_error), detail=spec_error),
-                *evaluate_expectations(expect, None, None, missing))
+        known = [Case("spec", "spec", ERROR, first_line(spec_error), detail=spec_error)]
+        if check is not None:
+            known += [_certified_case(check, expect), *_check_cases(check, expect)]
+        return (*known, *evaluate_expectations(expect, check, None, missing))
     cases: list[Case] = [Case("spec", "spec", PASSED)]
     missing = {}
     if check is None:

@@ -116,19 +116,23 @@ def _run(path: str, facts: dict[str, Any], want_plots: bool) -> None:
     try:
         spec = load_spec(path)
     except SpecError as exc:
-        facts["spec_error"] = str(exc)
+        facts.update(spec_error=str(exc), spec_stage="load")
         return
     facts.update(name=spec.name, description=spec.description, expect=spec.expect, stage="reduce")
+
+    from hybridroute.checks import certify
+    from hybridroute.checks.certify import certify_spec
+    from hybridroute.simulate import simulate
+
     try:
         system = reduce_spec(spec)
     except SpecError as exc:
-        facts["spec_error"] = str(exc)
+        facts.update(spec_error=str(exc), spec_stage="reduce", stage="check")
+        # the checks that need only the spec still say which hypothesis the reduction refused
+        facts["check"] = certify_spec(spec).to_dict()
         return
     facts["routhian"] = str(system.routhian)
     facts["routhian_latex"] = routhian_latex(system)
-
-    from hybridroute.checks import certify
-    from hybridroute.simulate import simulate
 
     facts["stage"] = "check"
     try:
@@ -149,7 +153,8 @@ def _result(path: str, facts: dict[str, Any], seconds: float) -> SpecResult:
     """The judged result; ``error`` is the first stage that did not give a usable result."""
     sim = facts.get("simulation")
     error, stage = None, None
-    for key, where in (("spec_error", facts["stage"]), ("check_error", "check"), ("simulation_error", "simulate")):
+    for key, where in (("spec_error", facts.get("spec_stage", facts["stage"])), ("check_error", "check"),
+                       ("simulation_error", "simulate")):
         if facts.get(key):
             error, stage = facts[key], where
             break
