@@ -10,8 +10,15 @@ unary ``+``/``-``, binary ``+ - * / **``, parentheses, and calls of the function
 :data:`FUNCTIONS` with their fixed arity.
 
 Size limits stop resource exhaustion before sympy sees anything: the text's length, the number
-and depth of nodes, the digits of integer literals, the size of numeric exponents, and the size
-of a power of two numbers (``9**9**9`` is refused at once, not computed).
+and depth of nodes (a chain ``a + b + c + ...`` or ``a*b*c*...`` counts as one level, so long
+Lagrangians are fine), the significant digits and range of number literals, the size of numeric
+exponents, the size of a power of two numbers (``9**9**9`` is refused at once, not computed) and
+the argument of ``exp``/``sinh``/``cosh`` of a number (``exp(exp(100))`` would overflow every
+later numeric stage).
+
+Numbers are exact: a literal ``0.1`` is the rational ``1/10`` read from the text as typed (not
+from the nearest double), so parameters stay exact through the symbolic stage. Only ASCII is
+accepted: Python's parser would silently NFKC-normalise names (``𝑥`` is read as ``x``).
 """
 
 from __future__ import annotations
@@ -20,6 +27,7 @@ import ast
 import keyword
 import math
 import re
+import sys
 from collections.abc import Mapping
 from typing import Any
 
@@ -30,9 +38,10 @@ from .errors import ExpressionError
 MAX_LENGTH = 8000  #: characters in one expression
 MAX_NODES = 4000  #: ast nodes in one expression
 MAX_DEPTH = 60  #: nesting depth of the ast
-MAX_LITERAL_DIGITS = 40  #: digits of an integer literal
+MAX_LITERAL_DIGITS = 40  #: significant digits of a number literal
 MAX_EXPONENT = 100  #: |n| for a numeric exponent n
 MAX_POWER_DIGITS = 200  #: decimal digits of number**number
+MAX_EXP_ARGUMENT = 700  #: |a| for exp(a), sinh(a), cosh(a) of a number a (e**709 is the largest double)
 
 #: name -> (sympy constructor, arity)
 FUNCTIONS: dict[str, tuple[Any, int]] = {
@@ -107,26 +116,85 @@ def name_problem(name: object) -> str | None:
     return None
 
 
+#: a decimal literal as typed: Python's (no sign) or YAML 1.1's (sign, underscores, ``.5``, ``1.``)
+_DECIMAL = re.compile(r"(?P<sign>[-+]?)(?P<int>[0-9_]*)(?:\.(?P<frac>[0-9_]*))?(?:[eE](?P<exp>[-+]?[0-9_]+))?\Z")
+
+
+def _decimal(text: str) -> sympy.Rational | None:
+    """The exact rational a decimal literal denotes, or None if ``text`` is not one.
+
+    Raises:
+        ExpressionError: too many significant digits, or a value outside the range of doubles
+            (it would turn into inf or 0 in every numeric stage).
+    """
+    m = _DECIMAL.match(text.strip())
+    if m is None or not (m.group("int") or m.group("frac")):
+        return None
+    whole = m.group("int").replace("_", "")
+    frac = (m.group("frac") or "").replace("_", "")
+    exp_text = (m.group("exp") or "0").replace("_", "")
+    if not (whole + frac) or len(exp_text.lstrip("+-")) > 6:
+        return None if not (whole + frac) else _out_of_range(text)
+    digits = (whole + frac).lstrip("0")
+    if len(digits.rstrip("0")) > MAX_LITERAL_DIGITS:
+        raise ExpressionError(f"number '{text.strip()}' has too many digits", 0,
+                              f"at most {MAX_LITERAL_DIGITS} significant digits")
+    mantissa = int(whole + frac or "0")
+    exponent = int(exp_text) - len(frac)
+    if mantissa != 0:
+        # checked on the double first, so that 1e-999999 never builds a million-digit rational
+        value = float(f"{mantissa}e{exponent}")
+        if not math.isfinite(value) or abs(value) < sys.float_info.min:
+            _out_of_range(text)
+    result = sympy.Integer(mantissa) * sympy.Integer(10) ** exponent
+    return -result if m.group("sign") == "-" else result
+
+
+def _out_of_range(text: str) -> None:
+    raise ExpressionError(f"number '{text.strip()}' is outside the range of double precision", 0,
+                          "a magnitude between 2.2e-308 and 1.8e308")
+
+
 def number(value: int | float) -> sympy.Expr:
     """An exact sympy number for a YAML or literal number: ``0.1`` becomes ``1/10``.
 
-    Floats are read through their shortest ``repr``, which is the decimal the user typed, so
-    parameters stay exact rationals through the symbolic stage.
+    A float that carries the text it was read from (``value.source``, as the YAML reader's
+    floats do) is converted from that text, digit for digit; any other float through its
+    shortest ``repr``, which round-trips. Either way parameters stay exact rationals through the
+    symbolic stage.
+
+    Raises:
+        ExpressionError: booleans, non-finite values, more than :data:`MAX_LITERAL_DIGITS`
+            significant digits, or a magnitude outside the range of doubles.
     """
     if isinstance(value, bool):
         raise ExpressionError("booleans are not numbers", 0, "a number")
     if isinstance(value, int):
-        if len(str(abs(value))) > MAX_LITERAL_DIGITS:
+        if abs(value) >= 10**MAX_LITERAL_DIGITS:  # compared, not printed: str() of a huge int raises
             raise ExpressionError("integer literal is too long", 0, f"at most {MAX_LITERAL_DIGITS} digits")
         return sympy.Integer(value)
     if not math.isfinite(value):
         raise ExpressionError(f"{value} is not a finite number", 0, "a finite number")
-    return sympy.Rational(repr(value))
+    source = getattr(value, "source", None)
+    if isinstance(source, str):
+        exact = _decimal(source)
+        if exact is not None:
+            return exact
+    exact = _decimal(repr(value))
+    if exact is None:  # pragma: no cover - repr of a finite float is always a decimal
+        raise ExpressionError(f"{value!r} is not a number", 0, "a number")
+    return exact
+
+
+_ADDITIVE = (ast.Add, ast.Sub)
+_MULTIPLICATIVE = (ast.Mult, ast.Div)
+_EXP_LIKE = frozenset({"exp", "sinh", "cosh"})
 
 
 class _Translator:
-    def __init__(self, names: Mapping[str, sympy.Symbol]):
+    def __init__(self, names: Mapping[str, sympy.Symbol], source: str):
         self.names = names
+        self.source = source
         self.count = 0
 
     def visit(self, node: ast.AST, depth: int) -> sympy.Expr:
@@ -162,6 +230,11 @@ class _Translator:
             raise ExpressionError("complex numbers are not allowed", _col(node), "real numbers")
         if isinstance(value, (int, float)):
             try:
+                if isinstance(value, float):
+                    # the literal as typed, so that 0.1 is exactly 1/10 and long literals keep their digits
+                    exact = _decimal(self.source[node.col_offset:node.end_col_offset or node.col_offset])
+                    if exact is not None:
+                        return exact
                 return number(value)
             except ExpressionError as exc:
                 raise ExpressionError(exc.message, _col(node), exc.expected) from None
@@ -185,21 +258,41 @@ class _Translator:
         op = type(node.op)
         if op not in _BINOPS:
             raise ExpressionError(f"operator '{_binop_text(node.op)}' is not allowed", _col(node), _ALLOWED_SUMMARY)
+        if op in _ADDITIVE or op in _MULTIPLICATIVE:
+            return self.chain(node, depth)
         left = self.visit(node.left, depth + 1)
         right = self.visit(node.right, depth + 1)
-        if op is ast.Add:
-            return left + right
-        if op is ast.Sub:
-            return left - right
-        if op is ast.Mult:
-            return left * right
-        if op is ast.Div:
-            if right == 0:
-                raise ExpressionError("division by zero", _col(node), "a non-zero divisor")
-            return left / right
-        return self.power(left, right, node)
+        return self.power(left, right, node.right)
 
-    def power(self, base: sympy.Expr, exponent: sympy.Expr, node: ast.BinOp) -> sympy.Expr:
+    def chain(self, node: ast.BinOp, depth: int) -> sympy.Expr:
+        """``a + b - c + ...`` or ``a * b / c * ...`` as one level: Python nests such a chain
+        to the left, one level per operator, which would make a long Lagrangian look deep."""
+        group = _ADDITIVE if isinstance(node.op, _ADDITIVE) else _MULTIPLICATIVE
+        spine: list[tuple[ast.BinOp, ast.AST]] = []  # (operator node, its right operand), right to left
+        head: ast.AST = node
+        while isinstance(head, ast.BinOp) and isinstance(head.op, group):
+            self.count += 1
+            spine.append((head, head.right))
+            head = head.left
+        self.count -= 1  # ``node`` itself was counted by visit()
+        result = self.visit(head, depth + 1)
+        terms = [result]
+        for op_node, operand in reversed(spine):
+            value = self.visit(operand, depth + 1)
+            if isinstance(op_node.op, ast.Add):
+                terms.append(value)
+            elif isinstance(op_node.op, ast.Sub):
+                terms.append(-value)
+            elif isinstance(op_node.op, ast.Mult):
+                terms.append(value)
+            else:
+                if value == 0:
+                    raise ExpressionError("division by zero", _col(operand), "a non-zero divisor")
+                terms.append(1 / value if value.is_Number else sympy.Pow(value, -1))
+        return sympy.Add(*terms) if group is _ADDITIVE else sympy.Mul(*terms)
+
+    def power(self, base: sympy.Expr, exponent: sympy.Expr, node: ast.AST) -> sympy.Expr:
+        """``base**exponent``; ``node`` is the exponent's, where a refusal points."""
         if exponent.is_Number:
             if abs(exponent) > MAX_EXPONENT:
                 raise ExpressionError("exponent is too large", _col(node), f"|exponent| <= {MAX_EXPONENT}")
@@ -229,6 +322,14 @@ class _Translator:
                 f"{fname}({', '.join(['x'] * arity)})",
             )
         args = [self.visit(a, depth + 1) for a in node.args]
+        if fname in _EXP_LIKE and args[0].is_number:
+            try:
+                big = abs(float(args[0])) > MAX_EXP_ARGUMENT
+            except (TypeError, OverflowError):
+                big = True
+            if big:
+                raise ExpressionError(f"{fname}() of a number larger than {MAX_EXP_ARGUMENT} overflows",
+                                      _col(node), f"|argument| <= {MAX_EXP_ARGUMENT}")
         return func(*args)
 
 
@@ -253,6 +354,19 @@ def _closest(name: str, candidates: list[str]) -> str | None:
     return match[0] if match else None
 
 
+def _refuse_characters(text: str) -> None:
+    """Refuse what Python's parser would accept but no spec needs: non-ASCII (names would be
+    NFKC-normalised, and ast columns would count bytes) and control characters."""
+    for i, ch in enumerate(text):
+        if ch in "\t\n\r":
+            continue
+        if ord(ch) > 126:
+            raise ExpressionError(f"character {ch!r} (U+{ord(ch):04X}) is not allowed", i,
+                                  "ASCII only: spell names out, e.g. xi for ξ")
+        if ord(ch) < 32 or ord(ch) == 127:
+            raise ExpressionError(f"control character U+{ord(ch):04X} is not allowed", i, "printable ASCII")
+
+
 def parse_expression(text: str | int | float, names: Mapping[str, sympy.Symbol]) -> sympy.Expr:
     """Translate one expression into sympy.
 
@@ -262,7 +376,8 @@ def parse_expression(text: str | int | float, names: Mapping[str, sympy.Symbol])
             besides ``pi``, ``E`` and the functions in :data:`FUNCTIONS`.
 
     Returns:
-        the sympy expression, built only from sympy constructors.
+        the sympy expression, built only from sympy constructors. It is finite and real
+        wherever it is a number (``log(0)``, ``sqrt(-1)`` are refused).
 
     Raises:
         ExpressionError: naming what is not allowed and its 0-based column in ``text``.
@@ -275,22 +390,31 @@ def parse_expression(text: str | int | float, names: Mapping[str, sympy.Symbol])
         raise ExpressionError(f"expected an expression, got {type(text).__name__}", 0, "a number or an expression string")
     if len(text) > MAX_LENGTH:
         raise ExpressionError("expression is too long", 0, f"at most {MAX_LENGTH} characters")
+    _refuse_characters(text)
+    # one line: YAML block scalars bring newlines, and ast columns are then counted per line
     source = text.replace("\r", " ").replace("\n", " ").replace("\t", " ")
     if not source.strip():
         raise ExpressionError("expression is empty", 0, "a number or an expression")
+    lead = len(source) - len(source.lstrip())
     try:
-        tree = ast.parse(source.strip() if source[:1] == " " else source, mode="eval")
+        tree = ast.parse(source[lead:], mode="eval")
     except SyntaxError as exc:
-        offset = max((exc.offset or 1) - 1, 0)
+        offset = min(max((exc.offset or 1) - 1, 0) + lead, len(text))
+        if "Exceeds the limit" in str(exc.msg):  # CPython's own cap on decimal integer literals
+            raise ExpressionError("integer literal is too long", offset, f"at most {MAX_LITERAL_DIGITS} digits") from None
         raise ExpressionError(f"syntax error: {exc.msg}", offset, _ALLOWED_SUMMARY) from None
-    except (RecursionError, MemoryError, ValueError):
-        raise ExpressionError("expression cannot be parsed (too deeply nested)", 0, f"at most {MAX_DEPTH} levels") from None
-    if source[:1] == " ":
-        lead = len(source) - len(source.lstrip())
+    except (RecursionError, MemoryError):
+        raise ExpressionError("expression cannot be parsed: too many terms or levels for Python's parser", 0,
+                              f"at most {MAX_DEPTH} levels, or split it with parameters") from None
+    if lead:
         for node in ast.walk(tree):
             if hasattr(node, "col_offset"):
                 node.col_offset += lead  # type: ignore[attr-defined]
-    result = _Translator(names).visit(tree.body, 0)
+                if getattr(node, "end_col_offset", None) is not None:
+                    node.end_col_offset += lead  # type: ignore[attr-defined]
+    result = _Translator(names, source).visit(tree.body, 0)
     if result.has(sympy.zoo, sympy.nan, sympy.oo, -sympy.oo):
         raise ExpressionError("expression is not finite (division by zero?)", 0, "a finite expression")
+    if result.has(sympy.I):
+        raise ExpressionError("expression is not real (the root or log of a negative number?)", 0, "a real expression")
     return result

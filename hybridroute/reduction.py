@@ -16,7 +16,7 @@ import sympy
 
 from .errors import SpecError, SpecProblem, SymbolicTimeout
 from .spec import MU, Spec
-from .symbolic import SIMPLIFY_SECONDS, simplify_bounded, zero_test
+from .symbolic import SIMPLIFY_SECONDS, ZeroTest, sample_point, simplify_bounded, zero_test
 from .timebox import timeboxed
 
 
@@ -94,9 +94,47 @@ class ReducedSystem:
         return expr.subs(self.spec.values)
 
 
-def _fail(spec: Spec, field: str, message: str, expected: str) -> SpecError:
+def _problem(spec: Spec, field: str, message: str, expected: str) -> SpecProblem:
     loc = spec.where(field)
-    return SpecError([SpecProblem(spec.file, loc.line, loc.col, field, message, expected)])
+    return SpecProblem(spec.file, loc.line, loc.col, field, message, expected)
+
+
+def _fail(spec: Spec, field: str, message: str, expected: str) -> SpecError:
+    return SpecError([_problem(spec, field, message, expected)])
+
+
+def _zero(expr: sympy.Expr, variables: tuple[sympy.Symbol, ...], seconds: float) -> ZeroTest:
+    """:func:`zero_test` with a bound on the whole of it (its numeric evaluation included:
+    ``sin(exp(exp(x)))`` at a sample point can take hours); undecided when the bound is reached."""
+    try:
+        return timeboxed(lambda: zero_test(expr, variables, seconds), 3 * seconds, "zero test")
+    except SymbolicTimeout:
+        return ZeroTest(None, "numeric", timed_out=True)
+
+
+def _real_roots(roots: list[sympy.Expr], spec: Spec, seconds: float) -> list[sympy.Expr]:
+    """The candidate roots Θ that are real at γ* and at a few random states, with the spec's
+    parameters and μ (sympy's solve returns every complex branch: θ̇³ + θ̇ = μ has three)."""
+    import random
+
+    rng = random.Random(0)
+    points = [dict(zip(spec.state, spec.fixed_point, strict=True))]
+    points += [sample_point(spec.state, rng) for _ in range(3)]
+    kept = []
+    for root in roots:
+        e = root.subs(spec.values)
+        real = True
+        for point in points:
+            try:
+                v = complex(timeboxed(lambda e=e, point=point: sympy.N(e.subs(point), 30), seconds, "evaluating a root"))
+            except (SymbolicTimeout, TypeError, ValueError, ZeroDivisionError):
+                continue
+            if abs(v.imag) > 1e-9 * max(1.0, abs(v.real)):
+                real = False
+                break
+        if real:
+            kept.append(root)
+    return kept
 
 
 def reduce_spec(spec: Spec, seconds: float = SIMPLIFY_SECONDS) -> ReducedSystem:
@@ -127,47 +165,55 @@ def reduce_spec(spec: Spec, seconds: float = SIMPLIFY_SECONDS) -> ReducedSystem:
 
     # θ must be cyclic: ∂L/∂θ ≡ 0.
     dL_dtheta = sympy.diff(L, theta)
-    cyc = zero_test(dL_dtheta, q_all, seconds)
+    cyc = _zero(dL_dtheta, q_all, seconds)
     if cyc.zero is False:
         raise _fail(spec, "cyclic", f"'{spec.cyclic}' is not cyclic: dL/d{spec.cyclic} = {simp(dL_dtheta)} is not 0",
                     "a coordinate that does not appear in the lagrangian")
 
-    # L regular: det ∂²L/∂q̇² ≢ 0.
+    # L regular: det ∂²L/∂q̇² ≢ 0; G-regular: ∂²L/∂θ̇² ≢ 0. Both are reported when both fail.
     H_L = sympy.hessian(L, spec.qdot)
-    reg = zero_test(H_L.det(method="berkowitz"), q_all, seconds)
-    if reg.zero is True:
-        raise _fail(spec, "lagrangian", "the Lagrangian is singular: det d2L/dq_dot2 = 0",
-                    "a regular Lagrangian, whose velocity Hessian is invertible")
-
-    # G-regular: ∂²L/∂θ̇² ≢ 0; then solve p_θ = μ for θ̇.
     p_theta = sympy.diff(L, theta_dot)
     d2 = sympy.diff(p_theta, theta_dot)
-    if zero_test(d2, q_all, seconds).zero is True:
-        raise _fail(spec, "lagrangian", f"the Lagrangian is not G-regular: d2L/d{spec.cyclic}_dot2 = 0",
-                    f"a Lagrangian quadratic (or at least strictly convex) in {spec.cyclic}_dot")
-    if zero_test(sympy.diff(d2, theta_dot), q_all, seconds).zero is True:
+    problems = []
+    if _zero(H_L.det(method="berkowitz"), q_all, seconds).zero is True:
+        problems.append(_problem(spec, "lagrangian", "the Lagrangian is singular: det d2L/dq_dot2 = 0",
+                                 "a regular Lagrangian, whose velocity Hessian is invertible"))
+    if _zero(d2, q_all, seconds).zero is True:
+        problems.append(_problem(spec, "lagrangian", f"the Lagrangian is not G-regular: d2L/d{spec.cyclic}_dot2 = 0",
+                                 f"a Lagrangian quadratic (or at least strictly convex) in {spec.cyclic}_dot"))
+    if problems:
+        raise SpecError(problems)
+
+    # θ̇ = Θ(x, ẋ; μ) from p_θ = μ: in closed form when p_θ is linear in θ̇ (mechanical L).
+    if _zero(sympy.diff(d2, theta_dot), q_all, seconds).zero is True:
         Theta = (MU - p_theta.subs(theta_dot, 0)) / d2
     else:
+        # solved for a real θ̇ with a real μ (MU itself carries no assumptions)
+        td, mu_r = sympy.Dummy("theta_dot", real=True), sympy.Dummy("mu", real=True)
         try:
-            roots = timeboxed(lambda: sympy.solve(sympy.Eq(p_theta, MU), theta_dot), seconds,
+            roots = timeboxed(lambda: sympy.solve(sympy.Eq(p_theta.subs(theta_dot, td), mu_r), td), seconds,
                               f"solving p_{spec.cyclic} = mu")
         except SymbolicTimeout:
             raise _fail(spec, "lagrangian", f"p_{spec.cyclic} = mu could not be solved for {spec.cyclic}_dot in {seconds:g} s",
                         f"a Lagrangian whose momentum can be solved for {spec.cyclic}_dot") from None
-        except NotImplementedError:
+        except Exception:  # sympy's solvers raise many types for what they cannot do
             roots = []
-        if len(roots) != 1:
+        roots = [r.subs(mu_r, MU) for r in roots]
+        real = _real_roots(roots, spec, seconds)
+        if len(real) != 1:
+            what = "no closed-form solution" if not roots else (
+                f"{len(real)} real solutions" if real else f"no real solution among {len(roots)}")
             raise _fail(spec, "lagrangian",
-                        f"p_{spec.cyclic} = mu has {len(roots)} solutions for {spec.cyclic}_dot, not exactly one",
+                        f"p_{spec.cyclic} = mu has {what} for {spec.cyclic}_dot, not exactly one",
                         f"a Lagrangian whose momentum determines {spec.cyclic}_dot uniquely")
-        Theta = roots[0]
+        Theta = real[0]
     Theta = simp(Theta)
 
     # Routhian R^μ = (L − μ θ̇)|θ̇=Θ and its Routh equations.
     R = simp((L - MU * theta_dot).subs(theta_dot, Theta))
     M = sympy.hessian(R, xdot)
     det_M = M.det(method="berkowitz")
-    if zero_test(det_M, x + xdot + spec.parameter_symbols + (MU,), seconds).zero is True:
+    if _zero(det_M, x + xdot + spec.parameter_symbols + (MU,), seconds).zero is True:
         raise _fail(spec, "lagrangian", "the Routhian is singular: det d2R/dx_dot2 = 0",
                     "a Routhian whose velocity Hessian is invertible")
     dR_dx = sympy.Matrix([sympy.diff(R, xi) for xi in x])
@@ -185,11 +231,11 @@ def reduce_spec(spec: Spec, seconds: float = SIMPLIFY_SECONDS) -> ReducedSystem:
     given = dict(spec.reset)
     state_names = spec.state_names
     reset = tuple(simp(given[name].subs(theta_dot, Theta)) if name in given else s
-                  for name, s in zip(state_names, spec.state))
+                  for name, s in zip(state_names, spec.state, strict=True))
     theta_reset = mu_plus = None
     if spec.full_space_reset:
         td_plus = given.get(spec.cyclic + "_dot", theta_dot).subs(theta_dot, Theta)
-        post = dict(zip(spec.state, reset))
+        post = dict(zip(spec.state, reset, strict=True))
         post[theta_dot] = td_plus
         mu_plus = simp(p_theta.subs(post, simultaneous=True))
         if spec.cyclic in given:

@@ -25,11 +25,12 @@ from . import specformat as fmt
 from .errors import ExpressionError, SpecError, SpecProblem, SymbolicTimeout
 from .expr import name_problem, parse_expression
 from .timebox import timeboxed
-from .yamlio import Document, Location, Path, read_yaml
+from .yamlio import MAX_BYTES, Document, Location, Path, read_yaml
 
 MU = sympy.Symbol("mu")  #: the momentum value μ of p_θ, kept symbolic in the reduction
 
 FIX_SOLVE_SECONDS = 5.0  #: time bound for completing γ* from Φ(s) = s
+EVALUATE_SECONDS = 2.0  #: time bound for evaluating one numeric field (sin(exp(exp(9))) would take hours)
 
 
 @dataclass(frozen=True)
@@ -204,7 +205,7 @@ def load_spec(path: str | os.PathLike[str]) -> Spec:
         if p.is_dir():
             raise SpecError([SpecProblem(str(p), 0, 0, "", "is a directory", "a spec file")])
         with open(p, "rb") as fh:
-            raw = fh.read(1 << 20 + 1)
+            raw = fh.read(MAX_BYTES + 1)  # one byte more than allowed is enough to refuse it
     except FileNotFoundError:
         raise SpecError([SpecProblem(str(p), 0, 0, "", "no such file", "a readable spec file")]) from None
     except OSError as exc:
@@ -214,7 +215,7 @@ def load_spec(path: str | os.PathLike[str]) -> Spec:
 
 def parse_spec(text: str | bytes, file: str = "<string>", default_name: str | None = None) -> Spec:
     """Validate spec ``text``; ``file`` is the name used in error messages."""
-    doc = read_yaml(text, file)
+    doc = read_yaml(text, file, collect=True)
     return _Builder(doc, default_name or FsPath(file).stem or "spec").build()
 
 
@@ -224,27 +225,30 @@ class _Builder:
     def __init__(self, doc: Document, default_name: str):
         self.doc = doc
         self.default_name = default_name
-        self.problems: list[SpecProblem] = []
-        self.structural: list[Path] = []  # paths already reported as malformed
+        self.problems: list[SpecProblem] = list(doc.problems)
+        self.structural: list[Path] = list(doc.refused)  # paths already reported as malformed
+        self.failed: set[sympy.Symbol] = set()  # parameters already reported: do not repeat them
         self.locations: dict[str, Location] = {}
         for p in doc.values:
             self.locations[_dotted(p)] = doc.values[p]
 
     # -- problem reporting ----------------------------------------------------------------------
-    def add(self, path: Path, message: str, expected: str = "", *, key: bool = False, offset: int = 0) -> None:
+    def add(self, path: Path, message: str, expected: str = "", *, key: bool = False, offset: int | None = None) -> None:
+        """Record a problem at ``path`` (its key with ``key``; character ``offset`` of its value)."""
         if any(path[: len(bad)] == bad for bad in self.structural):
             return  # its shape is wrong, already said: meaning would only repeat it
-        loc = self.doc.where(path, key=key)
-        col = loc.col
-        if offset and self.doc.plain.get(path, False):
-            col += offset
-        self.problems.append(SpecProblem(self.doc.file, loc.line, col, _dotted(path), message, expected))
+        loc = self.doc.locate(path, offset) if offset is not None and not key else self.doc.where(path, key=key)
+        self.problems.append(SpecProblem(self.doc.file, loc.line, loc.col, _dotted(path), message, expected))
 
     def expr(self, path: Path, value: Any, names: Mapping[str, sympy.Symbol]) -> sympy.Expr | None:
         try:
             return parse_expression(value, names)
         except ExpressionError as exc:
-            self.add(path, exc.message, exc.expected, offset=exc.offset)
+            message, expected = exc.message, exc.expected
+            if message == "undeclared name 'mu'":
+                message = "'mu' (the value of p_theta) cannot appear here"
+                expected = "L, h and Delta are functions of q and q_dot; mu is given by 'momentum'"
+            self.add(path, message, expected, offset=exc.offset)
             return None
 
     def value(self, path: Path, value: Any, names: Mapping[str, sympy.Symbol],
@@ -253,14 +257,19 @@ class _Builder:
         e = self.expr(path, value, names)
         if e is None:
             return None
+        if e.free_symbols & self.failed:
+            return None  # it uses a parameter whose own problem was reported
         v = e.subs(subs)
         if not v.is_number:
             free = ", ".join(sorted(str(s) for s in v.free_symbols))
             self.add(path, f"must be {what}, but depends on {free}", f"{what}: numbers and parameters only")
             return None
         try:
-            f = complex(v.evalf(30))
-        except (TypeError, ValueError):
+            f = timeboxed(lambda: complex(v.evalf(30)), EVALUATE_SECONDS, "evaluating a number")
+        except SymbolicTimeout:
+            self.add(path, f"could not be evaluated within {EVALUATE_SECONDS:g} s", what)
+            return None
+        except (TypeError, ValueError, OverflowError, MemoryError):
             self.add(path, "cannot be evaluated to a number", what)
             return None
         if abs(f.imag) > 1e-12 * max(1.0, abs(f.real)) or not sympy.Float(f.real).is_finite:
@@ -274,14 +283,14 @@ class _Builder:
         for sp in fmt.validate_structure(data):
             self.add(sp.path, sp.message, sp.expected, key=sp.key)
             self.structural.append(sp.path)
-        if not isinstance(data, dict) or self.problems and _fatal(self.problems):
+        if not isinstance(data, dict):
             raise SpecError(self.problems)
         symbols, coords, cyclic, shape = self.names(data)
         params = self.parameters(data, symbols)
         values = {symbols[n]: v for n, v in params}
-        all_names = {k: v for k, v in symbols.items() if not k.endswith("_ddot")}
         param_names = {n: symbols[n] for n, _ in params}
-        q_names = {k: v for k, v in all_names.items()}
+        # L, h and Delta are functions of q, q_dot and the parameters; mu is not theirs to use
+        q_names = {k: v for k, v in symbols.items() if not k.endswith("_ddot") and v is not MU}
 
         lagrangian = self.expr(("lagrangian",), data.get("lagrangian"), q_names) if "lagrangian" in data else None
         momentum = (self.value(("momentum",), data["momentum"], param_names, values)
@@ -363,6 +372,10 @@ class _Builder:
             sym = sympy.Symbol(name, real=True)
             v = self.value(path, text, earlier, values, "a number or an expression of earlier parameters")
             if v is None:
+                # still declared, so that expressions using it are not also called undeclared
+                self.failed.add(sym)
+                earlier[name] = sym
+                symbols[name] = sym
                 continue
             earlier[name] = sym
             values[sym] = v
@@ -448,14 +461,15 @@ class _Builder:
             given[str(key)] = v
         if not ok:
             return None, frozenset(given)
-        completed = complete_fixed_point(
+        completed = fixed_point_completion(
             tuple(symbols[c] for c in shape), tuple(symbols[c + "_dot"] for c in shape),
             tuple(e.subs(values) for e in involution), {symbols[k]: v for k, v in given.items()},
         )
-        if isinstance(completed, str):
-            self.add(("fixed_point",), completed, "a point with F(x) = x and DF(x) x_dot = -x_dot")
+        if completed.point is None:
+            path: Path = ("fixed_point", completed.blame) if completed.blame else ("fixed_point",)
+            self.add(path, completed.message, "a point with F(x) = x and DF(x) x_dot = -x_dot")
             return None, frozenset(given)
-        return completed, frozenset(given)
+        return completed.point, frozenset(given)
 
     def options(self, data: dict[str, Any], section: str, spec_field: fmt.Field | None, cls: Any,
                 params: Mapping[str, sympy.Symbol], values: Mapping[sympy.Symbol, sympy.Expr]) -> Any:
@@ -545,55 +559,88 @@ def complete_fixed_point(
         x, xdot: the shape coordinates and velocities.
         F: F(x) with numbers for parameters.
         given: the components the user gave, with exact values.
+        seconds: time bound of the symbolic work.
 
     Returns:
         the point in state order (x, ẋ), or a message saying why there is none: the given
         components are not in Fix(Φ), a missing component is not determined, or the equations
         could not be solved in time.
     """
+    result = fixed_point_completion(x, xdot, F, given, seconds)
+    return result.point if result.point is not None else result.message
+
+
+@dataclass(frozen=True)
+class FixedPointCompletion:
+    """The outcome of :func:`fixed_point_completion`: ``point`` (state order) or ``message``;
+    ``blame`` names the given component that is not in Fix(Φ), when one is to blame."""
+
+    point: tuple[sympy.Expr, ...] | None
+    message: str = ""
+    blame: str | None = None
+
+
+def fixed_point_completion(
+    x: tuple[sympy.Symbol, ...], xdot: tuple[sympy.Symbol, ...], F: tuple[sympy.Expr, ...],
+    given: Mapping[sympy.Symbol, sympy.Expr], seconds: float = FIX_SOLVE_SECONDS,
+) -> FixedPointCompletion:
+    """:func:`complete_fixed_point`, saying also which given component is to blame."""
     state = x + xdot
-    DF = sympy.Matrix(F).jacobian(sympy.Matrix(x))
-    equations = list(sympy.Matrix(F) - sympy.Matrix(x)) + list(DF * sympy.Matrix(xdot) + sympy.Matrix(xdot))
-    equations = [sympy.expand(e.subs(given)) for e in equations]
     unknowns = [s for s in state if s not in given]
 
-    def residual_text(eqs: list[sympy.Expr], point: Mapping[sympy.Symbol, sympy.Expr]) -> str | None:
-        worst = 0.0
-        for e in eqs:
-            r = abs(complex(sympy.N(e.subs(point), 30)))
-            worst = max(worst, r)
-        if worst > 1e-12:
-            return f"{worst:.3g}"
-        return None
+    def residuals() -> list[sympy.Expr]:
+        # Φ(s) − s, component by component: F(x) − x, then −DF(x)ẋ − ẋ
+        DF = sympy.Matrix(F).jacobian(sympy.Matrix(x))
+        rows = list(sympy.Matrix(F) - sympy.Matrix(x)) + list(-DF * sympy.Matrix(xdot) - sympy.Matrix(xdot))
+        return [sympy.expand(e.subs(given)) for e in rows]
 
-    if not unknowns:
-        bad = residual_text(equations, {})
-        if bad:
-            return f"the given point is not in Fix(Phi): |Phi(s) - s| = {bad}"
-        return tuple(given[s] for s in state)
-    nontrivial = [e for e in equations if e != 0]
     try:
-        solutions = timeboxed(lambda: sympy.solve(nontrivial, unknowns, dict=True), seconds, "solving Phi(s) = s")
+        rows = timeboxed(residuals, seconds, "forming Phi(s) - s")
     except SymbolicTimeout:
-        return "could not complete the point from Phi(s) = s in time; give every component"
-    except (NotImplementedError, ValueError, TypeError):
-        return "could not complete the point from Phi(s) = s; give every component"
-    real = [s for s in solutions if all(sympy.im(v.subs(given)) == 0 for v in s.values())]
+        return FixedPointCompletion(None, "could not form Phi(s) - s in time; simplify the involution")
+
+    def off(e: sympy.Expr) -> bool:
+        """Whether a number is not 0 (up to the rounding of a decimal the user typed)."""
+        if e.is_Rational:
+            return e != 0
+        try:
+            return abs(complex(timeboxed(lambda: sympy.N(e, 30), seconds, "evaluating Phi(s) - s"))) > 1e-12
+        except (SymbolicTimeout, TypeError, ValueError):
+            return True
+
+    wrong = [(i, e) for i, e in enumerate(rows) if not (e.free_symbols & set(unknowns)) and off(e)]
+    if wrong:
+        parts = ", ".join(f"{e} in {state[i]}" for i, e in wrong)
+        blame = next((str(state[i]) for i, _ in wrong if state[i] in given), None)
+        return FixedPointCompletion(None, f"the given point is not in Fix(Phi): Phi(s) - s is {parts}", blame)
+    if not unknowns:
+        return FixedPointCompletion(tuple(given[s] for s in state))
+    equations = [e for e in rows if e.free_symbols & set(unknowns)]
+    solutions: list[dict[sympy.Symbol, sympy.Expr]] = [{}]
+    if equations:
+        try:
+            solutions = timeboxed(lambda: sympy.solve(equations, unknowns, dict=True), seconds, "solving Phi(s) = s")
+        except SymbolicTimeout:
+            return FixedPointCompletion(None, "could not complete the point from Phi(s) = s in time; give every component")
+        except Exception:  # sympy's solvers raise many types for what they cannot do
+            return FixedPointCompletion(None, "could not complete the point from Phi(s) = s; give every component")
+    real = [sol for sol in solutions if all(v.is_real is not False for v in sol.values())]
     if not real:
-        return "the given components are not in Fix(Phi): Phi(s) = s has no solution with them"
+        return FixedPointCompletion(None, "the given components are not in Fix(Phi): Phi(s) = s has no (real) "
+                                          "solution with them")
     if len(real) > 1:
-        names = sorted({str(k) for s in real for k in s})
-        return f"Phi(s) = s has {len(real)} solutions for {', '.join(names)}; give them to choose one"
+        names = sorted({str(k) for sol in real for k in sol})
+        return FixedPointCompletion(None, f"Phi(s) = s has {len(real)} solutions for {', '.join(names)}; "
+                                          "give them to choose one")
     sol = real[0]
     undetermined = [str(u) for u in unknowns if u not in sol or sol[u].free_symbols]
     if undetermined:
-        return f"{', '.join(undetermined)} not determined by Phi(s) = s; give a value"
+        return FixedPointCompletion(None, f"{', '.join(undetermined)} not determined by Phi(s) = s; give a value")
     point = dict(given)
     point.update(sol)
-    bad = residual_text(equations, point)
-    if bad:  # pragma: no cover - solve returned a non-solution
-        return f"the completed point is not in Fix(Phi): |Phi(s) - s| = {bad}"
-    return tuple(sympy.nsimplify(point[s]) if point[s].is_Float else point[s] for s in state)
+    if any(off(sympy.expand(e.subs(sol))) for e in equations):  # pragma: no cover - solve returned a non-solution
+        return FixedPointCompletion(None, "the completed point is not in Fix(Phi)")
+    return FixedPointCompletion(tuple(sympy.nsimplify(point[s]) if point[s].is_Float else point[s] for s in state))
 
 
 def _dotted(path: Path) -> str:
@@ -611,8 +658,3 @@ def _closest(name: str, candidates: list[str]) -> str | None:
 
     m = difflib.get_close_matches(name, candidates, n=1, cutoff=0.6)
     return m[0] if m else None
-
-
-def _fatal(problems: list[SpecProblem]) -> bool:
-    """Structural problems after which meaning cannot be checked (the document is not a mapping)."""
-    return any(p.field == "" for p in problems)

@@ -168,9 +168,14 @@ def _is_number(v: Any) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
+def _is_integer(v: Any) -> bool:
+    """An int, or a float with no fractional part: JSON Schema's "integer" accepts 3.0 too."""
+    return _is_number(v) and (isinstance(v, int) or float(v).is_integer())
+
+
 _CHECKERS: dict[str, tuple[Callable[[Any], bool], str]] = {
     STR: (lambda v: isinstance(v, str), "a string"),
-    INT: (lambda v: (isinstance(v, int) and not isinstance(v, bool)) or isinstance(v, str), "an integer"),
+    INT: (lambda v: _is_integer(v) or isinstance(v, str), "an integer"),
     BOOL: (lambda v: isinstance(v, bool), "true or false"),
     NAME: (lambda v: isinstance(v, str), "a name"),
     NAMES: (lambda v: isinstance(v, list), "a list of names"),
@@ -191,7 +196,7 @@ def _walk(f: Field, value: Any, path: tuple[str | int, ...], w: _Walker) -> None
             expected = "one of: " + ", ".join(f.choices)
         w.add(path, f"expected {expected}, got {_type_name(value)}", expected)
         return
-    if f.const is not None and value != f.const:
+    if f.const is not None and (isinstance(value, str) or value != f.const):
         w.add(path, f"unsupported value {value!r}", f"{f.const}")
     if f.kind == INT and _is_number(value):
         if f.minimum is not None and value < f.minimum:
@@ -268,7 +273,8 @@ def _schema(f: Field) -> dict[str, Any]:
     elif f.kind == NAME:
         out = {"type": "string", "pattern": "^[A-Za-z][A-Za-z0-9_]*$"}
     elif f.kind == NAMES:
-        out = {"type": "array", "minItems": 1, "items": {"type": "string", "pattern": "^[A-Za-z][A-Za-z0-9_]*$"}}
+        out = {"type": "array", "minItems": 1, "uniqueItems": True,
+               "items": {"type": "string", "pattern": "^[A-Za-z][A-Za-z0-9_]*$"}}
     elif f.kind in (EXPR, NUMBER):
         out = {"anyOf": [dict(number_or_expr["anyOf"][0]), dict(number_or_expr["anyOf"][1])]}
         if f.exclusive_minimum is not None:

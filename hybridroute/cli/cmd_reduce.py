@@ -26,8 +26,9 @@ def reduce(
     """
     if latex and as_json:
         raise typer.BadParameter("choose one of --latex and --json")
-    from ..reduction import reduce_spec
-    from ..spec import load_spec
+    from hybridroute.reduction import reduce_spec
+    from hybridroute.spec import load_spec
+
     from . import render
 
     system = reduce_spec(load_spec(spec))

@@ -15,6 +15,6 @@ def schema() -> None:
     Save it and point your editor at it, e.g. for the YAML language server put
     `# yaml-language-server: $schema=hybridroute-spec.json` at the top of a spec.
     """
-    from ..specformat import json_schema
+    from hybridroute.specformat import json_schema
 
     print(json.dumps(json_schema(), indent=2))

@@ -13,7 +13,7 @@ from typing import Any, TypeVar
 
 import typer
 
-from ..errors import EXIT_INTERNAL, HybridRouteError
+from hybridroute.errors import EXIT_INTERNAL, HybridRouteError
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -33,12 +33,21 @@ app = typer.Typer(
 )
 
 
+def printable(text: str) -> str:
+    """``text`` with control characters escaped: a spec's key may hold a newline (which would
+    break "one line per problem") or a terminal escape sequence (which would rewrite the screen)."""
+    return "".join(
+        ch if ch.isprintable() else ch.encode("unicode_escape").decode("ascii")
+        for ch in text
+    )
+
+
 def print_errors(error: HybridRouteError) -> None:
     """One line per problem, on stderr."""
     problems = getattr(error, "problems", None)
     lines = [str(p) for p in problems] if problems else [f"error: {error}"]
     for line in lines:
-        print(line, file=sys.stderr)
+        print(printable(line), file=sys.stderr)
 
 
 def exit_on_error(fn: F) -> F:
@@ -51,12 +60,12 @@ def exit_on_error(fn: F) -> F:
         except HybridRouteError as exc:
             print_errors(exc)
             raise typer.Exit(code=exc.exit_code) from None
-        except (typer.Exit, typer.Abort, KeyboardInterrupt):
-            raise
+        except (typer.Exit, typer.Abort, typer.TyperException, KeyboardInterrupt):
+            raise  # click reports usage errors itself (exit code 2)
         except Exception as exc:  # a bug: say so in one line, no traceback unless asked
             if "--debug" in sys.argv or _debug():
                 raise
-            print(f"internal error: {type(exc).__name__}: {exc} (set HYBRIDROUTE_DEBUG=1 for a traceback)",
+            print(printable(f"internal error: {type(exc).__name__}: {exc} (set HYBRIDROUTE_DEBUG=1 for a traceback)"),
                   file=sys.stderr)
             raise typer.Exit(code=EXIT_INTERNAL) from None
 
@@ -70,7 +79,7 @@ def _debug() -> bool:
 
 
 # Each command lives in its own module and registers itself on ``app`` when imported.
-from . import cmd_reduce, cmd_schema, cmd_report  # noqa: E402,F401
+from . import cmd_check, cmd_reduce, cmd_schema, cmd_report  # noqa: E402,F401
 
 
 def main() -> None:

@@ -11,8 +11,8 @@ from rich.panel import Panel
 from rich.table import Table
 from rich.text import Text
 
-from ..reduction import ReducedSystem
-from ..spec import MU, Spec
+from hybridroute.reduction import ReducedSystem
+from hybridroute.spec import MU, Spec
 
 
 def console(stderr: bool = False) -> Console:
@@ -70,19 +70,21 @@ def reduction_json(system: ReducedSystem) -> dict[str, Any]:
         "theta_dot": str(system.theta_dot),
         "mass_matrix": [[str(e) for e in row] for row in system.mass_matrix.tolist()],
         "routh_equations": [str(e) for e in system.routh_equations],
-        "accelerations": {str(a): str(e) for a, e in zip(spec.xddot, system.accelerations)},
+        "accelerations": {str(a): str(e) for a, e in zip(spec.xddot, system.accelerations, strict=True)},
         "vector_field": [str(e) for e in system.vector_field],
         "guard": str(system.guard),
-        "reset": {n: str(e) for n, e in zip(spec.state_names, system.reset)},
+        "reset": {n: str(e) for n, e in zip(spec.state_names, system.reset, strict=True)},
         "mu_plus": None if system.mu_plus is None else str(system.mu_plus),
-        "phi": {n: str(e) for n, e in zip(spec.state_names, system.phi)},
-        "fixed_point": {n: str(v) for n, v in zip(spec.state_names, system.fixed_point)},
+        "theta_reset": None if system.theta_reset is None else str(system.theta_reset),
+        "phi": {n: str(e) for n, e in zip(spec.state_names, system.phi, strict=True)},
+        "fixed_point": {n: str(v) for n, v in zip(spec.state_names, system.fixed_point, strict=True)},
         "simplified": system.complete,
     }
 
 
 def reduction_latex(system: ReducedSystem) -> str:
-    """LaTeX lines a user can paste into a paper (an ``align*`` environment)."""
+    """LaTeX a user can paste into a paper (an ``align*`` environment, amsmath): the momentum,
+    the reconstruction θ̇ = Θ, the Routhian, the Routh equations and the accelerations."""
     spec = system.spec
     names = latex_names(spec)
     th = names[spec.theta]
@@ -90,17 +92,19 @@ def reduction_latex(system: ReducedSystem) -> str:
     def tex(e: sympy.Expr) -> str:
         return sympy.latex(e, symbol_names=names)
 
-    lines = [
-        r"\begin{align*}",
-        rf"p_{{{th}}} &= {tex(system.momentum)} = \mu, \\",
-        rf"\dot{{{th}}} &= {tex(system.theta_dot)}, \\",
-        rf"R^{{\mu}} &= {tex(system.routhian)}, \\",
+    rows = [
+        rf"p_{{{th}}} &= {tex(system.momentum)} = \mu",
+        rf"\dot{{{th}}} &= {tex(system.theta_dot)}",
+        rf"R^{{\mu}} &= {tex(system.routhian)}",
     ]
-    for a, e in zip(spec.xddot, system.accelerations):
-        lines.append(rf"{names[a]} &= {tex(e)}, \\")
-    lines[-1] = lines[-1].rstrip(", \\") + "."
-    lines.append(r"\end{align*}")
-    return "\n".join(lines)
+    for xi, e in zip(spec.x, system.routh_equations, strict=True):
+        v = names[spec.symbols[str(xi) + "_dot"]]
+        rows.append(rf"\frac{{d}}{{dt}}\frac{{\partial R^{{\mu}}}}{{\partial {v}}} - "
+                    rf"\frac{{\partial R^{{\mu}}}}{{\partial {names[xi]}}} &= {tex(e)} = 0")
+    for a, e in zip(spec.xddot, system.accelerations, strict=True):
+        rows.append(rf"{names[a]} &= {tex(e)}")
+    body = ", \\\\\n".join(rows) + "."
+    return "\n".join([r"\begin{align*}", body, r"\end{align*}"])
 
 
 def print_reduction(system: ReducedSystem) -> None:
@@ -121,7 +125,7 @@ def print_reduction(system: ReducedSystem) -> None:
     for e in system.routh_equations:
         body.append(_pretty(sympy.Eq(e, 0), d) + "\n")
     body.append("\nSolved for ẍ with M = ∂²R/∂ẋ² (the Hessian of R, not of L)\n", style="bold")
-    for a, e in zip(spec.xddot, system.accelerations):
+    for a, e in zip(spec.xddot, system.accelerations, strict=True):
         body.append(_pretty(sympy.Eq(a, e), d) + "\n")
     body.append("\nGuard on TP\n", style="bold")
     body.append(_pretty(sympy.Eq(sympy.Symbol("h"), system.guard), d) + f"   (impacts: h {spec.guard_direction})\n")
@@ -130,12 +134,12 @@ def print_reduction(system: ReducedSystem) -> None:
     table.add_column("Δ (reset)")
     table.add_column("Φ (symmetry)")
     table.add_column("γ*")
-    for n, d, p, g in zip(spec.state_names, system.reset, system.phi, system.fixed_point):
-        table.add_row(n, str(d), str(p), str(g))
+    for n, r, p, g in zip(spec.state_names, system.reset, system.phi, system.fixed_point, strict=True):
+        table.add_row(Text(n), Text(str(r)), Text(str(p)), Text(str(g)))
     if system.mu_plus is not None:
         body.append(f"full-space reset: μ⁺ = {system.mu_plus}\n")
     if not system.complete:
         body.append("\nnote: some simplifications ran out of time; the expressions are correct but not simplified\n",
                     style="yellow")
-    out.print(Panel(body, title=title, expand=False))
+    out.print(Panel(body, title=Text(title), expand=False))  # Text: a spec's name is not markup
     out.print(table)
