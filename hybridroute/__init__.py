@@ -22,6 +22,8 @@ _PUBLIC = {
     "Spec": "hybridroute.spec",
     "reduce_spec": "hybridroute.reduction",
     "ReducedSystem": "hybridroute.reduction",
+    "certify": "hybridroute.checks",
+    "Certification": "hybridroute.checks",
     "parse_expression": "hybridroute.expr",
     "json_schema": "hybridroute.specformat",
     "HybridRouteError": "hybridroute.errors",

@@ -1,0 +1,217 @@
+"""Deciding an identity ``lhs = rhs`` with evidence: an exact proof, residuals at sampled points, or both.
+
+Symbolic: each difference ``lhs − rhs`` is expanded and then ``sympy.simplify``-ed within a time
+bound (spec.check.timeout, through :func:`~hybridroute.timebox.timeboxed`); only a result that is
+exactly 0 is a proof. Numeric: lhs and rhs are evaluated with mpmath at ``digits`` significant
+digits at sampled points; a residual ``|lhs − rhs| > 10^(−digits/2) · max(1, |lhs|, |rhs|)`` is a
+counterexample. The threshold sits half-way (in digits) between the rounding of a true identity
+(≈ 10^(−digits) relative) and an O(1) failure, so a genuine identity cannot fail it and any failure
+larger than that shows. Numeric evidence that it holds is evidence, not proof, and is reported as
+such.
+
+Evaluation never sees user names: expressions are rewritten in our own Dummy symbols, in the fixed
+order of the ``variables`` tuple, before ``lambdify`` (``cse=True``).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import mpmath
+import sympy
+
+from hybridroute.errors import SymbolicTimeout
+from hybridroute.timebox import timeboxed
+
+from .result import Counterexample
+
+Point = tuple  # values in the order of a ``variables`` tuple (mpmath numbers)
+
+
+@dataclass(frozen=True)
+class Pair:
+    """One component of an identity: ``lhs = rhs``, named ``label`` in counterexamples."""
+
+    label: str
+    lhs: sympy.Expr
+    rhs: sympy.Expr
+
+
+@dataclass(frozen=True)
+class Symbolic:
+    """The outcome of the symbolic attempt.
+
+    ``proven``: every difference simplified to exactly 0. ``remaining``: the differences that did
+    not (simplified as far as the time allowed), by label. ``timed_out``: the time bound was hit.
+    """
+
+    proven: bool
+    remaining: tuple[tuple[str, sympy.Expr], ...]
+    timed_out: bool
+    finished: bool  # every simplification ran to completion (a non-zero remainder is then final)
+
+
+@dataclass(frozen=True)
+class Numeric:
+    """Residuals of an identity at sampled points.
+
+    ``points``: points where every expression was finite and real; ``skipped``: the others.
+    ``max_residual``: the largest ``|lhs − rhs|``; ``counterexample``: the worst point, when some
+    residual exceeds the threshold.
+    """
+
+    points: int
+    skipped: int
+    max_residual: float
+    counterexample: Counterexample | None
+
+
+@dataclass(frozen=True)
+class Evidence:
+    """Symbolic and numeric evidence combined. ``holds`` is True, False or None (undecided)."""
+
+    holds: bool | None
+    method: str
+    symbolic: Symbolic
+    numeric: Numeric
+
+    @property
+    def note(self) -> str:
+        """How the decision was reached, for a check's detail."""
+        n = self.numeric
+        parts = []
+        if self.symbolic.proven:
+            parts.append("proved symbolically")
+        elif self.symbolic.timed_out:
+            parts.append("symbolic proof ran out of time")
+        if n.points:
+            parts.append(f"max residual {n.max_residual:.2e} at {n.points} points"
+                         + (f" ({n.skipped} skipped: not finite or not real)" if n.skipped else ""))
+        elif n.skipped:
+            parts.append(f"no usable point ({n.skipped} skipped: not finite or not real)")
+        return "; ".join(parts)
+
+
+def simplify_to_zero(exprs: Sequence[tuple[str, sympy.Expr]], seconds: float,
+                     what: str = "simplify") -> Symbolic:
+    """Try to simplify each ``(label, expr)`` to 0; ``seconds`` bounds the whole attempt."""
+    deadline = time.monotonic() + seconds
+    remaining: list[tuple[str, sympy.Expr]] = []
+    timed_out = False
+    for label, e in exprs:
+        if e == 0:
+            continue
+        left = deadline - time.monotonic()
+        if timed_out or left <= 0:
+            timed_out = True
+            remaining.append((label, e))
+            continue
+        try:
+            out = timeboxed(lambda e=e: _simplify(e), left, f"{what} ({label})")
+        except SymbolicTimeout:
+            timed_out = True
+            out = e
+        if out != 0:
+            remaining.append((label, out))
+    return Symbolic(not remaining, tuple(remaining), timed_out, not timed_out)
+
+
+def _simplify(e: sympy.Expr) -> sympy.Expr:
+    # expand settles polynomial identities at once; simplify is tried only when it does not
+    cheap = sympy.expand(e)
+    if cheap == 0:
+        return cheap
+    return sympy.simplify(cheap)
+
+
+def compile_mpmath(variables: Sequence[sympy.Symbol], exprs: Sequence[sympy.Expr],
+                   cse: bool = True) -> Callable[..., list]:
+    """``exprs`` as one mpmath function of ``variables`` (in that order), through Dummy symbols."""
+    dummies = [sympy.Dummy(f"v{i}") for i in range(len(variables))]
+    sub = dict(zip(variables, dummies, strict=True))
+    rewritten = [sympy.sympify(e).xreplace(sub) for e in exprs]
+    stray = set().union(*(e.free_symbols for e in rewritten)) - set(dummies) if rewritten else set()
+    if stray:
+        raise ValueError(f"expressions depend on {sorted(map(str, stray))}, which are not variables")
+    return sympy.lambdify(dummies, rewritten, modules="mpmath", cse=cse)
+
+
+def evaluate(fn: Callable[..., list], point: Point, digits: int) -> list | None:
+    """``fn(*point)`` at ``digits`` digits, or None where a value is not finite or not real."""
+    with mpmath.workdps(digits):
+        try:
+            values = fn(*point)
+        except (ZeroDivisionError, ValueError, TypeError, OverflowError):
+            return None
+        out = []
+        for v in values:
+            v = mpmath.mpmathify(v)
+            if isinstance(v, mpmath.mpc):
+                if abs(v.imag) > mpmath.mpf(10) ** (-(digits // 2)) * max(1, abs(v.real)):
+                    return None
+                v = v.real
+            if not mpmath.isfinite(v):
+                return None
+            out.append(v)
+        return out
+
+
+def residuals(pairs: Sequence[Pair], variables: Sequence[sympy.Symbol], points: Sequence[Point],
+              names: Sequence[str], digits: int) -> Numeric:
+    """Evaluate every pair at every point; the worst relative failure is the counterexample."""
+    if not pairs:
+        return Numeric(len(points), 0, 0.0, None)
+    fn = compile_mpmath(variables, [p.lhs for p in pairs] + [p.rhs for p in pairs])
+    k = len(pairs)
+    used = skipped = 0
+    worst_abs = 0.0
+    worst_rel = mpmath.mpf(0)
+    worst: Counterexample | None = None
+    with mpmath.workdps(digits):
+        threshold = mpmath.mpf(10) ** (-(digits // 2))
+        for point in points:
+            values = evaluate(fn, point, digits)
+            if values is None:
+                skipped += 1
+                continue
+            used += 1
+            for i, pair in enumerate(pairs):
+                lhs, rhs = values[i], values[k + i]
+                r = abs(lhs - rhs)
+                rel = r / max(1, abs(lhs), abs(rhs))
+                worst_abs = max(worst_abs, float(r))
+                if rel > threshold and rel > worst_rel:
+                    worst_rel = rel
+                    worst = Counterexample({n: float(v) for n, v in zip(names, point, strict=True)}, float(r), pair.label)
+    return Numeric(used, skipped, worst_abs, worst)
+
+
+def decide(pairs: Sequence[Pair], variables: Sequence[sympy.Symbol], points: Sequence[Point],
+           names: Sequence[str], digits: int, seconds: float, on_surface: bool = False,
+           restrict: Callable[[sympy.Expr], sympy.Expr] | None = None) -> Evidence:
+    """Decide ``lhs = rhs`` for every pair, on the set the ``points`` sample.
+
+    Args:
+        pairs: the components of the identity, with numbers substituted for the parameters.
+        variables, names: the free symbols, in the order of each point's values, and their names.
+        points: samples of the set where the identity must hold (TP, TQ, or S).
+        digits: mpmath precision; seconds: the bound of the symbolic attempt.
+        on_surface: the identity is required on S only. ``restrict`` then puts an expression on S
+            (solving h = 0 for one variable); without it the symbolic attempt is skipped, since a
+            difference that vanishes on S need not vanish identically.
+    """
+    if on_surface and restrict is None:
+        symbolic = Symbolic(False, tuple((p.label, p.lhs - p.rhs) for p in pairs), False, False)
+    else:
+        diffs = [(p.label, (restrict or (lambda e: e))(p.lhs - p.rhs)) for p in pairs]
+        symbolic = simplify_to_zero(diffs, seconds)
+    numeric = residuals(pairs, variables, points, names, digits)
+    if numeric.counterexample is not None:
+        return Evidence(False, "numeric", symbolic, numeric)
+    if numeric.points:
+        return Evidence(True, "symbolic+numeric" if symbolic.proven else "numeric", symbolic, numeric)
+    if symbolic.proven:
+        return Evidence(True, "symbolic", symbolic, numeric)
+    return Evidence(None, "none", symbolic, numeric)

@@ -1,0 +1,245 @@
+"""Checks at the impact point s⁻ of the orbit from γ* (MATH.md §2, §4, §5): ``guard_transversal``,
+``zeno_reset_clear``, and β = rank(DΔ|TS).
+
+s⁻ comes from the simulator's flow (:func:`hybridroute.flow.first_impact`, the spec's
+``simulation:`` tolerances). Everything evaluated *at* s⁻ is then recomputed here in mpmath from
+the symbolic model, so the float flow only supplies the point, not the verdict.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mpmath
+import numpy as np
+import sympy
+
+from hybridroute.errors import HybridRouteError, SymbolicTimeout
+from hybridroute.timebox import timeboxed
+
+from .context import Context
+from .evidence import compile_mpmath, evaluate
+from .result import CheckResult, Counterexample
+
+#: The impact point is known to about the integration error rtol·|s| + atol; quantities judged
+#: "zero at s⁻" are compared with IMPACT_SLACK times that (global error exceeds the local one).
+IMPACT_SLACK = 1e3
+#: A crossing is transversal when |L_X h| exceeds GRAZE_MARGIN times the crossing speed that an
+#: error of the size of the integration error could fake at a grazing point (see guard_transversal).
+GRAZE_MARGIN = 10.0
+
+
+@dataclass(frozen=True)
+class ImpactPoint:
+    """The first crossing of S by the orbit from γ*, or why there is none.
+
+    Attributes:
+        t: t_i⁻; state: s⁻ (floats, state order); lie_derivative: the flow's L_X h(s⁻).
+        failure: the flow's message when there is no crossing ("" when there is one).
+        grazing: the flow stopped because the crossing is tangential.
+        ns: the numeric system (None when it could not be compiled).
+        error: the size of the error of s⁻, rtol·max(1, |s⁻|) + atol.
+    """
+
+    t: float | None
+    state: tuple[float, ...] | None
+    lie_derivative: float | None
+    failure: str
+    grazing: bool
+    ns: object | None
+    error: float
+
+    @property
+    def found(self) -> bool:
+        return self.state is not None
+
+
+def find_impact(ctx: Context) -> ImpactPoint:
+    """Integrate from γ* to the first crossing of S with the spec's simulation settings."""
+    from hybridroute.flow import FlowFailureKind, first_impact
+    from hybridroute.numeric import compile_system
+
+    system = ctx.system
+    assert system is not None
+    sim = ctx.spec.simulation
+    try:
+        ns = compile_system(system)
+    except HybridRouteError as exc:
+        return ImpactPoint(None, None, None, f"the system cannot be simulated: {exc}", False, None, 0.0)
+    out = first_impact(ns, ns.fixed_point, None, sim)
+    if not out.ok:
+        grazing = out.kind is FlowFailureKind.grazing
+        return ImpactPoint(None, None, None, out.message, grazing, ns, 0.0)
+    s = tuple(float(v) for v in out.state)
+    error = sim.rtol * max(1.0, float(np.linalg.norm(s))) + sim.atol
+    return ImpactPoint(float(out.t), s, float(out.lie_derivative), "", False, ns, error)
+
+
+def _at(ctx: Context, exprs: list[sympy.Expr], s: tuple[float, ...]) -> list | None:
+    """``exprs`` (numbers for parameters) at the state ``s``, in mpmath."""
+    state = ctx.system.state  # type: ignore[union-attr]
+    fn = compile_mpmath(state, exprs)
+    return evaluate(fn, tuple(mpmath.mpf(v) for v in s), ctx.digits)
+
+
+def _names(ctx: Context, s: tuple[float, ...]) -> dict[str, float]:
+    return dict(zip(ctx.spec.state_names, s, strict=True))
+
+
+def lie_derivatives(ctx: Context) -> tuple[sympy.Expr, sympy.Expr, sympy.Expr]:
+    """h, L_X h and L_X² h (numbers for parameters)."""
+    system = ctx.system
+    assert system is not None
+    state = sympy.Matrix(system.state)
+    X = sympy.Matrix([ctx.num(e) for e in system.vector_field])
+    h = ctx.num(system.guard)
+    lie = (sympy.Matrix([h]).jacobian(state) * X)[0, 0]
+    lie2 = (sympy.Matrix([lie]).jacobian(state) * X)[0, 0]
+    return h, lie, lie2
+
+
+def guard_transversal(ctx: Context, impact: ImpactPoint) -> CheckResult:
+    """L_X h ≠ 0 at s⁻, by a margin that integration error cannot fake.
+
+    Near a grazing point h(γ(t)) ≈ h_min + ½ L_X²h (t − t_m)², so a state error δ (the
+    integration error, moving h by |∇h| δ) can turn a touch into a crossing with speed up to
+    ``sqrt(2 |L_X²h| |∇h| δ)``. The crossing is certified transversal when |L_X h| exceeds
+    :data:`GRAZE_MARGIN` times that.
+    """
+    if not impact.found:
+        why = "the crossing is tangential" if impact.grazing else "there is no impact point"
+        point = None if impact.state is None else Counterexample(_names(ctx, impact.state), 0.0, "L_X h")
+        return CheckResult("guard_transversal", "fail" if impact.ns is not None else "undecided", "numeric",
+                           f"{why}: {impact.failure}", point)
+    s = impact.state
+    assert s is not None
+    system = ctx.system
+    assert system is not None
+    h, lie, lie2 = lie_derivatives(ctx)
+    grad = [sympy.diff(h, v) for v in system.state]
+    X = [ctx.num(e) for e in system.vector_field]
+    values = _at(ctx, [lie, lie2] + grad + X, s)
+    if values is None:
+        return CheckResult("guard_transversal", "undecided", "numeric",
+                           "L_X h cannot be evaluated at the impact point", None, 1, 1)
+    n2 = len(system.state)
+    lx, l2 = float(values[0]), float(values[1])
+    gnorm = float(mpmath.sqrt(sum(v * v for v in values[2:2 + n2])))
+    xnorm = float(mpmath.sqrt(sum(v * v for v in values[2 + n2:])))
+    fake = math.sqrt(2 * abs(l2) * gnorm * impact.error)
+    margin = GRAZE_MARGIN * fake
+    cosine = abs(lx) / (gnorm * xnorm) if gnorm * xnorm > 0 else 0.0
+    agree = abs(lx - (impact.lie_derivative or 0.0))
+    text = (f"L_X h(s-) = {lx:.6g} at t_i = {impact.t:.10g} (|L_X h|/(|grad h||X|) = {cosine:.3g}; "
+            f"grazing could fake at most {fake:.2g}; the flow's own value differs by {agree:.1e})")
+    if abs(lx) > margin and cosine > 0:
+        return CheckResult("guard_transversal", "pass", "numeric", "transversal: " + text, None, 1, 0, 0.0)
+    return CheckResult("guard_transversal", "fail", "numeric",
+                       "not transversal at the integration accuracy: " + text,
+                       Counterexample(_names(ctx, s), abs(lx), "L_X h"), 1, 0, abs(lx))
+
+
+def _direction_of(lie: float, direction: str) -> bool:
+    """Whether a state on S with L_X h = ``lie`` moves across S in the impact direction."""
+    if direction == "rising":
+        return lie > 0
+    if direction == "falling":
+        return lie < 0
+    return lie != 0
+
+
+def zeno_reset_clear(ctx: Context, impact: ImpactPoint) -> CheckResult:
+    """closure(Δ(S)) ∩ S = ∅, or: the reset lands on S (warn), or re-triggers an impact at once (fail).
+
+    h∘Δ on S decides: a non-zero constant proves the condition; identically 0 means Δ(S) ⊂ S, and
+    the guard then works only as a directional guard: the post-reset state Δ(s⁻) must leave S
+    against the impact direction, or the next impact is immediate (Zeno, as for Δ = id).
+    """
+    system = ctx.system
+    assert system is not None
+    d = ctx.domain
+    h = ctx.num(system.guard)
+    reset = [ctx.num(e) for e in system.reset]
+    h_after = h.subs(dict(zip(system.state, reset, strict=True)), simultaneous=True)
+    # symbolic: h∘Δ in the chart of S
+    exact = None
+    timed_out = False
+    if d.chart is not None:
+        try:
+            exact = timeboxed(lambda: sympy.simplify(sympy.expand(d.chart.restrict(h_after))), ctx.seconds,
+                              "simplify h(Delta(s)) on S")
+        except SymbolicTimeout:
+            timed_out = True
+    # numeric: h∘Δ at the sampled points of S
+    fn = compile_mpmath(d.variables, [h_after])
+    vals = []
+    skipped = 0
+    for p in d.surface:
+        v = evaluate(fn, p, ctx.digits)
+        if v is None:
+            skipped += 1
+        else:
+            vals.append(v[0])
+    tiny = mpmath.mpf(10) ** (-(ctx.digits // 2))
+    on_s = [abs(v) <= tiny for v in vals]
+    lands_everywhere = (exact == 0) if exact is not None and exact.is_number else (bool(vals) and all(on_s))
+    clear_exact = exact is not None and exact.is_number and exact != 0
+    meets = any(on_s) or (bool(vals) and min(vals) < 0 < max(vals))
+    smallest = float(min(abs(v) for v in vals)) if vals else None
+    method = "symbolic+numeric" if exact is not None and exact.is_number else "numeric"
+    points = len(vals)
+
+    after = None
+    if impact.found:
+        assert impact.state is not None
+        s_plus = _at(ctx, reset, impact.state)
+        if s_plus is not None:
+            after_h = _at(ctx, [h, lie_derivatives(ctx)[1]], tuple(float(v) for v in s_plus))
+            if after_h is not None:
+                after = (float(after_h[0]), float(after_h[1]), tuple(float(v) for v in s_plus))
+    direction = ctx.spec.guard_direction
+    if lands_everywhere or (after is not None and abs(after[0]) <= IMPACT_SLACK * impact.error):
+        where = "Delta(S) is contained in S (h(Delta(s)) = 0 on S)" if lands_everywhere else \
+            "Delta(s-) lies on S"
+        if after is None:
+            return CheckResult("zeno_reset_clear", "warn", method,
+                               f"{where}: the reset lands on the guard; it is treated as a directional guard "
+                               f"(impacts are crossings with h {direction}); the direction after the impact was "
+                               "not checked (no impact point)", None, points, skipped, smallest, timed_out)
+        if _direction_of(after[1], direction):
+            return CheckResult("zeno_reset_clear", "fail", "numeric",
+                               f"{where}, and at Delta(s-) the flow crosses S in the impact direction "
+                               f"(L_X h = {after[1]:.6g}, guard {direction}): the next impact is immediate (Zeno)",
+                               Counterexample(_names(ctx, after[2]), abs(after[1]), "L_X h at Delta(s-)"),
+                               points, skipped, smallest, timed_out)
+        return CheckResult("zeno_reset_clear", "warn", method,
+                           f"{where}: the reset lands on the guard, so closure(Delta(S)) meets S; the guard is "
+                           f"treated as directional (impacts are crossings with h {direction}), and Delta(s-) "
+                           f"leaves S against that direction (L_X h = {after[1]:.6g}), so it is not an impact",
+                           None, points, skipped, smallest, timed_out)
+    if clear_exact:
+        return CheckResult("zeno_reset_clear", "pass", method,
+                           f"h(Delta(s)) = {exact} on S, a non-zero constant: Delta(S) stays away from S",
+                           None, points, skipped, smallest, timed_out)
+    if meets:
+        return CheckResult("zeno_reset_clear", "warn", "numeric",
+                           "h(Delta(s)) changes sign or vanishes on S: Delta(S) meets S somewhere, although not at "
+                           "the impact of gamma*; orbits through those points reset onto the guard",
+                           None, points, skipped, smallest, timed_out)
+    if not vals:
+        return CheckResult("zeno_reset_clear", "undecided", "none", "no point of S could be sampled",
+                           None, 0, skipped, None, timed_out)
+    at = "" if after is None else f"; h(Delta(s-)) = {after[0]:.6g}"
+    return CheckResult("zeno_reset_clear", "pass", "numeric",
+                       f"h(Delta(s)) keeps one sign on S, min |h(Delta(s))| = {smallest:.3g} at {points} points{at}",
+                       None, points, skipped, smallest, timed_out)
+
+
+def reset_rank(ctx: Context, impact: ImpactPoint) -> int | None:
+    """β = rank(DΔ restricted to TS) at s⁻, from the simulator's Poincaré module (None without s⁻)."""
+    if not impact.found or impact.ns is None:
+        return None
+    from hybridroute.poincare import reset_rank as rank
+
+    return int(rank(impact.ns, np.asarray(impact.state), impact.ns.mu0))  # type: ignore[attr-defined]

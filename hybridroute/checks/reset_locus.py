@@ -1,0 +1,138 @@
+"""``reset_matches_Phi``: where Δ = Φ on S (MATH.md §4).
+
+Three answers: on all of S (every γ* gives a periodic orbit, a family of dimension r), only on a
+locus of S (only the γ* whose impact lands on it; the locus is named), or nowhere. The locus is
+found in a chart of S: the components of Δ − Φ that do not simplify to 0 there are solved for the
+state. The verdict for the given γ* then rests on its impact point s⁻: it must lie on the locus.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mpmath
+import sympy
+
+from hybridroute.errors import SymbolicTimeout
+from hybridroute.timebox import timeboxed
+
+from .context import Context
+from .evidence import Evidence, Pair, compile_mpmath, evaluate
+from .impact import IMPACT_SLACK, ImpactPoint
+from .result import CheckResult, Counterexample
+
+ALL = "all of S"
+NOWHERE = "nowhere"
+
+
+@dataclass(frozen=True)
+class Locus:
+    """Where Δ = Φ on S: ``kind`` is ``"all"``, ``"locus"``, ``"nowhere"`` or ``"unknown"``.
+
+    ``description`` names it (``"all of S"``, ``"{phi = 1/5} on S (xi = 1)"``, ``"nowhere"``, or
+    None when unknown); ``evidence`` is the identity's evidence on S.
+    """
+
+    kind: str
+    description: str | None
+    evidence: Evidence
+    proven: bool  # the kind was decided symbolically
+
+
+def _equation(e: sympy.Expr, state: tuple[sympy.Symbol, ...]) -> str:
+    """``e = 0`` as text, solved for a variable in which it is linear when there is one."""
+    for v in state:
+        if e.has(v) and sympy.diff(e, v, 2) == 0 and not sympy.diff(e, v).free_symbols:
+            return f"{v} = {sympy.simplify(v - e / sympy.diff(e, v))}"
+    return f"{e} = 0"
+
+
+def find_locus(ctx: Context) -> Locus:
+    """Decide where Δ − Φ vanishes on S."""
+    system = ctx.system
+    assert system is not None
+    reset = [ctx.num(e) for e in system.reset]
+    phi = [ctx.num(e) for e in system.phi]
+    pairs = [Pair(f"Delta[{n}] - Phi[{n}]", d, p) for n, d, p in zip(system.state_names, reset, phi, strict=True)]
+    ev = ctx.on_surface(pairs)
+    if ev.holds is True:
+        return Locus("all", ALL, ev, ev.symbolic.proven)
+    chart = ctx.domain.chart
+    if chart is None or not ev.symbolic.finished:
+        return Locus("unknown", None, ev, False)
+    remaining = [sympy.factor(e) for _, e in ev.symbolic.remaining]
+    if any(e.is_number and e != 0 for e in remaining):
+        return Locus("nowhere", NOWHERE, ev, True)
+    free = [v for v in ctx.domain.variables if v != chart.variable and any(e.has(v) for e in remaining)]
+    try:
+        solutions = timeboxed(lambda: sympy.solve(remaining, free, dict=True), ctx.seconds,
+                              "solving Delta = Phi on S")
+    except (SymbolicTimeout, NotImplementedError, ValueError, TypeError):
+        solutions = None
+    on_s = f"on S ({chart.variable} = {chart.solution})"
+    if solutions == []:
+        return Locus("nowhere", NOWHERE, ev, True)
+    if solutions:
+        real = [s for s in solutions if all(v.is_real is not False for v in s.values())]
+        if not real:
+            return Locus("nowhere", NOWHERE, ev, True)
+        parts = [" and ".join(f"{k} = {v}" for k, v in s.items()) for s in real]
+        return Locus("locus", "{" + " or ".join(parts) + "} " + on_s, ev, True)
+    # solve gave up: name the locus by its equations
+    eqs = ", ".join(_equation(e, tuple(ctx.domain.variables)) for e in remaining)
+    return Locus("locus", "{" + eqs + "} " + on_s, ev, False)
+
+
+def impact_residual(ctx: Context, impact: ImpactPoint) -> tuple[float, str] | None:
+    """max |Δ(s⁻) − Φ(s⁻)| over the components, and the worst component (None without s⁻)."""
+    if not impact.found:
+        return None
+    system = ctx.system
+    assert system is not None and impact.state is not None
+    exprs = [ctx.num(d) - ctx.num(p) for d, p in zip(system.reset, system.phi, strict=True)]
+    values = evaluate(compile_mpmath(system.state, exprs), tuple(mpmath.mpf(v) for v in impact.state), ctx.digits)
+    if values is None:
+        return None
+    k = max(range(len(values)), key=lambda i: abs(values[i]))
+    return float(abs(values[k])), system.state_names[k]
+
+
+def reset_matches_phi(ctx: Context, locus: Locus, impact: ImpactPoint) -> CheckResult:
+    """The check's result: pass on all of S; on a locus, warn if s⁻ lands on it and fail if not."""
+    ev = locus.evidence
+    n = ev.numeric
+    method = ev.method if locus.kind == "all" else ("symbolic+numeric" if locus.proven else "numeric")
+    common = dict(points=n.points, skipped=n.skipped, max_residual=n.max_residual if n.points else None,
+                  timed_out=ev.symbolic.timed_out)
+    if locus.kind == "all":
+        return CheckResult("reset_matches_Phi", "pass", ev.method,
+                           f"Delta = Phi on all of S: every gamma* in Fix(Phi) gives a periodic orbit ({ev.note})",
+                           **common)
+    at = impact_residual(ctx, impact)
+    star = impact.state
+    if locus.kind == "nowhere":
+        where = Counterexample(dict(zip(ctx.spec.state_names, star, strict=True)), at[0], at[1]) if at and star else \
+            n.counterexample
+        return CheckResult("reset_matches_Phi", "fail", method,
+                           "Delta = Phi nowhere on S: the reset condition of the theorem cannot hold "
+                           f"({ev.note})", where, **common)
+    name = locus.description or "a subset of S (not determined)"
+    if at is None:
+        return CheckResult("reset_matches_Phi", "undecided", method,
+                           f"Delta = Phi only on {name}; without an impact point it is not known whether the orbit "
+                           f"from gamma* lands on it ({ev.note})", n.counterexample, **common)
+    tol = IMPACT_SLACK * impact.error
+    residual, component = at
+    assert star is not None
+    found = "Delta = Phi only on " + name if locus.kind == "locus" else \
+        "Delta = Phi not on all of S (the locus where it holds was not determined)"
+    if residual <= tol:
+        return CheckResult("reset_matches_Phi", "warn", method,
+                           f"{found}; the impact of gamma* lands on it (|Delta(s-) - Phi(s-)| = {residual:.2e} "
+                           f"<= {tol:.1e}), so this orbit is periodic, but only the gamma* whose impact lands "
+                           f"there give periodic orbits", None, **common)
+    return CheckResult("reset_matches_Phi", "fail", method,
+                       f"{found}; the impact of gamma* misses it (|Delta(s-) - Phi(s-)| = {residual:.3g} in "
+                       f"{component}): no periodic orbit from this gamma* by the theorem; only the gamma* whose "
+                       "impact lands on the locus give periodic orbits",
+                       Counterexample(dict(zip(ctx.spec.state_names, star, strict=True)), residual, component), **common)

@@ -1,0 +1,61 @@
+"""Terminal rendering of ``hybridroute check``: one table per spec, then what the theorem predicts."""
+
+from __future__ import annotations
+
+from rich.table import Table
+from rich.text import Text
+
+from hybridroute.checks import Certification, CheckResult
+
+from .render import console
+
+STYLES = {"pass": "green", "fail": "bold red", "warn": "yellow", "undecided": "magenta"}
+
+
+def _evidence(c: CheckResult) -> Text:
+    text = Text(c.detail)
+    if c.counterexample is not None:
+        ce = c.counterexample
+        point = ", ".join(f"{k}={v:.6g}" for k, v in ce.point.items())
+        where = f" [{ce.component}]" if ce.component else ""
+        text.append(f"\ncounterexample{where}: {point}; off by {ce.residual:.3g}", style="red")
+    return text
+
+
+def print_certification(cert: Certification) -> None:
+    """The check table of one spec, the bounds, and the verdict."""
+    out = console()
+    table = Table(title=f"{cert.spec}: hypotheses of the period theorem ({cert.file})", show_lines=False,
+                  title_justify="left")
+    table.add_column("check", no_wrap=True)
+    table.add_column("status", no_wrap=True)
+    table.add_column("method", no_wrap=True)
+    table.add_column("evidence")
+    for c in cert.checks:
+        table.add_row(c.id, Text(c.status, style=STYLES[c.status]), c.method, _evidence(c))
+    out.print(table)
+    b = cert.bounds
+    lines = Text()
+    r = "unknown" if cert.fix_dim is None else str(cert.fix_dim)
+    lines.append(f"r = dim Fix(Phi) = {r}")
+    if cert.fix_description:
+        lines.append(f"   Fix(Phi) = {cert.fix_description}")
+    lines.append(f"\nbeta = rank(DDelta|TS) at s- = {'unknown' if cert.reset_rank is None else cert.reset_rank}")
+    if cert.impact is not None:
+        s = ", ".join(f"{k}={v:.6g}" for k, v in cert.impact.state.items())
+        lines.append(f"   (impact at t_i = {cert.impact.t:.10g}: {s})")
+    for key, reason in (("Lambda0_min", "Lambda0_reason"), ("Lambda1_min", "Lambda1_reason")):
+        name = key.replace("_min", "")
+        value = b.get(key)
+        bound = f"{name} >= {value}" if value is not None else f"{name}: no bound"
+        lines.append(f"\n{bound}   ({b.get(reason, '')})")
+    if cert.reset_locus:
+        lines.append(f"\nDelta = Phi on: {cert.reset_locus}")
+    out.print(lines)
+    for w in cert.warnings:
+        out.print(Text(f"warning: {w}", style="yellow"))
+    verdict = Text("certified" if cert.ok else "NOT certified", style="bold green" if cert.ok else "bold red")
+    failing = [c.id for c in cert.checks if c.status in ("fail", "undecided")]
+    tail = "" if cert.ok else f": {', '.join(failing)}"
+    out.print(Text(f"{cert.spec}: ").append(verdict).append(tail + f"   ({cert.seconds:.2f} s)"))
+    out.print()
