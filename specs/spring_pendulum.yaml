@@ -12,7 +12,10 @@ parameters:
   k: 4.0
   r_w: 1.2
 lagrangian: m/2*(r_dot**2 + r**2*theta_dot**2) - k/2*r**2
-momentum: 1.0
+# mu = 3: the circular orbit has radius (mu^2/(m k))^(1/4) = 1.22 > r0 = 1, so from gamma* (r0 = 1,
+# r_dot = 0, the orbit's smallest radius) r grows to 1.5 and meets the wall r_w = 1.2. (With mu = 1,
+# r0 = 1 is the largest radius of the free orbit and the wall is never reached.)
+momentum: 3.0
 guard:
   h: r - r_w
   direction: rising
