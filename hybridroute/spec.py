@@ -59,6 +59,7 @@ class Expectations:
     certified: bool | None = None
     verdict: str | None = None
     checks: Mapping[str, str] = field(default_factory=lambda: MappingProxyType({}))
+    simulation: str | None = None
 
 
 @dataclass(frozen=True)

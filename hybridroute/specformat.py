@@ -54,6 +54,8 @@ class Field:
 
 CHECK_STATUSES = ("pass", "fail", "warn", "undecided")
 VERDICTS = ("asymptotically-stable", "neutrally-stable", "unstable")
+#: how a simulation ends: "completed", or the reason it stopped (hybridroute.flow.FlowFailureKind names)
+SIMULATION_OUTCOMES = ("completed", "guard_not_reached", "non_finite", "grazing", "step_failed", "too_many_steps", "zeno")
 METHODS = ("DOP853", "RK45", "Radau", "BDF", "LSODA")
 
 _TOL_DOC = "an expected value: a number (compared with rtol 1e-6), or {value, rtol, atol}"
@@ -114,6 +116,8 @@ SPEC = Field(
             Field("certified", BOOL, "Whether the spec is expected to be certified."),
             Field("verdict", ENUM, "Expected stability verdict.", choices=VERDICTS),
             Field("checks", ENUM_MAP, "Expected status of checks, by check id.", choices=CHECK_STATUSES),
+            Field("simulation", ENUM, "Expected outcome of the simulation: completed, or why it stops (e.g. zeno).",
+                  choices=SIMULATION_OUTCOMES),
         )),
     ),
 )

@@ -257,3 +257,21 @@ def test_find_specs_usage_errors(tmp_path):
         find_specs([tmp_path / "missing"])
     with pytest.raises(ReportUsageError, match="no spec"):
         find_specs([tmp_path])
+
+
+def test_expected_simulation_stop_is_the_result():
+    # a Zeno spec: the simulation stops, and that is what the spec is kept for
+    zeno = sim_obj(ok=False, error="Zeno: impacts accumulate")
+    zeno["outcome"], zeno["poincare"] = "zeno", None
+    cases = by_title(judge(expect=Expectations(simulation="zeno"), check=check_obj(), simulation=zeno))
+    assert cases["simulation"].status == PASSED and cases["expect: simulation"].status == PASSED
+    cases = by_title(judge(expect=Expectations(simulation="zeno"), check=check_obj(), simulation=sim_obj()))
+    assert cases["simulation"].message == "expected the simulation to stop with zeno, got completed"
+    assert cases["expect: simulation"].message == "expected zeno, got completed"
+
+
+def test_simulation_outcomes_of_the_format_are_the_flow_failures():
+    from hybridroute.flow import FlowFailureKind
+    from hybridroute.specformat import SIMULATION_OUTCOMES
+
+    assert set(SIMULATION_OUTCOMES) == {"completed"} | {k.name for k in FlowFailureKind}

@@ -63,9 +63,9 @@ def print_summary(report: Report, out: Path, seconds: float, jobs: int) -> None:
         con.print(f"FAILED {r.path}", style="bold red", markup=False)
         shown = r.failures or ()
         for c in shown:
-            con.print(f"  {c.title}: {c.message}", markup=False, highlight=False)
+            con.print(f"  {c.title}: {c.message}", markup=False, highlight=False, soft_wrap=True)
         if not shown and r.error:
-            con.print(f"  {r.error.splitlines()[0]}", markup=False, highlight=False)
+            con.print(f"  {r.error.splitlines()[0]}", markup=False, highlight=False, soft_wrap=True)
     verdict = f"{n - bad} of {n} specs ok" if bad else f"all {n} specs certified and as expected"
     con.print(f"{verdict} ({seconds:.1f} s, {jobs} job{'s' if jobs != 1 else ''})",
               style="red" if bad else "green", markup=False)

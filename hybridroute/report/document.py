@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from .expectations import format_value
+from .judge import counterexample_text
 from .outcome import ERROR, FAILED, PASSED, SKIPPED, Plot, Report, SpecResult
 
 # tones colour a cell or a heading in HTML; Markdown shows the ✓/✗ in the text itself
@@ -183,7 +184,7 @@ def _checks(result: SpecResult) -> list[Block]:
             else ""
         detail = str(item.get("detail") or "")
         if item.get("counterexample") is not None:
-            detail += f" — counterexample: {item['counterexample']}"
+            detail += f" — counterexample {counterexample_text(item['counterexample'])}"
         tone = _STATUS_TONE[case.status] if case is not None and case.status != PASSED else _CHECK_TONE.get(status, "")
         rows.append((Cell(cid), Cell(status + expected, tone), Cell(str(item.get("method") or "")), Cell(detail)))
     facts = [f"certified: {'yes' if check.get('ok') else 'no'}"]
@@ -191,8 +192,15 @@ def _checks(result: SpecResult) -> list[Block]:
         facts.append(f"r = dim Fix(Φ) = {check['fix_dim']}")
     if check.get("reset_rank") is not None:
         facts.append(f"β = rank DΔ|TS = {check['reset_rank']}")
-    return [Heading(3, "Checks"), Para("; ".join(facts) + ".", OK if cert and cert[0].status == PASSED else BAD),
-            Table(("Check", "Status", "Method", "Evidence"), tuple(rows))]
+    if check.get("reset_locus"):
+        facts.append(f"Δ = Φ on: {check['reset_locus']}")
+    blocks: list[Block] = [Heading(3, "Checks"),
+                           Para("; ".join(facts) + ".", OK if cert and cert[0].status == PASSED else BAD),
+                           Table(("Check", "Status", "Method", "Evidence"), tuple(rows))]
+    warnings = [str(w) for w in check.get("warnings") or ()]
+    if warnings:
+        blocks += [Para("Warnings:", WARN), Items(tuple(Cell(w, WARN) for w in warnings))]
+    return blocks
 
 
 _SIM_ROWS = (

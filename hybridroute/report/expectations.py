@@ -45,7 +45,16 @@ _SOURCES: dict[str, tuple[str, Callable[[Result, Result], Any]]] = {
     "fix_dim": ("check", lambda c, s: _first(_get(c, "fix_dim"), _get(s, "fix_dim"))),
     "reset_rank": ("check", lambda c, s: _first(_get(c, "reset_rank"), _get(s, "reset_rank"))),
     "certified": ("check", lambda c, s: _get(c, "ok")),
+    "simulation": ("simulation", lambda c, s: simulation_outcome(s)),
 }
+
+
+def simulation_outcome(sim: Result) -> str | None:
+    """How the simulation ended: ``completed``, or why it stopped (``zeno``, ``guard_not_reached``, ...)."""
+    if not isinstance(sim, dict):
+        return None
+    outcome = sim.get("outcome")
+    return "completed" if outcome is None else str(outcome).lower()
 
 
 def format_value(value: Any) -> str:

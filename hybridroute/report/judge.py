@@ -8,7 +8,8 @@ The rules (each case is one JUnit testcase and one line of the report):
 - ``check``: one per check. ``fail`` fails, ``undecided`` is skipped (the ``certified`` case says
   whether that matters), ``pass`` and ``warn`` pass; a status listed under ``expect: checks`` must
   match exactly instead.
-- ``simulation``: the simulation ran and reports ``ok``.
+- ``simulation``: the simulation ran and reports ``ok``; or, with ``expect: simulation: zeno``
+  (or another reason to stop), it stopped for that reason.
 - ``bounds``: the counts Λ₀, Λ₁ of the computed spectrum against the theorem's lower bounds
   (MATH.md §5), when a bound applies. Counts below a bound contradict the theorem: either the
   numbers are not accurate enough or the hypotheses do not hold, and someone must look.
@@ -21,7 +22,7 @@ from typing import Any
 
 from hybridroute.spec import Expectations
 
-from .expectations import evaluate_expectations, format_value
+from .expectations import evaluate_expectations, format_value, simulation_outcome
 from .outcome import ERROR, FAILED, PASSED, SKIPPED, Case
 
 
@@ -32,6 +33,20 @@ def first_line(text: str) -> str:
     return lines[0] + (f" (and {len(lines) - 1} more)" if len(lines) > 1 else "")
 
 
+def counterexample_text(ce: Any) -> str:
+    """``{"point": {...}, "residual": r, "component": c}`` → ``at xi = 1, phi = 0.2: residual 0.5 (in phi_dot)``."""
+    if not isinstance(ce, dict):
+        return str(ce)
+    point = ce.get("point")
+    where = ", ".join(f"{k} = {format_value(v)}" for k, v in point.items()) if isinstance(point, dict) else ""
+    text = f"at {where}" if where else ""
+    if ce.get("residual") is not None:
+        text += f"{': ' if text else ''}residual {format_value(ce['residual'])}"
+    if ce.get("component"):
+        text += f" (in {ce['component']})"
+    return text
+
+
 def _check_cases(check: dict[str, Any], expect: Expectations | None) -> list[Case]:
     wanted = dict(expect.checks) if expect is not None else {}
     out: list[Case] = []
@@ -39,7 +54,7 @@ def _check_cases(check: dict[str, Any], expect: Expectations | None) -> list[Cas
         cid, status = str(item.get("id")), str(item.get("status"))
         detail = str(item.get("detail") or "")
         if item.get("counterexample") is not None:
-            detail += f"\ncounterexample: {item['counterexample']}"
+            detail += f"\ncounterexample {counterexample_text(item['counterexample'])}"
         method = item.get("method")
         if method:
             detail = f"[{method}] {detail}"
@@ -73,7 +88,16 @@ def _certified_case(check: dict[str, Any], expect: Expectations | None) -> Case:
                 word[wanted], word[got])
 
 
-def _simulation_case(sim: dict[str, Any]) -> Case:
+def _simulation_case(sim: dict[str, Any], expect: Expectations | None) -> Case:
+    wanted = expect.simulation if expect is not None else None
+    got = simulation_outcome(sim)
+    if wanted not in (None, "completed"):
+        # a spec kept to show how a flow stops (e.g. Zeno): that stop is its result
+        if got == wanted:
+            return Case("simulation", "simulation", PASSED, f"stopped as expected: {wanted}", wanted, got,
+                        str(sim.get("error") or ""))
+        return Case("simulation", "simulation", FAILED, f"expected the simulation to stop with {wanted}, got {got}",
+                    wanted, got, str(sim.get("error") or ""))
     if sim.get("ok"):
         return Case("simulation", "simulation", PASSED)
     error = sim.get("error") or "the simulation did not confirm the periodic orbit"
@@ -142,7 +166,7 @@ def judge(*, expect: Expectations | None, spec_error: str | None = None, check: 
                           detail=why))
         missing["simulation"] = f"simulation did not finish: {first_line(why)}"
     else:
-        cases.append(_simulation_case(simulation))
+        cases.append(_simulation_case(simulation, expect))
         cases.extend(_bound_cases(simulation, check))
         if not simulation.get("ok"):
             missing["simulation"] = f"simulation failed: {first_line(simulation.get('error') or 'not ok')}"

@@ -158,11 +158,13 @@ def _result(path: str, facts: dict[str, Any], seconds: float) -> SpecResult:
         if facts.get(key):
             error, stage = facts[key], where
             break
-    if error is None and isinstance(sim, dict) and not sim.get("ok"):
-        error, stage = sim.get("error") or "the simulation did not confirm the periodic orbit", "simulate"
     cases = judge(expect=facts.get("expect"), spec_error=facts.get("spec_error"), check=facts.get("check"),
                   check_error=facts.get("check_error"), simulation=sim,
                   simulation_error=facts.get("simulation_error"))
+    sim_case = next((c for c in cases if c.kind == "simulation"), None)
+    if error is None and sim_case is not None and sim_case.bad and isinstance(sim, dict):
+        # a failed simulation is the row's error; one that stopped as the spec expects is its result
+        error, stage = sim.get("error") or "the simulation did not confirm the periodic orbit", "simulate"
     return SpecResult(
         path=path, name=str(facts.get("name")), description=str(facts.get("description") or ""),
         stage=stage, error=error, routhian=facts.get("routhian"), routhian_latex=facts.get("routhian_latex"),
