@@ -13,7 +13,9 @@ whether or not the spec is certified, and the note says what they do and do not 
 from __future__ import annotations
 
 import math
+import sys
 import time
+import types
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import Any
@@ -71,6 +73,7 @@ class Trajectory:
     theta: Array
     impact: Array
     state_names: tuple[str, ...]
+    cyclic: str = "theta"
 
 
 @dataclass(frozen=True)
@@ -91,7 +94,8 @@ class SimulationResult:
         outcome: None, or the :class:`FlowFailure` that stopped the simulation (Zeno included).
         t_impact, impact_state: t_i⁻ and s⁻ of the first impact from γ*.
         period: 2 t_i⁻ (what the period theorem predicts); return_time: the measured time of
-            the first return to the section through γ* transverse to X(γ*).
+            the first return to the section through γ* transverse to X(γ*), after the first
+            impact; return_distance: |γ(return_time) − γ*| (small when the orbit closes).
         closure_errors: |γ(2k t_i⁻) − γ*| for k = 1..K; closure_error is their maximum.
         reset: the reset condition Δ = Φ at s⁻ and near it on S.
         reversibility_residual: max over points s of the first flow segment of
@@ -116,6 +120,7 @@ class SimulationResult:
     impact_state: Array | None
     period: float | None
     return_time: float | None
+    return_distance: float | None
     closure_errors: tuple[float, ...]
     reset: ResetCondition | None
     reversibility_residual: float | None
@@ -176,6 +181,7 @@ class SimulationResult:
             "impact_state": None if self.impact_state is None else [_num(v) for v in self.impact_state],
             "period": _num(self.period),
             "return_time": _num(self.return_time),
+            "return_distance": _num(self.return_distance),
             "closure_error": _num(self.closure_error),
             "closure_errors": [_num(v) for v in self.closure_errors],
             "reset_condition_residual": None if rc is None else _num(rc.residual),
@@ -314,10 +320,11 @@ def _segment_at(run: _Run, t: float) -> Segment | None:
     return None
 
 
-def _return_time(ns: NumericSystem, run: _Run) -> float | None:
+def _return_time(ns: NumericSystem, run: _Run) -> tuple[float, float] | None:
     """The first return to the section {(s − γ*)·X(γ*) = 0} through γ*, in the direction of X(γ*).
 
     Searched on the flow after the first impact; among several crossings, the one nearest γ*.
+    Returns (time, |γ(time) − γ*|), or None when the section is not crossed there.
     """
     from scipy.optimize import brentq
 
@@ -342,7 +349,7 @@ def _return_time(ns: NumericSystem, run: _Run) -> float | None:
             dist = float(np.linalg.norm(seg.solution(tr)[:d] - star))
             if best is None or dist < best[1]:
                 best = (tr, dist)
-    return None if best is None else best[0]
+    return best
 
 
 def _reversibility(ns: NumericSystem, run: _Run) -> float | None:
@@ -362,7 +369,7 @@ def _reversibility(ns: NumericSystem, run: _Run) -> float | None:
     return worst
 
 
-def _trajectory(ns: NumericSystem, run: _Run) -> Trajectory:
+def _trajectory(ns: NumericSystem, run: _Run, cyclic: str) -> Trajectory:
     ts: list[Array] = []
     ys: list[Array] = []
     marks: list[Array] = []
@@ -386,9 +393,9 @@ def _trajectory(ns: NumericSystem, run: _Run) -> Trajectory:
         marks.append(mark)
     if not ts:
         empty = np.zeros((0, d))
-        return Trajectory(np.zeros(0), empty, np.zeros(0), np.zeros(0, dtype=np.int8), ns.state_names)
+        return Trajectory(np.zeros(0), empty, np.zeros(0), np.zeros(0, dtype=np.int8), ns.state_names, cyclic)
     Y = np.concatenate(ys, axis=1)
-    return Trajectory(np.concatenate(ts), Y[:d].T.copy(), Y[d].copy(), np.concatenate(marks), ns.state_names)
+    return Trajectory(np.concatenate(ts), Y[:d].T.copy(), Y[d].copy(), np.concatenate(marks), ns.state_names, cyclic)
 
 
 def simulate(system: ReducedSystem, periods: int | None = None, tolerance: float | None = None,
@@ -460,14 +467,16 @@ def simulate(system: ReducedSystem, periods: int | None = None, tolerance: float
             spectrum = sp
     timings["spectrum"] = time.perf_counter() - clock
 
+    returned = _return_time(ns, run)
     bounds = theorem_bounds(ns.n, fix_dim, beta, None if rc is None else rc.holds_near_impact)
     return SimulationResult(
         spec=spec.name, file=spec.file, periods=options.periods, options=options,
         state_names=ns.state_names, outcome=outcome, zeno=run.zeno, t_impact=t_i, impact_state=s_minus,
-        period=None if t_i is None else 2 * t_i, return_time=_return_time(ns, run), closure_errors=tuple(closure),
+        period=None if t_i is None else 2 * t_i, return_time=None if returned is None else returned[0],
+        return_distance=None if returned is None else returned[1], closure_errors=tuple(closure),
         reset=rc, reversibility_residual=_reversibility(ns, run), theta_advance=theta_adv,
         mu_sequence=tuple(seg.mu for seg in run.segments), impacts=tuple(run.impacts), spectrum=spectrum,
-        fix_dim=fix_dim, beta=beta, bounds=bounds, warnings=tuple(warnings), trajectory=_trajectory(ns, run),
+        fix_dim=fix_dim, beta=beta, bounds=bounds, warnings=tuple(warnings), trajectory=_trajectory(ns, run, spec.cyclic),
         timings=timings,
     )
 
@@ -497,3 +506,17 @@ def _certified_note(r: SimulationResult) -> str:
         parts.append(f"s- is not a fixed point of P (|P(s-) - s-| = {r.spectrum.return_residual:.3g}): the spectrum "
                      "is that of DP at s-, not of a periodic orbit.")
     return " ".join(p for p in parts if p).replace(" ; ", "; ")
+
+
+class _CallableModule(types.ModuleType):
+    """``hybridroute.simulate`` is both this module and the public function (see ``hybridroute._PUBLIC``).
+
+    Importing the submodule makes the package attribute ``hybridroute.simulate`` the module, which
+    would shadow the function; calling the module therefore calls :func:`simulate`.
+    """
+
+    def __call__(self, *args: Any, **kwargs: Any) -> SimulationResult:
+        return simulate(*args, **kwargs)
+
+
+sys.modules[__name__].__class__ = _CallableModule

@@ -1,0 +1,75 @@
+"""``hybridroute simulate``: the hybrid flow from gamma*, its period, and the Poincare spectrum."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from hybridroute.errors import EXIT_FAILED, EXIT_OK
+
+from .main import app, exit_on_error
+
+
+@app.command()
+@exit_on_error
+def simulate(
+    spec: Annotated[Path, typer.Argument(help="A spec file (YAML).", show_default=False)],
+    periods: Annotated[int | None, typer.Option(
+        "--periods", "-k", min=1, help="Periods to simulate (default: the spec's simulation.periods).",
+        show_default=False)] = None,
+    tolerance: Annotated[float | None, typer.Option(
+        "--tolerance", min=0.0, help="tau for counting eigenvalues with |lambda| = 0 or 1 (default: the spec's "
+        "simulation.tolerance, else chosen from the achieved accuracy).", show_default=False)] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="Print the results as one JSON object.")] = False,
+    out: Annotated[Path | None, typer.Option(
+        "--out", help="Write the trajectory to this directory: CSV, NPZ and the JSON summary.",
+        show_default=False)] = None,
+    plot: Annotated[bool, typer.Option(
+        "--plot", help="Also write PNG plots into --out (default directory: ./hybridroute-out). "
+        "Needs the plot extra: pip install 'hybridroute[plot]'.")] = False,
+) -> None:
+    """Simulate SPEC from gamma*: impact time t_i, period 2 t_i, closure, theta advance, Poincare spectrum.
+
+    The hybrid flow starts at gamma*, flows to the first impact (t_i, s-), resets, and continues
+    for the requested periods (until 2K t_i). It reports the return time to gamma* and the closure
+    error |gamma(2k t_i) - gamma*|, whether Delta(s-) = Phi(s-) holds (numerically), the advance of
+    theta per period, and the sequence of momenta mu_0, mu_1, ... for a reset that changes p_theta.
+
+    The Poincare map P: S -> S (guard to guard) has 2n - 1 eigenvalues, computed from the
+    variational equations with the saltation matrix and cross-checked by finite differences;
+    Lambda0 and Lambda1 count |lambda| = 0 and |lambda| = 1 within tau, and are compared with the
+    theorem's bounds. The verdict is asymptotically-stable, neutrally-stable or unstable.
+
+    A spec that is not certified can still be simulated: the output then says that periodicity
+    is not guaranteed, and measures what happens.
+
+    Example:  hybridroute simulate specs/slip.yaml --periods 5 --out results --plot
+
+    Exit codes: 0 the simulation ran; 1 it failed (guard never reached before t_max, non-finite
+    state, grazing impact, Zeno: the message says which); 2 the spec (or an option) cannot be used.
+    """
+    from hybridroute.reduction import reduce_spec
+    from hybridroute.simulate import simulate as run
+    from hybridroute.spec import load_spec
+
+    result = run(reduce_spec(load_spec(spec)), periods=periods, tolerance=tolerance)
+    written: list[Path] = []
+    if out is not None or plot:
+        from hybridroute.export import write_trajectory
+
+        target = out if out is not None else Path("hybridroute-out")
+        written += write_trajectory(result, target)
+        if plot:
+            from hybridroute.plots import write_plots
+
+            written += write_plots(result, target)
+    if as_json:
+        print(json.dumps(result.to_dict(), indent=2))
+    else:
+        from .render_simulate import print_simulation
+
+        print_simulation(result, written)
+    raise typer.Exit(code=EXIT_OK if result.ok else EXIT_FAILED)

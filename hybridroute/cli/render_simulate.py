@@ -1,0 +1,87 @@
+"""Terminal rendering of ``hybridroute simulate``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from rich.panel import Panel
+from rich.table import Table
+from rich.text import Text
+
+from .render import console
+
+if TYPE_CHECKING:
+    from hybridroute.simulate import SimulationResult
+
+
+def _g(v: float | None, digits: int = 12) -> str:
+    return "-" if v is None else f"{v:.{digits}g}"
+
+
+def _e(v: float | None) -> str:
+    return "-" if v is None else f"{v:.2e}"
+
+
+def print_simulation(r: SimulationResult, written: list[Path] | None = None) -> None:
+    """Print the simulation summary, the spectrum and the bounds."""
+    out = console()
+    if r.outcome is not None:
+        out.print(Text(f"FAILED: {r.outcome.message}", style="bold red"))
+    rows = [
+        ("impact time t_i", _g(r.t_impact)),
+        ("period 2 t_i", _g(r.period)),
+        ("return time to gamma*", _g(r.return_time) + ("" if r.return_distance is None else
+                                                       f"  (|gamma - gamma*| = {_e(r.return_distance)} there)")),
+        (f"closure error, {len(r.closure_errors)} period(s)", _e(r.closure_error)),
+        ("|Delta(s-) - Phi(s-)|", "-" if r.reset is None else
+         f"{_e(r.reset.residual)}  ({'holds' if r.reset.holds_at_impact else 'does NOT hold'} at s-, tol "
+         f"{r.reset.tol:.1e}; {'holds' if r.reset.holds_near_impact else 'not'} near s- on S)"),
+        ("theta advance per period", _g(r.theta_advance)),
+        ("impacts", str(len(r.impacts))),
+        ("mu sequence", ", ".join(f"{m:.10g}" for m in r.mu_sequence[:6]) + (" ..." if len(r.mu_sequence) > 6 else "")),
+        ("r = dim Fix(Phi)", str(r.fix_dim)),
+        ("beta = rank DDelta|TS", "-" if r.beta is None else str(r.beta)),
+    ]
+    if r.impact_state is not None:
+        rows.append(("s- (impact state)", ", ".join(
+            f"{n} = {v:.10g}" for n, v in zip(r.state_names, r.impact_state, strict=True))))
+    if r.zeno is not None:
+        rows.append(("Zeno", f"{r.zeno.impacts} impacts, accumulation time ~ {r.zeno.accumulation_time:.10g}"))
+    grid = Table.grid(padding=(0, 2))
+    grid.add_column(style="bold", no_wrap=True)
+    grid.add_column()
+    for k, v in rows:
+        grid.add_row(k, v)
+    out.print(Panel(grid, title=f"{r.spec}: simulation ({r.options.method}, rtol {r.options.rtol:g})", expand=False))
+    for w in r.warnings:
+        out.print(Text(f"warning: {w}", style="yellow"))
+    out.print(Text(r.certified_note, style="italic"))
+
+    sp = r.spectrum
+    if sp is not None:
+        table = Table(title=f"Poincare map P: S -> S, {sp.DP.shape[0]} eigenvalues (variational + saltation)",
+                      show_header=True)
+        table.add_column("lambda (DP)")
+        table.add_column("|lambda|", justify="right")
+        for v in sp.eigenvalues:
+            table.add_row(f"{v.real:+.10f} {v.imag:+.10f}i", f"{abs(v):.10f}")
+        out.print(table)
+        mono = ", ".join(f"{v.real:+.6f}{v.imag:+.6f}i" for v in sp.monodromy)
+        b = r.bounds
+        lines = Text()
+        lines.append(f"monodromy (2n = {len(sp.monodromy)}, the trivial 1 included): {mono}\n")
+        lines.append(f"finite differences (step {sp.fd_step:.2e}): |DP - DP_fd| = {sp.fd_disagreement:.2e}, "
+                     f"eigenvalues within {sp.eigen_disagreement:.2e}\n")
+        lines.append(f"tau = {sp.tolerance:.2e} ({sp.tolerance_source})   Lambda0 = {sp.Lambda0}   "
+                     f"Lambda1 = {sp.Lambda1}\n", style="bold")
+        l0 = "n/a" if b.Lambda0_min is None else f">= {b.Lambda0_min} " + \
+            ("met" if sp.Lambda0 >= b.Lambda0_min else "NOT met")
+        l1 = "n/a" if b.Lambda1_min is None else f">= {b.Lambda1_min} " + \
+            ("met" if sp.Lambda1 >= b.Lambda1_min else "NOT met")
+        lines.append(f"bounds: Lambda0 {l0} ({b.Lambda0_reason}); Lambda1 {l1} ({b.Lambda1_reason})\n")
+        style = {"unstable": "bold red", "asymptotically-stable": "bold green"}.get(sp.verdict, "bold yellow")
+        lines.append(f"verdict: {sp.verdict}\n", style=style)
+        out.print(lines)
+    for p in written or []:
+        out.print(f"wrote {p}")

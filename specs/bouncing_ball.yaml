@@ -1,0 +1,27 @@
+# A ball bouncing on the floor y = 0 with restitution e < 1, moving horizontally (x is cyclic, its
+# momentum m x_dot is conserved). Each bounce keeps the fraction e of the vertical speed, so the
+# flight times shrink geometrically and the impacts accumulate (Zeno) at
+#   t_inf = t_1 (1 + e) / (1 - e),  t_1 = sqrt(2 y0 / g),
+# after which the hybrid flow does not continue. hybridroute simulate reports this as an outcome.
+hybridroute: 1
+name: bouncing_ball
+description: Bouncing ball with restitution 0.5 (Zeno), horizontal cyclic coordinate
+coordinates: [y, x]
+cyclic: x
+parameters:
+  m: 1.0
+  g: 9.81
+  e: 0.5
+lagrangian: m/2*(y_dot**2 + x_dot**2) - m*g*y
+momentum: 1.0
+guard:
+  h: y
+  direction: falling
+reset:
+  y_dot: -e*y_dot
+involution:
+  y: y
+fixed_point:      # released at rest from y = 1 (y_dot = 0 is completed from Phi(s) = s)
+  y: 1.0
+simulation:
+  periods: 3
