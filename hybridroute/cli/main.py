@@ -79,7 +79,7 @@ def _debug() -> bool:
 
 
 # Each command lives in its own module and registers itself on ``app`` when imported.
-from . import cmd_check, cmd_reduce, cmd_schema, cmd_report  # noqa: E402,F401
+from . import cmd_check, cmd_reduce, cmd_report, cmd_schema, cmd_simulate  # noqa: E402,F401
 
 
 def main() -> None:
