@@ -66,9 +66,19 @@ FUNCTIONS: dict[str, tuple[Any, int]] = {
 
 CONSTANTS: dict[str, sympy.Expr] = {"pi": sympy.pi, "E": sympy.E}
 
+#: Functions sympy may print in results derived from allowed expressions (derivatives of Abs,
+#: sign, Min and Max; simplification of the trigonometric functions; solving): a parameter with
+#: one of these names would make printed output ambiguous.
+PRINTED_FUNCTIONS = frozenset({
+    "Heaviside", "DiracDelta", "Piecewise", "re", "im", "arg", "conjugate", "sec", "csc", "cot",
+    "asec", "acsc", "acot", "sech", "csch", "coth", "asinh", "acosh", "atanh", "acoth", "floor",
+    "ceiling", "sinc", "exp_polar", "polar_lift", "LambertW", "root", "real_root", "Derivative",
+})
+
 #: Names a user may not declare: the expression language's own words, the momentum symbol,
-#: and sympy's special values (so that printed output can never be misread).
-RESERVED = frozenset(FUNCTIONS) | frozenset(CONSTANTS) | {"mu", "oo", "zoo", "nan"}
+#: and sympy's special values and printed functions (so that printed output can never be misread).
+RESERVED = (frozenset(FUNCTIONS) | frozenset(CONSTANTS) | PRINTED_FUNCTIONS
+            | {"mu", "oo", "zoo", "nan", "True", "False", "None"})
 
 _IDENTIFIER = re.compile(r"[A-Za-z][A-Za-z0-9_]*\Z")
 
@@ -399,9 +409,10 @@ def parse_expression(text: str | int | float, names: Mapping[str, sympy.Symbol])
     try:
         tree = ast.parse(source[lead:], mode="eval")
     except SyntaxError as exc:
-        offset = min(max((exc.offset or 1) - 1, 0) + lead, len(text))
+        # offset 0: the text ended too early; point just past its end
+        offset = min(exc.offset - 1 + lead, len(text)) if exc.offset else len(text.rstrip())
         if "Exceeds the limit" in str(exc.msg):  # CPython's own cap on decimal integer literals
-            raise ExpressionError("integer literal is too long", offset, f"at most {MAX_LITERAL_DIGITS} digits") from None
+            raise ExpressionError("integer literal is too long", lead, f"at most {MAX_LITERAL_DIGITS} digits") from None
         raise ExpressionError(f"syntax error: {exc.msg}", offset, _ALLOWED_SUMMARY) from None
     except (RecursionError, MemoryError):
         raise ExpressionError("expression cannot be parsed: too many terms or levels for Python's parser", 0,

@@ -168,7 +168,7 @@ def reduce_spec(spec: Spec, seconds: float = SIMPLIFY_SECONDS) -> ReducedSystem:
     cyc = _zero(dL_dtheta, q_all, seconds)
     if cyc.zero is False:
         raise _fail(spec, "cyclic", f"'{spec.cyclic}' is not cyclic: dL/d{spec.cyclic} = {simp(dL_dtheta)} is not 0",
-                    "a coordinate that does not appear in the lagrangian")
+                    f"a coordinate on which the lagrangian does not depend; only {spec.cyclic}_dot may appear")
 
     # L regular: det ∂²L/∂q̇² ≢ 0; G-regular: ∂²L/∂θ̇² ≢ 0. Both are reported when both fail.
     H_L = sympy.hessian(L, spec.qdot)
@@ -180,7 +180,7 @@ def reduce_spec(spec: Spec, seconds: float = SIMPLIFY_SECONDS) -> ReducedSystem:
                                  "a regular Lagrangian, whose velocity Hessian is invertible"))
     if _zero(d2, q_all, seconds).zero is True:
         problems.append(_problem(spec, "lagrangian", f"the Lagrangian is not G-regular: d2L/d{spec.cyclic}_dot2 = 0",
-                                 f"a Lagrangian quadratic (or at least strictly convex) in {spec.cyclic}_dot"))
+                                 f"a Lagrangian with d2L/d{spec.cyclic}_dot2 not 0, e.g. quadratic in {spec.cyclic}_dot"))
     if problems:
         raise SpecError(problems)
 

@@ -229,6 +229,7 @@ class _Builder:
         self.problems: list[SpecProblem] = list(doc.problems)
         self.structural: list[Path] = list(doc.refused)  # paths already reported as malformed
         self.failed: set[sympy.Symbol] = set()  # parameters already reported: do not repeat them
+        self.declared: dict[str, str] = {}  # every declared name -> why it may not be usable somewhere
         self.locations: dict[str, Location] = {}
         for p in doc.values:
             self.locations[_dotted(p)] = doc.values[p]
@@ -246,9 +247,14 @@ class _Builder:
             return parse_expression(value, names)
         except ExpressionError as exc:
             message, expected = exc.message, exc.expected
-            if message == "undeclared name 'mu'":
+            name = message[len("undeclared name '"):-1] if message.startswith("undeclared name '") else None
+            if name == "mu":
                 message = "'mu' (the value of p_theta) cannot appear here"
                 expected = "L, h and Delta are functions of q and q_dot; mu is given by 'momentum'"
+            elif name is not None and name in self.declared:
+                # declared, but not usable here: say why rather than "undeclared"
+                message = f"'{name}' cannot appear here"
+                expected = self.declared[name]
             self.add(path, message, expected, offset=exc.offset)
             return None
 
@@ -278,6 +284,10 @@ class _Builder:
             return None
         return v
 
+    def error(self) -> SpecError:
+        """Every problem found, in the order of the file."""
+        return SpecError(sorted(self.problems, key=lambda p: (p.line, p.col)))
+
     # -- the build ---------------------------------------------------------------------------------
     def build(self) -> Spec:
         data = self.doc.data
@@ -285,8 +295,11 @@ class _Builder:
             self.add(sp.path, sp.message, sp.expected, key=sp.key)
             self.structural.append(sp.path)
         if not isinstance(data, dict):
-            raise SpecError(self.problems)
+            raise self.error()
+        before = len(self.problems)
         symbols, coords, cyclic, shape = self.names(data)
+        if not coords or len(self.problems) > before:
+            raise self.error()  # every expression would only repeat that its names are undeclared
         params = self.parameters(data, symbols)
         values = {symbols[n]: v for n, v in params}
         param_names = {n: symbols[n] for n, _ in params}
@@ -310,7 +323,7 @@ class _Builder:
         expect = self.expectations(data, param_names, values)
         name = data.get("name") or self.default_name
         if self.problems:
-            raise SpecError(self.problems)
+            raise self.error()
         assert lagrangian is not None and momentum is not None and guard is not None and direction is not None
         assert reset is not None and involution is not None and fixed is not None and given is not None
         assert sim is not None and chk is not None
@@ -344,7 +357,7 @@ class _Builder:
         cyclic = data.get("cyclic")
         if isinstance(cyclic, str) and coords and cyclic not in coords:
             self.add(("cyclic",), f"'{cyclic}' is not one of the coordinates", "one of: " + ", ".join(coords))
-        if isinstance(cyclic, str) and cyclic in coords and len(coords) < 2:
+        if isinstance(cyclic, str) and cyclic in coords and len(coords) < 2 and len(coords) == len(raw):
             self.add(("coordinates",), "there is no shape coordinate besides the cyclic one", "at least two coordinates")
         shape = [c for c in coords if c != cyclic]
         symbols: dict[str, sympy.Symbol] = {}
@@ -352,6 +365,14 @@ class _Builder:
             for suffix in ("", "_dot", "_ddot"):
                 symbols[c + suffix] = sympy.Symbol(c + suffix, real=True)
         symbols["mu"] = MU
+        for c in coords:
+            for suffix in ("", "_dot"):
+                self.declared[c + suffix] = (f"'{c + suffix}' is a coordinate or velocity: numeric fields use numbers "
+                                             "and parameters, F uses the shape coordinates")
+            self.declared[c + "_ddot"] = "accelerations are not part of the state: use coordinates and velocities"
+        params = data.get("parameters")
+        for p in params if isinstance(params, dict) else {}:
+            self.declared.setdefault(str(p), f"'{p}' is not a parameter declared before this one")
         return symbols, coords, cyclic if isinstance(cyclic, str) else "", shape
 
     def parameters(self, data: dict[str, Any], symbols: dict[str, sympy.Symbol]) -> list[tuple[str, sympy.Expr]]:

@@ -242,7 +242,8 @@ def _walk(f: Field, value: Any, path: tuple[str | int, ...], w: _Walker) -> None
             _walk(c, v, path + (k,), w)
         for c in f.children:
             if c.required and c.name not in value:
-                w.add(path + (c.name,), f"missing required field '{c.name}'", c.doc.split(".")[0].lower())
+                what = c.doc.split(". ")[0].rstrip(".")
+                w.add(path + (c.name,), f"missing required field '{c.name}'", what[:1].lower() + what[1:])
 
 
 def validate_structure(data: Any) -> list[StructureProblem]:

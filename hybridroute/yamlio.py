@@ -9,7 +9,7 @@ bool, None) plus a map from each value's path to its location.
 
 Refusals that leave the rest of the document readable (a tag, an anchor, an alias, a merge key, a
 duplicate key, a number YAML cannot represent) are collected, so that a spec's problems are all
-reported at once; the refused value is left out (aliases are never followed).
+reported at once; the refused value is replaced by None (aliases are never followed).
 """
 
 from __future__ import annotations
@@ -186,7 +186,8 @@ class _StrictLoader(yaml.SafeLoader):
             event.anchor = None  # dropped: aliases to it are refused anyway
         tag = getattr(event, "tag", None)
         if tag is not None and tag != "!":
-            refusal = refusal or (event.start_mark, f"YAML tag '{tag}' is not allowed", "plain values without tags")
+            shown = "!!" + tag[len(_YAML_TAGS):] if tag.startswith(_YAML_TAGS) else tag  # as the user wrote it
+            refusal = refusal or (event.start_mark, f"YAML tag '{shown}' is not allowed", "plain values without tags")
             event.tag = None  # resolved as if untagged; nothing is ever constructed from a tag
         if isinstance(event, CollectionStartEvent):
             self._depth += 1
@@ -206,6 +207,7 @@ class _StrictLoader(yaml.SafeLoader):
         self.refusals[id(node)] = (mark, message, expected)
 
 
+_YAML_TAGS = "tag:yaml.org,2002:"
 _SCALARS = yaml.SafeLoader("")  # only its scalar constructors are used; it never reads input
 _AMBIGUOUS_OCTAL = re.compile(r"[-+]?0[0-9_]+\Z")  # YAML 1.1 reads 010 as 8, YAML 1.2 as 10
 
@@ -255,9 +257,7 @@ class _Builder:
                     )
                     continue
                 self.keys[path + (key,)] = Location(key_node.start_mark.line + 1, key_node.start_mark.column + 1)
-                value = self.build(value_node, path + (key,))
-                if path + (key,) not in self.refused:
-                    out[key] = value
+                out[key] = self.build(value_node, path + (key,))
             return out
         raise AssertionError(f"unknown YAML node {type(node).__name__}")  # pragma: no cover
 
@@ -317,15 +317,13 @@ def read_yaml(text: str | bytes, file: str, *, collect: bool = False) -> Documen
     """
     if isinstance(text, bytes):
         if len(text) > MAX_BYTES:
-            raise SpecError([SpecProblem(file, 1, 1, "", f"the file is larger than {MAX_BYTES} bytes",
-                                         f"at most {MAX_BYTES} bytes (1 MiB)")])
+            raise SpecError([SpecProblem(file, 1, 1, "", "the file is larger than 1 MiB", f"at most {MAX_BYTES} bytes")])
         try:
             text = text.decode("utf-8")
         except UnicodeDecodeError as exc:
             raise SpecError([SpecProblem(file, 1, 1, "", f"not UTF-8 text ({exc.reason} at byte {exc.start})", "a UTF-8 YAML file")]) from None
     if len(text) > MAX_BYTES or len(text.encode("utf-8")) > MAX_BYTES:
-        raise SpecError([SpecProblem(file, 1, 1, "", f"the file is larger than {MAX_BYTES} bytes",
-                                     f"at most {MAX_BYTES} bytes (1 MiB)")])
+        raise SpecError([SpecProblem(file, 1, 1, "", "the file is larger than 1 MiB", f"at most {MAX_BYTES} bytes")])
     loader: _StrictLoader | None = None
     try:
         loader = _StrictLoader(text, file)  # its reader refuses non-printable characters at once
