@@ -24,6 +24,7 @@ class Cell:
     text: str
     tone: str = PLAIN
     link: str = ""  #: an anchor of a Heading in the same document
+    note: str = ""  #: secondary text shown under (HTML) or after (Markdown) the text
 
 
 @dataclass(frozen=True)
@@ -134,8 +135,7 @@ def _summary_row(result: SpecResult) -> tuple[Cell, ...]:
         "✗ " + (failures[0].message if failures else (result.error or "failed")).split("\n")[0]
         + (f" (+{len(failures) - 1} more)" if len(failures) > 1 else ""), BAD)
     return (
-        Cell(result.name, link=anchor(result)),
-        Cell(result.path, MUTED),
+        Cell(result.name, link=anchor(result), note=result.path),
         cert,
         Cell(_num(sim.get("period"), 8)),
         _bound(result, "Lambda0"),
@@ -151,7 +151,7 @@ def _summary(report: Report) -> list[Block]:
         Heading(1, "hybridroute report"),
         Para(f"{n} spec{'s' if n != 1 else ''}: {n - bad} ok, {bad} failed." if bad else
              f"{n} spec{'s' if n != 1 else ''}: all certified and as expected.", BAD if bad else OK),
-        Table(("Spec", "File", "Certified", "Period", "Λ₀ (bound)", "Λ₁ (bound)", "Verdict", "Result"),
+        Table(("Spec", "Certified", "Period", "Λ₀ (bound)", "Λ₁ (bound)", "Verdict", "Result"),
               tuple(_summary_row(r) for r in report.results)),
         Para("Λ₀ = #{|λ| ≤ τ}, Λ₁ = #{||λ| − 1| ≤ τ} over the 2n − 1 eigenvalues of the guard-to-guard "
              "Poincaré map; the bounds are the period theorem's, Λ₀ ≥ (2n − 1) − β and Λ₁ ≥ r "

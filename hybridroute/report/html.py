@@ -24,7 +24,9 @@ p { margin: 6px 0; }
 table { border-collapse: collapse; margin: 8px 0 12px; width: 100%; }
 th, td { border: 1px solid var(--line); padding: 4px 8px; text-align: left; vertical-align: top; }
 th { background: #f6f8fa; font-weight: 600; }
-td { overflow-wrap: anywhere; }
+td { overflow-wrap: break-word; }
+td:first-child, th { white-space: nowrap; }
+td small { display: block; color: var(--muted); font-size: 12px; white-space: normal; overflow-wrap: anywhere; }
 tr:nth-child(even) td { background: #fbfcfd; }
 pre { background: #f6f8fa; border: 1px solid var(--line); border-radius: 6px; padding: 8px 12px;
       white-space: pre-wrap; overflow-wrap: anywhere; font: 13px/1.45 "DejaVu Sans Mono", Menlo, Consolas, monospace; }
@@ -32,6 +34,7 @@ pre { background: #f6f8fa; border: 1px solid var(--line); border-radius: 6px; pa
 td.ok, td.bad, td.warn { font-weight: 600; }
 h2.bad { border-top-color: var(--bad); } h2.ok { border-top-color: var(--ok); }
 ul { padding-left: 22px; } li { margin: 3px 0; }
+li.bad a, li.warn a { color: inherit; }
 figure { display: inline-block; margin: 8px 16px 8px 0; max-width: 100%; }
 figure img { max-width: 100%; border: 1px solid var(--line); }
 figcaption { color: var(--muted); font-size: 13px; }
@@ -47,6 +50,8 @@ def _cell(cell: Cell) -> str:
     text = escape(cell.text)
     if cell.link:
         text = f'<a href="#{escape(cell.link)}">{text}</a>'
+    if cell.note:
+        text += f"<small>{escape(cell.note)}</small>"
     return f"<td{_cls(cell.tone)}>{text}</td>"
 
 

@@ -16,7 +16,8 @@ def _inline(text: str) -> str:
 
 def _cell(cell: Cell) -> str:
     text = _inline(cell.text)
-    return f"[{text}](#{cell.link})" if cell.link else text
+    text = f"[{text}](#{cell.link})" if cell.link else text
+    return f"{text} ({_inline(cell.note)})" if cell.note else text
 
 
 def _fence(text: str) -> str:

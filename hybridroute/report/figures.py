@@ -1,0 +1,52 @@
+"""Figures for ``index.html``: the PNGs of :mod:`hybridroute.plots`, base64-encoded for embedding.
+
+matplotlib is the optional ``plot`` extra; without it the report says so and has no figures.
+"""
+
+from __future__ import annotations
+
+import base64
+import tempfile
+from pathlib import Path
+from typing import Any
+
+from .outcome import Plot
+
+NO_MATPLOTLIB = "Plots need the plot extra: pip install 'hybridroute[plot]'."
+
+#: file-name suffix of hybridroute.plots -> caption
+_CAPTIONS = {
+    "timeseries": "State and θ against t (dashed lines: impacts)",
+    "phase": "Phase portraits (xᵃ, ẋᵃ): γ*, the impacts s⁻ and the resets s⁻ → Δ(s⁻)",
+    "eigenvalues": "Eigenvalues of DP against the unit circle, with the finite-difference cross-check",
+}
+
+
+def matplotlib_available() -> bool:
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def draw(result: Any) -> tuple[tuple[Plot, ...], str]:
+    """The figures of a :class:`~hybridroute.simulate.SimulationResult`.
+
+    Returns:
+        (plots, note): the note says why there are no plots when there are none.
+    """
+    if not matplotlib_available():
+        return (), NO_MATPLOTLIB
+    from hybridroute.plots import PlotError, write_plots
+
+    with tempfile.TemporaryDirectory(prefix="hybridroute-plots-") as folder:
+        try:
+            paths = write_plots(result, folder)
+        except PlotError as exc:
+            return (), str(exc)
+        plots = []
+        for p in paths:
+            kind = Path(p).stem.rsplit("_", 1)[-1]
+            plots.append(Plot(_CAPTIONS.get(kind, Path(p).stem), base64.b64encode(Path(p).read_bytes()).decode("ascii")))
+    return tuple(plots), "" if plots else "No figures: the simulation produced no trajectory."
