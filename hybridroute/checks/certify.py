@@ -10,7 +10,8 @@ from collections.abc import Callable
 from hybridroute.errors import SpecError
 from hybridroute.reduction import ReducedSystem, reduce_spec
 from hybridroute.spec import CheckOptions, Spec
-from hybridroute.symmetry import fixed_set, theorem_bounds
+from hybridroute.symbolic import SIMPLIFY_SECONDS
+from hybridroute.symmetry import Bounds, fixed_set, theorem_bounds
 
 from . import hybrid, impact, lagrangian, reversal
 from .context import Context, build_context, not_checked
@@ -89,7 +90,11 @@ def certify(system: ReducedSystem, options: CheckOptions | None = None) -> Certi
     beta = impact.reset_rank(ctx, point)
     holds_near = {"all": True, "locus": False, "nowhere": False}.get(
         locus.kind, False if locus.evidence.holds is False else None)
-    bounds = theorem_bounds(system.n, fix.dimension, beta, holds_near)
+    if point.found:
+        bounds = theorem_bounds(system.n, fix.dimension, beta, holds_near)
+    else:  # no impact, no Poincaré map: neither bound has anything to bound
+        why = "no impact point from gamma*, so there is no Poincare map"
+        bounds = Bounds(None, None, why, why)
     extra = [] if system.complete else ["the reduction's simplifications ran out of time: expressions are "
                                         "correct but not simplified"]
     ok = all(c.status in ("pass", "warn") for c in checks)
@@ -109,7 +114,9 @@ def certify_spec(spec: Spec, options: CheckOptions | None = None) -> Certificati
     """
     options = options or spec.check
     try:
-        system = reduce_spec(spec, float(options.timeout))
+        # the reduction keeps its own (bounded) time: a tiny check.timeout asks for numeric evidence
+        # in the checks, not for an unsimplified or refused reduction
+        system = reduce_spec(spec, max(float(options.timeout), SIMPLIFY_SECONDS))
     except SpecError as exc:
         return _unreduced(spec, options, exc)
     return certify(system, options)

@@ -39,6 +39,13 @@ class Locus:
     proven: bool  # the kind was decided symbolically
 
 
+def _number(v: sympy.Expr) -> str:
+    """A value for a locus' description: exact when short, else 15 significant digits."""
+    if v.is_Rational and v.q > 1000:
+        return str(sympy.Float(v, 15))
+    return str(v)
+
+
 def _equation(e: sympy.Expr, state: tuple[sympy.Symbol, ...]) -> str:
     """``e = 0`` as text, solved for a variable in which it is linear when there is one."""
     for v in state:
@@ -69,14 +76,14 @@ def find_locus(ctx: Context) -> Locus:
                               "solving Delta = Phi on S")
     except (SymbolicTimeout, NotImplementedError, ValueError, TypeError):
         solutions = None
-    on_s = f"on S ({chart.variable} = {chart.solution})"
+    on_s = f"on S ({chart.variable} = {_number(chart.solution)})"
     if solutions == []:
         return Locus("nowhere", NOWHERE, ev, True)
     if solutions:
         real = [s for s in solutions if all(v.is_real is not False for v in s.values())]
         if not real:
             return Locus("nowhere", NOWHERE, ev, True)
-        parts = [" and ".join(f"{k} = {v}" for k, v in s.items()) for s in real]
+        parts = [" and ".join(f"{k} = {_number(v)}" for k, v in s.items()) for s in real]
         return Locus("locus", "{" + " or ".join(parts) + "} " + on_s, ev, True)
     # solve gave up: name the locus by its equations
     eqs = ", ".join(_equation(e, tuple(ctx.domain.variables)) for e in remaining)
