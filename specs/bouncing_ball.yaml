@@ -25,3 +25,7 @@ fixed_point:      # released at rest from y = 1 (y_dot = 0 is completed from Phi
   y: 1.0
 simulation:
   periods: 3
+expect:
+  simulation: zeno    # an expected failure: the accumulation of impacts is detected and reported
+  fix_dim: 1          # Fix(Phi) = {y_dot = 0}
+  reset_rank: 1       # DDelta on TS = span(e_y_dot) is multiplication by -e

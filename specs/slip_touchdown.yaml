@@ -39,3 +39,15 @@ simulation:
   periods: 3
   rtol: 1.0e-10
   atol: 1.0e-12
+expect:
+  simulation: completed
+  # t_i and 2 t_i from bench/slip_touchdown_angle.py (plain solve_ivp, rtol 1e-13)
+  t_impact: {value: 0.17682754960208857, rtol: 1.0e-8}
+  period: {value: 0.35365509920417714, rtol: 1.0e-8}
+  fix_dim: 2          # Fix(Phi) = {phi = 0, xi_dot = 0}
+  reset_rank: 2       # DDelta kills the phi direction of TS: beta = 2, so Lambda0 >= 3 - 2 = 1
+  # confirmed by the finite-difference reference in tests/test_simulate.py (plain solve_ivp):
+  # eigenvalues of DP {1.58818..., 1, 0}
+  Lambda0: 1
+  Lambda1: 1
+  verdict: unstable

@@ -1,0 +1,83 @@
+"""The simulate command: what it hands the library, its JSON, its files and its exit codes."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import numpy as np
+from conftest import ROOT
+from numpy.testing import assert_allclose
+from typer.testing import CliRunner
+
+from hybridroute.cli.main import app
+
+SPECS = ROOT / "specs"
+
+
+def invoke(*args):
+    return CliRunner().invoke(app, ["simulate", *map(str, args)])
+
+
+def test_json_output_and_options_reach_the_library():
+    r = invoke(SPECS / "slip.yaml", "--json", "--periods", "2", "--tolerance", "1e-3")
+    assert r.exit_code == 0, r.output
+    d = json.loads(r.stdout)
+    assert d["ok"] is True and d["outcome"] is None and d["error"] is None
+    assert d["periods"] == 2 and len(d["closure_errors"]) == 2
+    assert d["poincare"]["tolerance"] == 1e-3 and d["poincare"]["tolerance_source"] == "user"
+    assert d["state_names"] == ["xi", "phi", "xi_dot", "phi_dot"]
+    assert len(d["poincare"]["eigenvalues"]) == 3 and len(d["poincare"]["monodromy"]) == 4
+
+
+def test_zeno_exits_1_with_the_message():
+    r = invoke(SPECS / "bouncing_ball.yaml", "--json")
+    assert r.exit_code == 1
+    d = json.loads(r.stdout)
+    assert d["outcome"] == "zeno" and "accumulation time" in d["error"]
+    r = invoke(SPECS / "bouncing_ball.yaml")
+    assert r.exit_code == 1
+    assert "FAILED: Zeno" in r.stdout and "Traceback" not in r.output
+
+
+def test_unreadable_spec_exits_2(tmp_path):
+    r = invoke(tmp_path / "missing.yaml")
+    assert r.exit_code == 2
+    assert "no such file" in r.output
+    bad = tmp_path / "bad.yaml"
+    bad.write_text((SPECS / "slip.yaml").read_text().replace("h: xi - l0", "h: xi - l0 + theta"))
+    r = invoke(bad)
+    assert r.exit_code == 2
+    assert "guard.h" in r.output and "cyclic coordinate 'theta'" in r.output
+
+
+def test_out_writes_csv_npz_json_and_plots(tmp_path):
+    r = invoke(SPECS / "spring_pendulum.yaml", "--out", tmp_path, "--plot", "--periods", "2")
+    assert r.exit_code == 0, r.output
+    names = sorted(p.name for p in tmp_path.iterdir())
+    assert names == sorted(["spring_pendulum_trajectory.csv", "spring_pendulum_trajectory.npz",
+                            "spring_pendulum_simulation.json", "spring_pendulum_timeseries.png",
+                            "spring_pendulum_phase.png", "spring_pendulum_eigenvalues.png"])
+    with open(tmp_path / "spring_pendulum_trajectory.csv") as fh:
+        rows = list(csv.reader(fh))
+    assert rows[0] == ["t", "r", "r_dot", "theta", "impact"]
+    data = np.load(tmp_path / "spring_pendulum_trajectory.npz")
+    table = np.array(rows[1:], dtype=float)
+    assert_allclose(table[:, 0], data["t"], rtol=1e-15)  # %.17g round-trips doubles exactly
+    assert_allclose(table[:, 1:3], data["state"], rtol=1e-15)
+    summary = json.loads((tmp_path / "spring_pendulum_simulation.json").read_text())
+    # impact markers: 1 at each s-, 2 at each Delta(s-); the impact rows are on the wall r = r_w
+    assert np.sum(data["impact"] == 1) == summary["impacts"] == 2
+    assert_allclose(data["state"][data["impact"] == 1, 0], 1.2, rtol=1e-12)
+    assert_allclose(data["t"][data["impact"] == 1], summary["impact_times"], rtol=1e-15)
+    assert_allclose(data["state"][data["impact"] == 2, 1], -data["state"][data["impact"] == 1, 1], rtol=1e-15)
+    assert_allclose(data["t"][-1], 2 * summary["period"], rtol=1e-15)  # the run ends after 2 periods
+    for png in tmp_path.glob("*.png"):
+        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 10_000
+
+
+def test_help_teaches():
+    r = CliRunner().invoke(app, ["simulate", "--help"])
+    assert r.exit_code == 0
+    for words in ("Example", "Exit codes", "--periods", "--tolerance", "--out", "--plot", "--json"):
+        assert words in r.stdout
