@@ -20,9 +20,17 @@ def reduce(
 ) -> None:
     """Routh-reduce SPEC: momentum, Routhian, Routh equations and the reconstruction of theta_dot.
 
-    The Routhian follows the paper's sign, R = L - mu*theta_dot at p_theta = mu. Expressions in
-    --json are sympy string forms of the spec's own names; read them back with
-    hybridroute.parse_expression, not sympify (a parameter named I is a symbol, not sqrt(-1)).
+    Example:  hybridroute reduce specs/slip.yaml --latex
+
+    The Routhian follows the paper's sign, R = L - mu*theta_dot at p_theta = mu (SICM/scmutils use
+    the opposite sign), and the accelerations use the Hessian of R, not of L. Parameters and mu
+    stay symbolic. Expressions in --json are sympy string forms of the spec's own names; read them
+    back with hybridroute.parse_expression, not sympify (a parameter named I is a symbol, not
+    sqrt(-1)).
+
+    Exit codes: 0 reduced; 2 the spec cannot be used, one line per problem as
+    FILE:LINE:COL: field: message (expected) -- including a cyclic coordinate that is not cyclic
+    and a Lagrangian that is singular or not G-regular; 3 an internal error (a bug).
     """
     if latex and as_json:
         raise typer.BadParameter("choose one of --latex and --json")

@@ -14,6 +14,12 @@ def schema() -> None:
 
     Save it and point your editor at it, e.g. for the YAML language server put
     `# yaml-language-server: $schema=hybridroute-spec.json` at the top of a spec.
+
+    Example:  hybridroute schema > hybridroute-spec.json
+
+    The schema checks the shape of a spec (types, required and unknown fields, allowed values);
+    hybridroute reduce or check also checks its meaning (declared names, Fix(Phi), ...).
+    Exit codes: 0 printed; 3 an internal error (a bug).
     """
     from hybridroute.specformat import json_schema
 
