@@ -324,3 +324,22 @@ def test_to_dict_has_the_contract_keys() -> None:
     for c in d["checks"]:
         assert {"id", "status", "method", "detail", "counterexample"} <= set(c)
     assert [c["id"] for c in d["checks"]] == list(CHECK_IDS)
+
+
+@pytest.mark.parametrize(("extra", "failing", "residual"), [
+    ("theta: theta + 1, theta_dot: theta_dot", None, 0.0),  # a shift of θ, p_θ = Iθ̇ kept: a hybrid action
+    ("theta_dot: 2*theta_dot", "momentum_preserved", 0.5),  # μ⁺ = I·2Θ = 2μ = 1, μ = 0.5
+    ("theta: 2*theta", "reset_equivariant", 1.0),  # ∂θ⁺/∂θ = 2, not 1
+])
+def test_full_space_reset_conditions(extra: str, failing: str | None, residual: float) -> None:
+    cert = run(slip(reset=PHI_RESET + ", " + extra))
+    for cid in ("momentum_preserved", "reset_equivariant"):
+        check = cert.check(cid)
+        if cid != failing:
+            assert check.status == "pass", check.detail
+            continue
+        assert check.status == "fail"
+        assert check.counterexample is not None
+        assert check.counterexample.point["xi"] == pytest.approx(1.0, abs=1e-12)  # a point of S
+        assert_allclose(check.counterexample.residual, residual, rtol=1e-12)
+    assert cert.ok is (failing is None)

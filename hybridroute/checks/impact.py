@@ -140,13 +140,14 @@ def guard_transversal(ctx: Context, impact: ImpactPoint) -> CheckResult:
                        Counterexample(_names(ctx, s), abs(lx), "L_X h"), 1, 0, abs(lx))
 
 
-def _direction_of(lie: float, direction: str) -> bool:
-    """Whether a state on S with L_X h = ``lie`` moves across S in the impact direction."""
-    if direction == "rising":
-        return lie > 0
-    if direction == "falling":
-        return lie < 0
-    return lie != 0
+def _continues(lie_after: float, lie_before: float) -> bool:
+    """Whether a post-reset state on S keeps crossing S the way the impact did.
+
+    The impact crossed S with L_X h(s⁻) of one sign (that sign *is* the impact direction, also for
+    a guard with direction ``either``); a post-reset state on S whose L_X h has the same sign
+    crosses S in that direction again at once, while the opposite sign leaves S.
+    """
+    return lie_after * lie_before > 0
 
 
 def zeno_reset_clear(ctx: Context, impact: ImpactPoint) -> CheckResult:
@@ -207,7 +208,7 @@ def zeno_reset_clear(ctx: Context, impact: ImpactPoint) -> CheckResult:
                                f"{where}: the reset lands on the guard; it is treated as a directional guard "
                                f"(impacts are crossings with h {direction}); the direction after the impact was "
                                "not checked (no impact point)", None, points, skipped, smallest, timed_out)
-        if _direction_of(after[1], direction):
+        if _continues(after[1], impact.lie_derivative or 0.0):
             return CheckResult("zeno_reset_clear", "fail", "numeric",
                                f"{where}, and at Delta(s-) the flow crosses S in the impact direction "
                                f"(L_X h = {after[1]:.6g}, guard {direction}): the next impact is immediate (Zeno)",
