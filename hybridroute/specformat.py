@@ -58,7 +58,7 @@ VERDICTS = ("asymptotically-stable", "neutrally-stable", "unstable")
 SIMULATION_OUTCOMES = ("completed", "guard_not_reached", "non_finite", "grazing", "step_failed", "too_many_steps", "zeno")
 METHODS = ("DOP853", "RK45", "Radau", "BDF", "LSODA")
 
-_TOL_DOC = "an expected value: a number (compared with rtol 1e-6), or {value, rtol, atol}"
+_TOL_DOC = "An expected value: a number (compared with rtol 1e-6), or {value, rtol, atol}"
 
 SPEC = Field(
     "spec", SECTION, "A hybridroute spec: a simple hybrid Routhian system.", children=(
@@ -321,3 +321,49 @@ def json_schema() -> dict[str, Any]:
         **schema,
     }
     return schema
+
+
+# --------------------------------------------------------------------------------------------
+# documentation
+
+_KIND_TEXT = {
+    STR: "string", INT: "integer (or expression)", BOOL: "true/false", NAME: "name", NAMES: "list of names",
+    EXPR: "expression", NUMBER: "number (or expression)", ENUM: "one of", EXPR_MAP: "mapping name → expression",
+    ENUM_MAP: "mapping id → status", SECTION: "section", TOLERANCE: "expected value",
+}
+
+
+def field_paths(f: Field = SPEC, prefix: str = "") -> list[tuple[str, Field]]:
+    """Every field of the format as (dotted path, field), in table order (``expect.period.rtol``
+    for the parts of an expected value)."""
+    out: list[tuple[str, Field]] = []
+    for c in f.children:
+        path = f"{prefix}{c.name}"
+        out.append((path, c))
+        if c.kind == SECTION:
+            out += field_paths(c, path + ".")
+        elif c.kind == TOLERANCE:
+            out += field_paths(Field(c.name, SECTION, c.doc, children=TOLERANCE_FIELDS), path + ".")
+    return out
+
+
+def fields_markdown() -> str:
+    """The Markdown table of every field (docs/spec-format.md embeds it; a test keeps it current)."""
+    rows = ["| field | kind | required | default | meaning |", "|---|---|---|---|---|"]
+    for path, f in field_paths():
+        kind = _KIND_TEXT[f.kind]
+        if f.choices:
+            kind += ": " + ", ".join(f"`{c}`" for c in f.choices)
+        default = "" if f.default is None else f"`{f.default}`"
+        bounds = []
+        if f.minimum is not None:
+            bounds.append(f"≥ {f.minimum:g}")
+        if f.exclusive_minimum is not None:
+            bounds.append(f"> {f.exclusive_minimum:g}")
+        if f.const is not None:
+            bounds.append(f"= {f.const}")
+        if bounds:
+            kind += " (" + ", ".join(bounds) + ")"
+        doc = f.doc.replace("|", "\\|")
+        rows.append(f"| `{path}` | {kind} | {'yes' if f.required else ''} | {default} | {doc} |")
+    return "\n".join(rows)
