@@ -135,3 +135,16 @@ def test_projected_points_lie_on_a_curved_surface() -> None:
     assert find_chart(h, [x, y], 1.0) is None  # x = ±sqrt(1 − 2y²): two branches
     chart = find_chart(x - 3 * y + 1, [x, y], 1.0)
     assert chart is not None and chart.variable == x and chart.solution == 3 * y - 1
+
+
+def test_numeric_evidence_that_runs_too_long_is_undecided(monkeypatch: pytest.MonkeyPatch) -> None:
+    from hybridroute.checks import evidence
+
+    monkeypatch.setattr(evidence, "numeric_seconds", lambda seconds: 0.3)
+    monkeypatch.setattr(evidence, "residuals", lambda *a, **k: time.sleep(60))
+    started = time.monotonic()
+    ev = decide([Pair("trig", sympy.sin(x) ** 2, 1 - sympy.cos(x) ** 2)], [x], points(4), ["x"], digits=50,
+                seconds=0)
+    assert time.monotonic() - started < 5  # 0.3 s bound, slack for a loaded machine
+    assert (ev.holds, ev.method) == (None, "none")
+    assert "numeric evaluation ran out of time" in ev.note

@@ -66,6 +66,12 @@ class Numeric:
     skipped: int
     max_residual: float
     counterexample: Counterexample | None
+    timed_out: bool = False
+
+
+def numeric_seconds(seconds: float) -> float:
+    """The bound of the numeric evidence of one check: generous, since it is the fallback."""
+    return max(30.0, 10.0 * seconds)
 
 
 @dataclass(frozen=True)
@@ -89,6 +95,8 @@ class Evidence:
         if n.points:
             parts.append(f"max residual {n.max_residual:.2e} at {n.points} points"
                          + (f" ({n.skipped} skipped: not finite or not real)" if n.skipped else ""))
+        elif n.timed_out:
+            parts.append("numeric evaluation ran out of time")
         elif n.skipped:
             parts.append(f"no usable point ({n.skipped} skipped: not finite or not real)")
         return "; ".join(parts)
@@ -207,7 +215,11 @@ def decide(pairs: Sequence[Pair], variables: Sequence[sympy.Symbol], points: Seq
     else:
         diffs = [(p.label, (restrict or (lambda e: e))(p.lhs - p.rhs)) for p in pairs]
         symbolic = simplify_to_zero(diffs, seconds)
-    numeric = residuals(pairs, variables, points, names, digits)
+    try:
+        numeric = timeboxed(lambda: residuals(pairs, variables, points, names, digits),
+                            numeric_seconds(seconds), "numeric evidence")
+    except SymbolicTimeout:  # an expression mpmath takes forever on: no numeric evidence
+        numeric = Numeric(0, len(points), 0.0, None, timed_out=True)
     if numeric.counterexample is not None:
         return Evidence(False, "numeric", symbolic, numeric)
     if numeric.points:

@@ -16,7 +16,7 @@ from hybridroute.errors import SymbolicTimeout
 from hybridroute.timebox import timeboxed
 
 from .context import Context, result
-from .evidence import Pair, Point, compile_mpmath, evaluate
+from .evidence import Pair, Point, compile_mpmath, evaluate, numeric_seconds
 from .result import CheckResult, Counterexample
 
 
@@ -54,17 +54,21 @@ def nonzero(label: str, value: sympy.Expr, star: dict[sympy.Symbol, sympy.Expr],
     except (TypeError, ValueError, ZeroDivisionError):
         at_star = None
     fn = compile_mpmath(variables, [simplified])
-    used = skipped = 0
-    smallest = None
-    for p in points:
-        v = evaluate(fn, p, digits)
-        if v is None:
-            skipped += 1
-            continue
-        used += 1
-        a = float(abs(v[0]))
-        smallest = a if smallest is None else min(smallest, a)
-    return NonZero(label, simplified, finished, finished and simplified == 0, at_star, smallest, used, skipped)
+    values: list[float] = []
+
+    def sample() -> None:
+        for p in points:
+            v = evaluate(fn, p, digits)
+            if v is not None:
+                values.append(float(abs(v[0])))
+
+    try:
+        timeboxed(sample, numeric_seconds(seconds), f"evaluating {label}")
+    except SymbolicTimeout:
+        pass  # the points evaluated so far are the evidence
+    smallest = min(values) if values else None
+    return NonZero(label, simplified, finished, finished and simplified == 0, at_star, smallest, len(values),
+                   len(points) - len(values))
 
 
 def _is_zero(x: float | None, digits: int) -> bool:

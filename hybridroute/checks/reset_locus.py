@@ -131,8 +131,12 @@ def reset_matches_phi(ctx: Context, locus: Locus, impact: ImpactPoint) -> CheckR
     tol = IMPACT_SLACK * impact.error
     residual, component = at
     assert star is not None
-    found = "Delta = Phi only on " + name if locus.kind == "locus" else \
-        "Delta = Phi not on all of S (the locus where it holds was not determined)"
+    if locus.kind == "locus":
+        found = "Delta = Phi only on " + name
+    elif ev.holds is False:
+        found = "Delta = Phi not on all of S (the locus where it holds was not determined)"
+    else:
+        found = "whether Delta = Phi on all of S is undecided"
     if residual <= tol:
         return CheckResult("reset_matches_Phi", "warn", method,
                            f"{found}; the impact of gamma* lands on it (|Delta(s-) - Phi(s-)| = {residual:.2e} "
