@@ -85,3 +85,12 @@ def test_help_teaches() -> None:
     assert result.exit_code == 0
     text = " ".join(result.stdout.split())
     assert "Exit codes: 0" in text and "hybridroute check specs/slip.yaml" in text
+
+
+def test_table_shows_the_counterexample(tmp_path: Path) -> None:
+    path = tmp_path / "nowhere.yaml"
+    path.write_text(NOWHERE)
+    code, out, _ = invoke(str(path))
+    assert code == EXIT_FAILED
+    assert "counterexample [phi_dot]" in out and "off by 1" in out
+    assert "NOT certified: reset_matches_Phi" in out

@@ -343,3 +343,17 @@ def test_full_space_reset_conditions(extra: str, failing: str | None, residual: 
         assert check.counterexample.point["xi"] == pytest.approx(1.0, abs=1e-12)  # a point of S
         assert_allclose(check.counterexample.residual, residual, rtol=1e-12)
     assert cert.ok is (failing is None)
+
+
+def test_locus_without_a_chart_of_s_is_decided_at_the_impact_point() -> None:
+    # h = ξ² − l0² has two branches ξ = ±l0, so there is no chart: Δ − Φ = (l0 − ξ, φ − φ0, 0, 0) is
+    # only sampled on S (non-zero there), and the verdict rests on |Δ(s⁻) − Φ(s⁻)| = |φ⁻ − φ0|
+    touchdown = "xi: l0, phi: -phi0, xi_dot: -xi_dot, phi_dot: phi_dot"
+    phi_minus = slip_impact()[1]
+    for phi0, status in (("0.2", "fail"), (repr(float(phi_minus)), "warn")):
+        cert = run(slip(phi0=phi0, guard="xi**2 - l0**2", reset=touchdown))
+        check = cert.check("reset_matches_Phi")
+        assert check.status == status and check.method == "numeric"
+        assert cert.reset_locus is None
+        assert "not determined" in check.detail
+        assert cert.bounds["Lambda1_min"] is None
