@@ -23,7 +23,7 @@ import sympy
 
 from . import specformat as fmt
 from .errors import ExpressionError, SpecError, SpecProblem, SymbolicTimeout
-from .expr import name_problem, parse_expression
+from .expr import name_problem, number, parse_expression
 from .timebox import timeboxed
 from .yamlio import MAX_BYTES, Document, Location, Path, read_yaml
 
@@ -607,6 +607,7 @@ def fixed_point_completion(
     given: Mapping[sympy.Symbol, sympy.Expr], seconds: float = FIX_SOLVE_SECONDS,
 ) -> FixedPointCompletion:
     """:func:`complete_fixed_point`, saying also which given component is to blame."""
+    given = {k: v if isinstance(v, sympy.Basic) else number(v) for k, v in given.items()}  # Python numbers, exactly
     state = x + xdot
     unknowns = [s for s in state if s not in given]
 
