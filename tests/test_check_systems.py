@@ -230,7 +230,7 @@ def test_fixed_touchdown_angle_matches_phi_on_a_locus() -> None:
 
     landed = run(slip(phi0=repr(float(phi_minus)), reset=touchdown))
     check = landed.check("reset_matches_Phi")
-    assert check.status == "warn" and "lands on it" in check.detail
+    assert check.status == "warn" and "this orbit is periodic" in check.detail
     assert landed.ok
 
 

@@ -4,6 +4,7 @@ r = dim Fix(Φ), β = rank(DΔ|TS) at s⁻ and the bounds the theorem predicts (
 from __future__ import annotations
 
 import dataclasses
+import functools
 import time
 from collections.abc import Callable
 
@@ -65,7 +66,7 @@ def certify(system: ReducedSystem, options: CheckOptions | None = None) -> Certi
     for cid, fn in (("reset_equivariant", hybrid.reset_equivariant), ("momentum_preserved", hybrid.momentum_preserved),
                     ("vector_field_reversible", reversal.vector_field_reversible),
                     ("guard_regular", hybrid.guard_regular)):
-        results[cid] = _timed(lambda fn=fn: fn(ctx))
+        results[cid] = _timed(functools.partial(fn, ctx))
     results["routhian_invariant"] = _timed(
         lambda: reversal.routhian_invariant(ctx, results["vector_field_reversible"]))
 
@@ -102,7 +103,8 @@ def certify(system: ReducedSystem, options: CheckOptions | None = None) -> Certi
         spec=spec.name, file=spec.file, ok=ok, checks=checks, fix_dim=fix.dimension,
         fix_description=fix.description, reset_rank=beta, bounds=bounds.to_dict(),
         warnings=_warnings(checks, extra), reset_locus=locus.description,
-        impact=None if not point.found else Impact(float(point.t), dict(zip(spec.state_names, point.state, strict=True))),
+        impact=None if point.t is None or point.state is None else
+        Impact(point.t, dict(zip(spec.state_names, point.state, strict=True))),
         seconds=time.monotonic() - started,
     )
 

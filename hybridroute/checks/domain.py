@@ -9,6 +9,7 @@ working precision. A symbolic identity on S is decided in a chart: h solved for 
 
 from __future__ import annotations
 
+import functools
 import math
 import random
 from collections.abc import Sequence
@@ -62,7 +63,7 @@ def find_chart(h: sympy.Expr, variables: Sequence[sympy.Symbol], seconds: float)
         if not h.has(v):
             continue
         try:
-            roots = timeboxed(lambda v=v: sympy.solve(h, v), seconds, "solving h = 0")
+            roots = timeboxed(functools.partial(sympy.solve, h, v), seconds, "solving h = 0")
         except (SymbolicTimeout, NotImplementedError, ValueError, TypeError):
             continue
         if len(roots) == 1:

@@ -15,9 +15,11 @@ order of the ``variables`` tuple, before ``lambdify`` (``cse=True``).
 
 from __future__ import annotations
 
+import functools
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import mpmath
 import sympy
@@ -27,7 +29,7 @@ from hybridroute.timebox import timeboxed
 
 from .result import Counterexample
 
-Point = tuple  # values in the order of a ``variables`` tuple (mpmath numbers)
+Point = tuple[Any, ...]  #: values in the order of a ``variables`` tuple (mpmath numbers)
 
 
 @dataclass(frozen=True)
@@ -117,7 +119,7 @@ def simplify_to_zero(exprs: Sequence[tuple[str, sympy.Expr]], seconds: float,
             remaining.append((label, e))
             continue
         try:
-            out = timeboxed(lambda e=e: _simplify(e), left, f"{what} ({label})")
+            out = timeboxed(functools.partial(_simplify, e), left, f"{what} ({label})")
         except SymbolicTimeout:
             timed_out = True
             out = e
@@ -146,7 +148,7 @@ def compile_mpmath(variables: Sequence[sympy.Symbol], exprs: Sequence[sympy.Expr
     return sympy.lambdify(dummies, rewritten, modules="mpmath", cse=cse)
 
 
-def evaluate(fn: Callable[..., list], point: Point, digits: int) -> list | None:
+def evaluate(fn: Callable[..., list], point: Sequence[Any], digits: int) -> list | None:
     """``fn(*point)`` at ``digits`` digits, or None where a value is not finite or not real."""
     with mpmath.workdps(digits):
         try:

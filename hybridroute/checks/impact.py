@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import mpmath
 import numpy as np
@@ -21,6 +22,9 @@ from hybridroute.timebox import timeboxed
 from .context import Context
 from .evidence import compile_mpmath, evaluate
 from .result import CheckResult, Counterexample
+
+if TYPE_CHECKING:
+    from hybridroute.numeric import NumericSystem
 
 #: The impact point is known to about the integration error rtol·|s| + atol; quantities judged
 #: "zero at s⁻" are compared with IMPACT_SLACK times that (global error exceeds the local one).
@@ -47,7 +51,7 @@ class ImpactPoint:
     lie_derivative: float | None
     failure: str
     grazing: bool
-    ns: object | None
+    ns: NumericSystem | None
     error: float
 
     @property
@@ -57,7 +61,7 @@ class ImpactPoint:
 
 def find_impact(ctx: Context) -> ImpactPoint:
     """Integrate from γ* to the first crossing of S with the spec's simulation settings."""
-    from hybridroute.flow import FlowFailureKind, first_impact
+    from hybridroute.flow import FlowFailure, FlowFailureKind, first_impact
     from hybridroute.numeric import compile_system
 
     system = ctx.system
@@ -68,7 +72,7 @@ def find_impact(ctx: Context) -> ImpactPoint:
     except HybridRouteError as exc:
         return ImpactPoint(None, None, None, f"the system cannot be simulated: {exc}", False, None, 0.0)
     out = first_impact(ns, ns.fixed_point, None, sim)
-    if not out.ok:
+    if isinstance(out, FlowFailure):
         grazing = out.kind is FlowFailureKind.grazing
         return ImpactPoint(None, None, None, out.message, grazing, ns, 0.0)
     s = tuple(float(v) for v in out.state)
@@ -166,9 +170,10 @@ def zeno_reset_clear(ctx: Context, impact: ImpactPoint) -> CheckResult:
     # symbolic: h∘Δ in the chart of S
     exact = None
     timed_out = False
-    if d.chart is not None:
+    chart = d.chart
+    if chart is not None:
         try:
-            exact = timeboxed(lambda: sympy.simplify(sympy.expand(d.chart.restrict(h_after))), ctx.seconds,
+            exact = timeboxed(lambda: sympy.simplify(sympy.expand(chart.restrict(h_after))), ctx.seconds,
                               "simplify h(Delta(s)) on S")
         except SymbolicTimeout:
             timed_out = True
@@ -243,4 +248,4 @@ def reset_rank(ctx: Context, impact: ImpactPoint) -> int | None:
         return None
     from hybridroute.poincare import reset_rank as rank
 
-    return int(rank(impact.ns, np.asarray(impact.state), impact.ns.mu0))  # type: ignore[attr-defined]
+    return int(rank(impact.ns, np.asarray(impact.state), impact.ns.mu0))

@@ -109,41 +109,34 @@ def reset_matches_phi(ctx: Context, locus: Locus, impact: ImpactPoint) -> CheckR
     ev = locus.evidence
     n = ev.numeric
     method = ev.method if locus.kind == "all" else ("symbolic+numeric" if locus.proven else "numeric")
-    common = dict(points=n.points, skipped=n.skipped, max_residual=n.max_residual if n.points else None,
-                  timed_out=ev.symbolic.timed_out)
+
+    def out(status: str, detail: str, ce: Counterexample | None = None) -> CheckResult:
+        return CheckResult("reset_matches_Phi", status, method, f"{detail} ({ev.note})", ce, n.points, n.skipped,
+                           n.max_residual if n.points else None, ev.symbolic.timed_out)
+
     if locus.kind == "all":
-        return CheckResult("reset_matches_Phi", "pass", ev.method,
-                           f"Delta = Phi on all of S: every gamma* in Fix(Phi) gives a periodic orbit ({ev.note})",
-                           **common)
+        return out("pass", "Delta = Phi on all of S: every gamma* in Fix(Phi) gives a periodic orbit")
     at = impact_residual(ctx, impact)
     star = impact.state
+    at_impact = None if at is None or star is None else \
+        Counterexample(dict(zip(ctx.spec.state_names, star, strict=True)), at[0], at[1])
     if locus.kind == "nowhere":
-        where = Counterexample(dict(zip(ctx.spec.state_names, star, strict=True)), at[0], at[1]) if at and star else \
-            n.counterexample
-        return CheckResult("reset_matches_Phi", "fail", method,
-                           "Delta = Phi nowhere on S: the reset condition of the theorem cannot hold "
-                           f"({ev.note})", where, **common)
-    name = locus.description or "a subset of S (not determined)"
-    if at is None:
-        return CheckResult("reset_matches_Phi", "undecided", method,
-                           f"Delta = Phi only on {name}; without an impact point it is not known whether the orbit "
-                           f"from gamma* lands on it ({ev.note})", n.counterexample, **common)
-    tol = IMPACT_SLACK * impact.error
-    residual, component = at
-    assert star is not None
+        return out("fail", "Delta = Phi nowhere on S: the reset condition of the theorem cannot hold",
+                   at_impact or n.counterexample)
     if locus.kind == "locus":
-        found = "Delta = Phi only on " + name
+        found = f"Delta = Phi only on {locus.description}"
     elif ev.holds is False:
         found = "Delta = Phi not on all of S (the locus where it holds was not determined)"
     else:
         found = "whether Delta = Phi on all of S is undecided"
-    if residual <= tol:
-        return CheckResult("reset_matches_Phi", "warn", method,
-                           f"{found}; the impact of gamma* lands on it (|Delta(s-) - Phi(s-)| = {residual:.2e} "
-                           f"<= {tol:.1e}), so this orbit is periodic, but only the gamma* whose impact lands "
-                           f"there give periodic orbits", None, **common)
-    return CheckResult("reset_matches_Phi", "fail", method,
-                       f"{found}; the impact of gamma* misses it (|Delta(s-) - Phi(s-)| = {residual:.3g} in "
-                       f"{component}): no periodic orbit from this gamma* by the theorem; only the gamma* whose "
-                       "impact lands on the locus give periodic orbits",
-                       Counterexample(dict(zip(ctx.spec.state_names, star, strict=True)), residual, component), **common)
+    if at_impact is None:
+        return out("undecided", f"{found}; without an impact point it is not known whether Delta(s-) = Phi(s-) "
+                   "for the orbit from gamma*", n.counterexample)
+    tol = IMPACT_SLACK * impact.error
+    if at_impact.residual <= tol:
+        return out("warn", f"{found}; at the impact of gamma*, |Delta(s-) - Phi(s-)| = {at_impact.residual:.2e} "
+                   f"<= {tol:.1e}: this orbit is periodic, but only the gamma* whose impact lands where "
+                   "Delta = Phi give periodic orbits")
+    return out("fail", f"{found}; the impact of gamma* misses it (|Delta(s-) - Phi(s-)| = {at_impact.residual:.3g} "
+               f"in {at_impact.component}): no periodic orbit from this gamma* by the theorem; only the gamma* "
+               "whose impact lands where Delta = Phi give periodic orbits", at_impact)
