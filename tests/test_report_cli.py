@@ -216,11 +216,22 @@ def test_killed_run_leaves_no_partial_results_json(tmp_path):
     assert not results.exists() or "stale" not in results.read_text()
 
 
-def _children(pid: int) -> set[int]:
+def _descendants(pid: int) -> set[int]:
     out: set[int] = set()
-    for task in Path(f"/proc/{pid}/task").iterdir():
-        text = (task / "children").read_text().split()
-        out |= {int(c) for c in text}
+    todo = [pid]
+    while todo:
+        p = todo.pop()
+        try:
+            tasks = list(Path(f"/proc/{p}/task").iterdir())
+        except FileNotFoundError:
+            continue
+        for task in tasks:
+            try:
+                kids = {int(c) for c in (task / "children").read_text().split()}
+            except FileNotFoundError:
+                continue
+            todo += sorted(kids - out)
+            out |= kids
     return out
 
 
@@ -234,8 +245,9 @@ def _alive(pid: int) -> bool:
 
 @pytest.mark.slow
 @pytest.mark.skipif(not Path("/proc/self/task").exists(), reason="needs Linux /proc to find the workers")
-def test_workers_exit_when_the_cli_is_killed(tmp_path):
-    # A CI runner that cancels a job may kill only the main process: the workers must not live on.
+def test_no_process_survives_a_killed_cli(tmp_path):
+    # A CI runner that cancels a job may kill only the main process: its workers (and the forkserver
+    # they come from) must not live on.
     import time
 
     folder = tmp_path / "specs"
@@ -243,25 +255,27 @@ def test_workers_exit_when_the_cli_is_killed(tmp_path):
     for k in range(6):
         (folder / f"s{k}.yaml").write_text(_spring())
     proc = subprocess.Popen([*HYBRIDROUTE, "report", str(folder), "--out", str(tmp_path / "out"), "--jobs", "2"],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=dict(os.environ, CI="1"),
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=dict(os.environ, CI="1"),
                             start_new_session=True)
-    workers: set[int] = set()
+    family: set[int] = set()
     try:
-        deadline = time.monotonic() + 60
-        while time.monotonic() < deadline and len(workers) < 2:
-            workers = {c for c in _children(proc.pid) if "spawn_main" in Path(f"/proc/{c}/cmdline").read_text()}
-            time.sleep(0.1)
-        assert len(workers) == 2, "the worker processes did not start"
+        assert proc.stderr is not None
+        line = proc.stderr.readline()  # the first spec is done: the pool is running
+        assert line.startswith("[1/"), line
+        family = _descendants(proc.pid)
+        assert len(family) >= 2, "no worker processes"
         proc.kill()  # the main process only
         proc.wait(30)
         deadline = time.monotonic() + 10  # the workers look for their parent every 0.5 s
-        while time.monotonic() < deadline and any(_alive(w) for w in workers):
+        while time.monotonic() < deadline and any(_alive(p) for p in family):
             time.sleep(0.1)
-        assert not any(_alive(w) for w in workers)
+        assert not [p for p in family if _alive(p)]
     finally:
         if proc.poll() is None:
             proc.kill()
             proc.wait(30)
-        for w in workers:
-            if _alive(w):
-                os.kill(w, signal.SIGKILL)
+        if proc.stderr is not None:
+            proc.stderr.close()
+        for p in family:
+            if _alive(p):
+                os.kill(p, signal.SIGKILL)

@@ -1,9 +1,12 @@
 """Run many specs, in parallel worker processes.
 
 Processes, not threads: the symbolic time bounds use SIGALRM (:mod:`hybridroute.timebox`), which
-is delivered only to a process's main thread, and sympy holds the GIL. Workers are started with
-``spawn`` (a fresh interpreter, no state inherited from the caller, the same on every platform).
-``jobs=1`` runs in the calling process, which is then the one whose main thread is bounded.
+is delivered only to a process's main thread, and sympy holds the GIL. Workers come from a
+``forkserver`` that has imported sympy, scipy, matplotlib and hybridroute once
+(:mod:`hybridroute.report.preload`): each worker then starts in milliseconds, instead of paying
+about a second of imports, and inherits no state from the caller (no threads, no open files).
+Where there is no forkserver (Windows), workers are spawned. ``jobs=1`` runs in the calling
+process, which is then the one whose main thread is bounded.
 
 Results are returned sorted by path, whatever order they finish in.
 """
@@ -33,16 +36,43 @@ def default_jobs() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-def _exit_with_parent(parent: int) -> None:
-    """In a worker: exit when the process that started the pool is gone (e.g. killed with SIGKILL),
-    instead of waiting forever for work that will never come."""
+def _context() -> multiprocessing.context.BaseContext:
+    if "forkserver" in multiprocessing.get_all_start_methods():
+        ctx = multiprocessing.get_context("forkserver")
+        ctx.set_forkserver_preload(["hybridroute.report.preload"])
+        return ctx
+    return multiprocessing.get_context("spawn")
+
+
+def _running(pid: int) -> bool:
+    """Whether process ``pid`` exists and has not exited (a zombie has)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except (OSError, IndexError):
+        return True  # no /proc: os.kill said it exists
+
+
+def _exit_with(caller: int) -> None:
+    """In a worker: exit when ``caller`` (the process running the report) is gone, e.g. killed with
+    SIGKILL, instead of waiting forever for work that will never come.
+
+    The caller is watched by pid, not as the parent: a forkserver's workers are its children, and
+    they hold the pipe whose closing would end the forkserver, so neither would ever notice.
+    """
 
     def watch() -> None:
-        while os.getppid() == parent:
+        while _running(caller):
             time.sleep(0.5)
         os._exit(1)
 
-    threading.Thread(target=watch, name="hybridroute-parent-watch", daemon=True).start()
+    threading.Thread(target=watch, name="hybridroute-caller-watch", daemon=True).start()
 
 
 def _crashed(path: str, why: str) -> SpecResult:
@@ -78,8 +108,7 @@ def run_specs(paths: Sequence[str], jobs: int | None = None, timeout: float | No
         for p in paths:
             done(evaluate_spec(p, timeout, plots))
     else:
-        ctx = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=_exit_with_parent,
+        with ProcessPoolExecutor(max_workers=jobs, mp_context=_context(), initializer=_exit_with,
                                  initargs=(os.getpid(),)) as pool:
             pending: dict[Future[SpecResult], str] = {pool.submit(evaluate_spec, p, timeout, plots): p for p in paths}
             try:

@@ -94,16 +94,21 @@ def evaluate_spec(path: str, timeout: float | None = None, plots: bool = True) -
 
     started = time.monotonic()
     facts: dict[str, Any] = {"name": Path(path).stem, "stage": "load"}
+    out_of_time = False
     try:
         with wall_clock_limit(timeout):
             _run(path, facts, plots)
     except OutOfTime:
+        out_of_time = True
+    except Exception as exc:  # a bug in a stage: the batch goes on, the row says what happened
+        facts[_ERROR_KEY[facts["stage"]]] = _describe(exc)
+    # A symbolic step that our bound cut short reports its own timeout and the stage may then end
+    # normally (e.g. "could not complete gamma* in time"): the elapsed time says what really happened.
+    if out_of_time or (timeout and time.monotonic() - started >= timeout):
         stage = facts["stage"]
         facts[_ERROR_KEY[stage]] = f"did not finish within {timeout:g} s (the time bound of a spec, --timeout)"
         if stage == "check":
             facts["simulation_error"] = "not run: the spec ran out of time during the certification"
-    except Exception as exc:  # a bug in a stage: the batch goes on, the row says what happened
-        facts[_ERROR_KEY[facts["stage"]]] = _describe(exc)
     return _result(path, facts, time.monotonic() - started)
 
 
@@ -146,7 +151,7 @@ def _run(path: str, facts: dict[str, Any], want_plots: bool) -> None:
         facts["stage"] = "plot"
         from .figures import draw
 
-        facts["plots"], facts["plot_note"] = draw(system, result)
+        facts["plots"], facts["plot_note"] = draw(result)
 
 
 def _result(path: str, facts: dict[str, Any], seconds: float) -> SpecResult:
