@@ -5,12 +5,16 @@ The integration steps one of scipy's solvers (the ``OdeSolver`` classes that
 it can stop at the first impact instead of running to t_max. After each accepted step the guard
 is checked on the step's dense output, not only at the step ends:
 
+* A step that may reach the guard is examined inside (:func:`_may_cross`: h changes sign at its
+  ends, or the rate dh/dt = L_X h at an end covers |h| within one step, or a cubic Hermite
+  model of h from the ends dips towards 0); steps clearly away from S are not, which keeps the
+  cost near that of plain solve_ivp.
 * h and L_X h are evaluated at interior sample points of the step; between two samples,
   a cubic Hermite model of h(t) from those values and slopes reveals a dip of |h| towards 0,
   which is then resolved by evaluating the dense output there. So a guard crossed twice within
   one large step (an even number of sign changes between step ends) is found.
-* A sign change in the stated direction is an impact; its time is refined by ``brentq`` on the
-  dense output. A crossing in the other direction is not an impact.
+* A sign change in the stated direction is an impact; its time is refined on the dense output
+  (Newton with dh/dt = L_X h, safeguarded by bisection). A crossing in the other direction is not an impact.
 * A start on S (|h(s₀)| at rounding level, e.g. a post-reset state when Δ(S) ⊂ S, as for the
   SLIP) counts as being on the side it moves to, sign(L_X h(s₀)); it is not an impact, so a
   state that lies on S and moves away from it does not re-trigger (MATH.md §2 caveat).
@@ -22,6 +26,7 @@ t_max, a non-finite state, a grazing impact (L_X h ≈ 0), a solver that cannot 
 from __future__ import annotations
 
 import enum
+import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -37,6 +42,10 @@ SAMPLES_PER_STEP = 4  #: interior points of each step where h is sampled on the 
 DIP_DEPTH = 12  #: how often a dip of |h| towards 0 is bisected before it is taken as resolved
 GRAZING_TOL = 1e-7  #: |L_X h| <= GRAZING_TOL * |∇h| |X| is a grazing impact
 MAX_STEPS = 1_000_000  #: a flow that needs more accepted steps is stopped (stiff or runaway)
+REACH_SAFETY = 1.0  #: a step is sampled inside when |h| at an end is within this many "rate × step" of 0
+DIP_MARGIN = 0.5  #: ... or when the Hermite model of h dips this fraction of the way from its ends to 0
+_FRACTIONS = np.arange(1, SAMPLES_PER_STEP + 1) / (SAMPLES_PER_STEP + 1)
+_EPS = float(np.finfo(float).eps)
 
 
 class FlowFailureKind(enum.Enum):
@@ -99,10 +108,14 @@ class Crossing:
 
 @dataclass(frozen=True)
 class Extra:
-    """Components integrated along with s that do not feed back: ``ė = rhs(t, s, e, mu)``."""
+    """Components integrated along with s that do not feed back: ``ė = rhs(t, s, e, mu)``.
+
+    ``rhs`` None means the variational matrix Y (flattened), whose equations Ẏ = DX Y come
+    fused with X from :meth:`NumericSystem.variational`.
+    """
 
     y0: Array
-    rhs: Callable[[float, Array, Array, float], Array]
+    rhs: Callable[[float, Array, Array, float], Array] | None
 
 
 class _NonFinite(Exception):
@@ -142,7 +155,7 @@ def _hermite_dip(a: float, ha: float, da: float, b: float, hb: float, db: float,
 
 def flow_to_guard(ns: NumericSystem, s0: Array, mu: float, options: SimulationOptions,
                   extra: Extra | None = None, t0: float = 0.0, keep_trajectory: bool = False,
-                  direction: str | None = None) -> Crossing | FlowFailure:
+                  direction: str | None = None, variational: bool = False) -> Crossing | FlowFailure:
     """Integrate ṡ = X(s; μ) from ``s0`` at ``t0`` to the first impact with S.
 
     Args:
@@ -154,12 +167,12 @@ def flow_to_guard(ns: NumericSystem, s0: Array, mu: float, options: SimulationOp
         t0: the start time.
         keep_trajectory: return the dense solution in ``Crossing.trajectory``.
         direction: override the guard's direction ('rising', 'falling', 'either').
+        variational: integrate Y with Ẏ = DX Y along (``extra.y0`` = Y(0) flattened).
 
     Returns:
         a :class:`Crossing`, or a :class:`FlowFailure` saying why there is none.
     """
     from scipy.integrate import OdeSolution
-    from scipy.optimize import brentq
 
     d = ns.dim
     direction = direction or ns.direction
@@ -167,29 +180,18 @@ def flow_to_guard(ns: NumericSystem, s0: Array, mu: float, options: SimulationOp
     s0 = np.asarray(s0, dtype=float)
     y0 = s0 if extra is None else np.concatenate((s0, extra.y0))
 
-    def checked(v: list[float] | Array) -> list[float] | Array:
-        try:
-            if not math.isfinite(math.fsum(v)):
-                raise _NonFinite
-        except OverflowError:
-            raise _NonFinite from None
-        return v
-
+    # No finiteness test on the hot path: nan or inf in X makes scipy reject the step until it
+    # fails, and domain errors of ``math`` (sqrt of a negative, ...) raise; both are caught below.
     if extra is None:
-        def fun(t: float, y: Array) -> list[float] | Array:
-            try:
-                return checked(f(y, mu))
-            except (ArithmeticError, ValueError):
-                raise _NonFinite from None
+        fun = functools.partial(ns._f_ode, mu)
+    elif extra.rhs is None:
+        fun = functools.partial(ns._variational_ode, mu)
     else:
         g = extra.rhs
 
-        def fun(t: float, y: Array) -> list[float] | Array:
+        def fun(t: float, y: Array) -> list[float] | Array:  # type: ignore[misc]
             s = y[:d]
-            try:
-                return checked(np.concatenate((f(s, mu), g(t, s, y[d:], mu))))
-            except (ArithmeticError, ValueError):
-                raise _NonFinite from None
+            return np.concatenate((f(s, mu), g(t, s, y[d:], mu)))
 
     def guard(s: Array) -> tuple[float, float]:
         try:
@@ -203,15 +205,21 @@ def flow_to_guard(ns: NumericSystem, s0: Array, mu: float, options: SimulationOp
     if not np.all(np.isfinite(y0)):
         return fail(FlowFailureKind.non_finite, "(the initial state is not finite)", t0, y0)
     kwargs: dict[str, object] = {"rtol": options.rtol, "atol": options.atol}
+    if variational:
+        # Step sizes are chosen for s alone (Y is left out of the error norm, as CVODES does for
+        # sensitivities by default): Y rides on the same steps at the method's order, and the
+        # finite-difference cross-check of DP measures the accuracy this gives.
+        kwargs["atol"] = np.concatenate((np.full(d, options.atol), np.full(len(y0) - d, 1e300)))
     if options.max_step is not None:
         kwargs["max_step"] = options.max_step
     if extra is None and options.method in ("Radau", "BDF", "LSODA"):
         kwargs["jac"] = lambda t, y: ns.jac(y, mu)
     try:
         h0, lie0 = guard(s0)
-        fun(t0, y0)
+        if not np.all(np.isfinite(fun(t0, y0))):
+            raise _NonFinite
         solver = _solver_class(options.method)(fun, t0, y0, t0 + options.t_max, **kwargs)
-    except _NonFinite:
+    except (_NonFinite, ArithmeticError, ValueError):
         return fail(FlowFailureKind.non_finite, f"(X, h or L_X h cannot be evaluated at the start, t = {t0:g})",
                     t0, y0)
 
@@ -243,40 +251,45 @@ def flow_to_guard(ns: NumericSystem, s0: Array, mu: float, options: SimulationOp
             return fail(FlowFailureKind.too_many_steps, f"({steps} steps, t = {solver.t:g})", solver.t, solver.y)
         try:
             message = solver.step()
-        except _NonFinite:
+        except (_NonFinite, ArithmeticError, ValueError):
             return fail(FlowFailureKind.non_finite, f"(after t = {solver.t:g})", solver.t, solver.y)
         if solver.status == "failed":
             size = float(np.linalg.norm(solver.y[:d]))
             if size > 1e8 * (1.0 + float(np.linalg.norm(s0))):  # running off to infinity in finite time
                 return fail(FlowFailureKind.non_finite, f"(the state blows up: |s| = {size:.3g} at t = {solver.t:g})",
                             solver.t, solver.y)
-            return fail(FlowFailureKind.step_failed, f"(at t = {solver.t:g}: {message})", solver.t, solver.y)
+            return fail(FlowFailureKind.step_failed, f"(at t = {solver.t:g}: {message} The flow may leave the "
+                        "domain of the model there, or be stiff.)", solver.t, solver.y)
         steps += 1
         t_new, y_new = solver.t, solver.y
         if not np.all(np.isfinite(y_new)):
             return fail(FlowFailureKind.non_finite, f"(after t = {t_prev:g})", t_prev, None)
         try:
-            dense = solver.dense_output()
+            end = (t_new, *guard(y_new[:d]))
+            may_cross = _may_cross(t_prev, h_prev, d_prev, *end)
+            dense = solver.dense_output() if may_cross or keep_trajectory else None
             if keep_trajectory:
                 ts.append(t_new)
                 interps.append(dense)
-            t_samples = np.linspace(t_prev, t_new, SAMPLES_PER_STEP + 2)[1:-1]
-            y_samples = dense(t_samples)
-            points = [(t_prev, h_prev, d_prev)]
-            for k, tk in enumerate(t_samples):
-                points.append((float(tk), *guard(y_samples[:d, k])))
-            points.append((t_new, *guard(y_new[:d])))
-            bracket, touch = _scan(points, dense, d, guard, eps_h, wanted)
+            bracket = touch = None
+            points = [(t_prev, h_prev, d_prev), end]
+            if may_cross:
+                assert dense is not None
+                t_samples = t_prev + (t_new - t_prev) * _FRACTIONS
+                y_samples = dense(t_samples)
+                points[1:1] = [(float(tk), *guard(y_samples[:d, k])) for k, tk in enumerate(t_samples)]
+                bracket, touch = _scan(points, dense, d, guard, eps_h, wanted)
         except _NonFinite:
             return fail(FlowFailureKind.non_finite, f"(between t = {t_prev:g} and {t_new:g})", t_prev, None)
         if touch is not None:
+            assert dense is not None
             return fail(FlowFailureKind.grazing, f"(h comes within {eps_h:.2g} of 0 tangentially at t = {touch:.12g})",
                         touch, dense(touch))
         if bracket is not None:
+            assert dense is not None
             a, b = bracket
             try:
-                t_star = brentq(h_of, a, b, args=(dense,), xtol=1e-15 * max(1.0, abs(b)),
-                                rtol=4 * np.finfo(float).eps)
+                t_star = _refine(a, h_of(a, dense), b, h_of(b, dense), dense, d, guard)
             except _NonFinite:
                 return fail(FlowFailureKind.non_finite, f"(near the impact at t = {a:g})", a, dense(a))
             y_star = dense(t_star)
@@ -295,6 +308,50 @@ def flow_to_guard(ns: NumericSystem, s0: Array, mu: float, options: SimulationOp
             return fail(FlowFailureKind.guard_not_reached,
                         f"(t_max = {options.t_max:g}; h = {points[-1][1]:.3g} at the end)", t_new, y_new)
         t_prev, h_prev, d_prev = points[-1]
+
+
+def _may_cross(a: float, ha: float, da: float, b: float, hb: float, db: float) -> bool:
+    """Whether h may reach 0 in the step [a, b], judged from h and dh/dt at its ends.
+
+    Yes when h changes sign; when the rate at an end covers |h| within REACH_SAFETY steps; or
+    when |h| dips inside (dh/dt points at 0 at a and away at b) and the cubic Hermite model of h
+    comes DIP_MARGIN of the way to 0. Only then is the step's dense output computed and sampled.
+    """
+    if ha * hb <= 0:
+        return True
+    low = min(abs(ha), abs(hb))
+    if low <= REACH_SAFETY * (b - a) * max(abs(da), abs(db)):
+        return True
+    sign = 1.0 if ha > 0 else -1.0
+    if sign * da < 0 < sign * db:
+        _, predicted = _hermite_dip(a, ha, da, b, hb, db, sign)
+        return sign * predicted <= (1.0 - DIP_MARGIN) * low
+    return False
+
+
+def _refine(a: float, ha: float, b: float, hb: float, dense: Callable[[float], Array], d: int,
+            guard: Callable[[Array], tuple[float, float]]) -> float:
+    """The root of h(t) on the dense output in [a, b] (h(a), h(b) of opposite signs).
+
+    Newton's method with dh/dt = L_X h, safeguarded by bisection of the bracket: it converges in
+    a few evaluations where brentq would need about ten, and stops at rounding level of t.
+    """
+    t = a - ha * (b - a) / (hb - ha)
+    for _ in range(100):
+        h, lie = guard(dense(t)[:d])
+        if h == 0.0:
+            return t
+        if (h < 0) == (ha < 0):
+            a, ha = t, h
+        else:
+            b, hb = t, h
+        t_new = t - h / lie if lie != 0.0 else math.nan
+        if not a < t_new < b:
+            t_new = 0.5 * (a + b)
+        if abs(t_new - t) <= 2 * _EPS * max(1.0, abs(t)) or b - a <= 2 * _EPS * max(1.0, abs(b)):
+            return t_new
+        t = t_new
+    return t
 
 
 def _scan(points: list[tuple[float, float, float]], dense: Callable[[float], Array], d: int,

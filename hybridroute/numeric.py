@@ -63,6 +63,8 @@ class NumericSystem:
         theta_dot(s, mu): Θ(s; μ), the reconstruction θ̇ = Θ.
         mu_plus(s, mu): μ⁺ = p_θ after a full-space reset at s; None for a reset on TP.
         theta_plus(s, theta, mu): θ⁺ after a full-space reset that names θ; None otherwise.
+        variational(z, mu): the right-hand side of the variational system ż = (X(s), DX(s)·Y) for
+            z = (s, Y flattened row by row), in one generated function (for the monodromy).
     """
 
     n: int
@@ -83,6 +85,9 @@ class NumericSystem:
     _theta_dot: Callable[..., Any]
     _mu_plus: Callable[..., Any] | None
     _theta_plus: Callable[..., Any] | None
+    _variational: Callable[..., Any]
+    _f_ode: Callable[..., Any]
+    _variational_ode: Callable[..., Any]
 
     def f(self, s: Sequence[float], mu: float) -> Array:
         return np.array(self._f(s, mu), dtype=float)
@@ -124,6 +129,9 @@ class NumericSystem:
         if self._theta_plus is None:
             return None
         return float(self._theta_plus(s, theta, mu))
+
+    def variational(self, z: Sequence[float], mu: float) -> Array:
+        return np.array(self._variational(z, mu), dtype=float)
 
     @property
     def dim(self) -> int:
@@ -196,6 +204,16 @@ def compile_system(system: ReducedSystem, cse: bool = True) -> NumericSystem:
     def rows(M: sympy.Matrix) -> list[list[sympy.Expr]]:
         return [list(M.row(i)) for i in range(M.rows)]
 
+    # the variational system in one function: (X, DX·Y) with Y's entries as arguments
+    y_d = [sympy.Dummy(f"y{i}") for i in range(dim * dim)]
+    XY = DX * sympy.Matrix(dim, dim, y_d)
+    variational = _lambdify([s_d + y_d, mu_d], list(X) + list(XY), cse)
+    # the same two in the solver's signature (mu, t, y): functools.partial(fn, mu) is then the
+    # right-hand side itself, without a Python wrapper frame per evaluation
+    t_d = sympy.Dummy("t")
+    f_ode = _lambdify([mu_d, t_d, s_d], list(X), cse)
+    variational_ode = _lambdify([mu_d, t_d, s_d + y_d], list(X) + list(XY), cse)
+
     mu_plus = None if system.mu_plus is None else _lambdify(args, prep(system.mu_plus), cse)
     theta_plus = None if system.theta_reset is None else \
         _lambdify([s_d, theta_d, mu_d], prep(system.theta_reset), cse)
@@ -218,4 +236,7 @@ def compile_system(system: ReducedSystem, cse: bool = True) -> NumericSystem:
         _theta_dot=_lambdify(args, theta_dot, cse),
         _mu_plus=mu_plus,
         _theta_plus=theta_plus,
+        _variational=variational,
+        _f_ode=f_ode,
+        _variational_ode=variational_ode,
     )

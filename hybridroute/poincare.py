@@ -206,13 +206,9 @@ def eigen_distance(a: Array, b: Array) -> float:
 
 
 def _variational(ns: NumericSystem, s_plus: Array, mu: float, options: SimulationOptions) -> Crossing | FlowFailure:
+    """The flow from Δ(s⁻) to S with Ẏ = DX(γ(t)) Y, Y(0) = I, integrated along (one generated RHS)."""
     d = ns.dim
-    jac = ns._jac
-
-    def rhs(t: float, s: Array, y: Array, mu: float) -> Array:
-        return (np.array(jac(s, mu), dtype=float) @ y.reshape(d, d)).ravel()
-
-    return flow_to_guard(ns, s_plus, mu, options, extra=Extra(np.eye(d).ravel(), rhs))
+    return flow_to_guard(ns, s_plus, mu, options, extra=Extra(np.eye(d).ravel(), None), variational=True)
 
 
 def poincare_map(ns: NumericSystem, s: Array, mu: float, options: SimulationOptions) -> Crossing | FlowFailure:
