@@ -29,3 +29,8 @@ expect:
   simulation: zeno    # an expected failure: the accumulation of impacts is detected and reported
   fix_dim: 1          # Fix(Phi) = {y_dot = 0}
   reset_rank: 1       # DDelta on TS = span(e_y_dot) is multiplication by -e
+  # Delta(y_dot) = -e*y_dot equals Phi(y_dot) = -y_dot only where y_dot = 0, and the impact of gamma* has
+  # y_dot = -sqrt(2 g y0) != 0: the reset condition fails (by hand), so the spec is not certified.
+  certified: false
+  checks: {reset_matches_Phi: fail}
+  t_impact: {value: 0.4515236409857309, rtol: 1.0e-8}   # free fall from y0 = 1: sqrt(2 y0 / g)

@@ -66,7 +66,7 @@ def print_summary(report: Report, out: Path, seconds: float, jobs: int) -> None:
             con.print(f"  {c.title}: {c.message}", markup=False, highlight=False, soft_wrap=True)
         if not shown and r.error:
             con.print(f"  {r.error.splitlines()[0]}", markup=False, highlight=False, soft_wrap=True)
-    verdict = f"{n - bad} of {n} specs ok" if bad else f"all {n} specs certified and as expected"
+    verdict = f"{n - bad} of {n} specs ok" if bad else f"all {n} specs ok (certified, or as their expect: section says)"
     con.print(f"{verdict} ({seconds:.1f} s, {jobs} job{'s' if jobs != 1 else ''})",
               style="red" if bad else "green", markup=False)
     con.print(f"report written to {out}/: {', '.join(OUTPUTS)}", markup=False, highlight=False)
