@@ -150,7 +150,7 @@ def _summary(report: Report) -> list[Block]:
     blocks: list[Block] = [
         Heading(1, "hybridroute report"),
         Para(f"{n} spec{'s' if n != 1 else ''}: {n - bad} ok, {bad} failed." if bad else
-             f"{n} spec{'s' if n != 1 else ''}: all certified and as expected.", BAD if bad else OK),
+             f"{n} spec{'s' if n != 1 else ''}: all ok (certified, or as their expect: section says).", BAD if bad else OK),
         Table(("Spec", "Certified", "Period", "Λ₀ (bound)", "Λ₁ (bound)", "Verdict", "Result"),
               tuple(_summary_row(r) for r in report.results)),
         Para("Λ₀ = #{|λ| ≤ τ}, Λ₁ = #{||λ| − 1| ≤ τ} over the 2n − 1 eigenvalues of the guard-to-guard "
