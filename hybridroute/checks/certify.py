@@ -11,7 +11,6 @@ from collections.abc import Callable
 from hybridroute.errors import SpecError
 from hybridroute.reduction import ReducedSystem, reduce_spec
 from hybridroute.spec import CheckOptions, Spec
-from hybridroute.symbolic import SIMPLIFY_SECONDS
 from hybridroute.symmetry import Bounds, fixed_set, theorem_bounds
 
 from . import hybrid, impact, lagrangian, reversal
@@ -116,9 +115,9 @@ def certify_spec(spec: Spec, options: CheckOptions | None = None) -> Certificati
     """
     options = options or spec.check
     try:
-        # the reduction keeps its own (bounded) time: a tiny check.timeout asks for numeric evidence
-        # in the checks, not for an unsimplified or refused reduction
-        system = reduce_spec(spec, max(float(options.timeout), SIMPLIFY_SECONDS))
+        # the reduction keeps its own time bound (as in ``hybridroute reduce``): check.timeout bounds
+        # the proofs of the checks, and a tiny one asks for numeric evidence, not a refused reduction
+        system = reduce_spec(spec)
     except SpecError as exc:
         return _unreduced(spec, options, exc)
     return certify(system, options)
