@@ -127,13 +127,18 @@ def _summary_row(result: SpecResult) -> tuple[Cell, ...]:
         cert = Cell("—", MUTED)
     else:
         good = bool(certified) and certified[0].status == PASSED
-        cert = Cell(("✓ yes" if check.get("ok") else "✗ no"), OK if good else BAD)
+        if check.get("ok"):
+            cert = Cell("✓ yes" if good else "✗ yes (expected no)", OK if good else BAD)
+        else:
+            cert = Cell("no, as expected" if good else "✗ no", OK if good else BAD)
     sim = result.simulation or {}
     verdict = _poincare(result).get("verdict")
     failures = result.failures
+    first = (failures[0].message if failures else (result.error or "failed")).split("\n")[0]
+    if len(first) > 100:  # the whole message is in the Failures list and the spec's section
+        first = first[:99].rstrip() + "…"
     outcome = Cell("✓ ok", OK) if result.ok else Cell(
-        "✗ " + (failures[0].message if failures else (result.error or "failed")).split("\n")[0]
-        + (f" (+{len(failures) - 1} more)" if len(failures) > 1 else ""), BAD)
+        "✗ " + first + (f" (+{len(failures) - 1} more)" if len(failures) > 1 else ""), BAD)
     return (
         Cell(result.name, link=anchor(result), note=result.path),
         cert,
@@ -180,12 +185,21 @@ def _checks(result: SpecResult) -> list[Block]:
     for item in check.get("checks", []):
         cid, status = str(item.get("id")), str(item.get("status"))
         case = by_id.get(cid)
-        expected = f" (expected {case.expected})" if case is not None and case.expected and case.expected != status \
-            else ""
+        if case is not None and case.expected and case.expected != status:
+            expected = f" (expected {case.expected})"
+        elif case is not None and case.expected == status and status != "pass":
+            expected = " (as expected)"
+        else:
+            expected = ""
         detail = str(item.get("detail") or "")
         if item.get("counterexample") is not None:
             detail += f" — counterexample {counterexample_text(item['counterexample'])}"
-        tone = _STATUS_TONE[case.status] if case is not None and case.status != PASSED else _CHECK_TONE.get(status, "")
+        if case is not None and case.status != PASSED:
+            tone = _STATUS_TONE[case.status]
+        elif case is not None and case.expected == status:
+            tone = OK  # an expected fail or warn is the result the spec is kept for
+        else:
+            tone = _CHECK_TONE.get(status, "")
         rows.append((Cell(cid), Cell(status + expected, tone), Cell(str(item.get("method") or "")), Cell(detail)))
     facts = [f"certified: {'yes' if check.get('ok') else 'no'}"]
     if check.get("fix_dim") is not None:

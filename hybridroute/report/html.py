@@ -25,7 +25,8 @@ table { border-collapse: collapse; margin: 8px 0 12px; width: 100%; }
 th, td { border: 1px solid var(--line); padding: 4px 8px; text-align: left; vertical-align: top; }
 th { background: #f6f8fa; font-weight: 600; }
 td { overflow-wrap: break-word; }
-td:first-child, th { white-space: nowrap; }
+td:first-child { white-space: nowrap; }
+.scroll { overflow-x: auto; }
 td small { display: block; color: var(--muted); font-size: 12px; white-space: normal; overflow-wrap: anywhere; }
 tr:nth-child(even) td { background: #fbfcfd; }
 pre { background: #f6f8fa; border: 1px solid var(--line); border-radius: 6px; padding: 8px 12px;
@@ -64,7 +65,7 @@ def render_block(block: Block) -> str:
     if isinstance(block, Table):
         head = "".join(f"<th>{escape(h)}</th>" for h in block.header)
         body = "\n".join("<tr>" + "".join(_cell(c) for c in row) + "</tr>" for row in block.rows)
-        return f"<table>\n<thead><tr>{head}</tr></thead>\n<tbody>\n{body}\n</tbody>\n</table>"
+        return f'<div class="scroll"><table>\n<thead><tr>{head}</tr></thead>\n<tbody>\n{body}\n</tbody>\n</table></div>'
     if isinstance(block, Code):
         lang = f' class="language-{escape(block.language)}"' if block.language else ""
         return f"<pre><code{lang}>{escape(block.text)}</code></pre>"
