@@ -31,6 +31,7 @@ if TYPE_CHECKING:
 IMPACT_SLACK = 1e3
 #: A crossing is transversal when |L_X h| exceeds GRAZE_MARGIN times the crossing speed that an
 #: error of the size of the integration error could fake at a grazing point (see guard_transversal).
+#: That speed grows like the square root of the error, so 10 covers a global error 100 times the local.
 GRAZE_MARGIN = 10.0
 
 
