@@ -85,7 +85,6 @@ class NumericSystem:
     _theta_dot: Callable[..., Any]
     _mu_plus: Callable[..., Any] | None
     _theta_plus: Callable[..., Any] | None
-    _variational: Callable[..., Any]
     _f_ode: Callable[..., Any]
     _variational_ode: Callable[..., Any]
 
@@ -131,7 +130,7 @@ class NumericSystem:
         return float(self._theta_plus(s, theta, mu))
 
     def variational(self, z: Sequence[float], mu: float) -> Array:
-        return np.array(self._variational(z, mu), dtype=float)
+        return np.array(self._variational_ode(mu, 0.0, z), dtype=float)
 
     @property
     def dim(self) -> int:
@@ -207,9 +206,8 @@ def compile_system(system: ReducedSystem, cse: bool = True) -> NumericSystem:
     # the variational system in one function: (X, DX·Y) with Y's entries as arguments
     y_d = [sympy.Dummy(f"y{i}") for i in range(dim * dim)]
     XY = DX * sympy.Matrix(dim, dim, y_d)
-    variational = _lambdify([s_d + y_d, mu_d], list(X) + list(XY), cse)
-    # the same two in the solver's signature (mu, t, y): functools.partial(fn, mu) is then the
-    # right-hand side itself, without a Python wrapper frame per evaluation
+    # X and the variational system in the solver's signature (mu, t, y): functools.partial(fn, mu)
+    # is then the right-hand side itself, without a Python wrapper frame per evaluation
     t_d = sympy.Dummy("t")
     f_ode = _lambdify([mu_d, t_d, s_d], list(X), cse)
     variational_ode = _lambdify([mu_d, t_d, s_d + y_d], list(X) + list(XY), cse)
@@ -236,7 +234,6 @@ def compile_system(system: ReducedSystem, cse: bool = True) -> NumericSystem:
         _theta_dot=_lambdify(args, theta_dot, cse),
         _mu_plus=mu_plus,
         _theta_plus=theta_plus,
-        _variational=variational,
         _f_ode=f_ode,
         _variational_ode=variational_ode,
     )

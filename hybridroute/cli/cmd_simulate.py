@@ -48,14 +48,16 @@ def simulate(
 
     Example:  hybridroute simulate specs/slip.yaml --periods 5 --out results --plot
 
+    The symbolic stage (the Routh reduction) is cached under $XDG_CACHE_HOME/hybridroute, keyed by
+    the spec's content; set HYBRIDROUTE_NO_CACHE=1 to disable the cache.
+
     Exit codes: 0 the simulation ran; 1 it failed (guard never reached before t_max, non-finite
     state, grazing impact, Zeno: the message says which); 2 the spec (or an option) cannot be used.
     """
-    from hybridroute.reduction import reduce_spec
+    from hybridroute.cache import reduce_file
     from hybridroute.simulate import simulate as run
-    from hybridroute.spec import load_spec
 
-    result = run(reduce_spec(load_spec(spec)), periods=periods, tolerance=tolerance)
+    result = run(reduce_file(spec), periods=periods, tolerance=tolerance)
     written: list[Path] = []
     if out is not None or plot:
         from hybridroute.export import write_trajectory
