@@ -15,7 +15,7 @@ from hybridroute.spec import CheckOptions, Spec
 
 from .domain import Domain, box_points, build_domain, half_widths
 from .evidence import Evidence, Pair, Point, decide
-from .result import CheckResult, Counterexample
+from .result import CheckResult
 
 
 def phi_of(spec: Spec) -> tuple[sympy.Expr, ...]:
@@ -82,11 +82,12 @@ class Context:
 def build_context(spec: Spec, system: ReducedSystem | None, options: CheckOptions,
                   reduction_error: str = "") -> Context:
     """Sample the relevant sets once, so every check of the spec sees the same points."""
-    star = [float(sympy.N(v)) for v in spec.fixed_point]
-    theta, theta_dot = spec.theta, spec.theta_dot
+    fixed = spec.fixed_point if system is None else system.fixed_point
+    star = [float(sympy.N(v)) for v in fixed]
+    theta = spec.theta
     theta_dot_star = 1.0
     if system is not None:
-        value = sympy.N(system.numeric(system.theta_dot).subs(dict(zip(spec.state, spec.fixed_point, strict=True))), 30)
+        value = sympy.N(system.numeric(system.theta_dot).subs(dict(zip(spec.state, fixed, strict=True))), 30)
         if value.is_real and value.is_finite:
             theta_dot_star = float(value)
     # TQ in the order q, q̇ (coordinates as declared), centred at γ* with θ = 0
@@ -105,8 +106,6 @@ def build_context(spec: Spec, system: ReducedSystem | None, options: CheckOption
         center.append(0.0)
         angles.append(theta)
     h = sympy.Integer(1) if system is None else system.numeric(system.guard)
-    if theta_dot in h.free_symbols:  # pragma: no cover - the reduction replaces θ̇ by Θ
-        raise AssertionError("guard still contains theta_dot")
     domain = build_domain(variables, center, h, options, angles, with_surface=system is not None)
     return Context(spec, options, system, reduction_error, tuple(tq_vars), tuple(str(v) for v in tq_vars),
                    tq, domain)
@@ -132,6 +131,3 @@ def not_checked(check_id: str, why: str) -> CheckResult:
     """A check that could not be run (the reduction failed, or its input is missing)."""
     return CheckResult(check_id, "undecided", "none", why)
 
-
-def counterexample_at(point: dict[str, float], residual: float, component: str = "") -> Counterexample:
-    return Counterexample(point, residual, component)

@@ -17,7 +17,8 @@ from .main import app, exit_on_error, print_errors
 @app.command()
 @exit_on_error
 def check(
-    specs: Annotated[list[Path], typer.Argument(help="One or more spec files (YAML).", show_default=False)],
+    specs: Annotated[list[Path], typer.Argument(help="One or more spec files (YAML).", metavar="SPEC...",
+                                                show_default=False)],
     as_json: Annotated[bool, typer.Option("--json", help="Print JSON: one object per spec (a list for several).")]
     = False,
     timeout: Annotated[float | None, typer.Option(
