@@ -17,7 +17,7 @@ from .main import app, exit_on_error, print_errors
 @app.command()
 @exit_on_error
 def check(
-    specs: Annotated[list[Path], typer.Argument(help="One or more spec files (YAML).", metavar="SPEC...",
+    specs: Annotated[list[Path], typer.Argument(help="One or more spec files (YAML).", metavar="SPEC",
                                                 show_default=False)],
     as_json: Annotated[bool, typer.Option("--json", help="Print JSON: one object per spec (a list for several).")]
     = False,
