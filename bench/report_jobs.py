@@ -10,6 +10,7 @@ Run:  python bench/report_jobs.py [SPEC_PATH...]   (default: specs/)
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 import tempfile
@@ -29,6 +30,8 @@ def _strip_times(value: Any) -> Any:
 
 
 def run(paths: list[str], out: Path, jobs: int) -> tuple[float, int]:
+    """(wall seconds, exit code). CPU time is not reported: forkserver workers are not reaped by the
+    command, so the operating system does not count them among its children."""
     started = time.perf_counter()
     proc = subprocess.run([*HYBRIDROUTE, "report", *paths, "--out", str(out), "--jobs", str(jobs)],
                           capture_output=True, text=True, env={"CI": "1", "PATH": "/usr/bin:/bin"})
@@ -39,6 +42,7 @@ def main() -> None:
     paths = sys.argv[1:] or ["specs/"]
     with tempfile.TemporaryDirectory() as tmp:
         outs, times = {}, {}
+        print(f"load average before: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
         for jobs in (1, 2):
             out = Path(tmp) / f"jobs{jobs}"
             best = float("inf")
@@ -46,7 +50,7 @@ def main() -> None:
                 seconds, rc = run(paths, out, jobs)
                 best = min(best, seconds)
             outs[jobs], times[jobs] = out, best
-            print(f"--jobs {jobs}: {best:6.2f} s (exit code {rc})")
+            print(f"--jobs {jobs}: {best:6.2f} s wall (exit code {rc})")
         print(f"speed-up jobs 2 / jobs 1: {times[1] / times[2]:.2f}x")
         for name in ("report.md", "junit.xml", "index.html"):
             same = (outs[1] / name).read_bytes() == (outs[2] / name).read_bytes()
