@@ -115,7 +115,7 @@ class Extra:
     """
 
     y0: Array
-    rhs: Callable[[float, Array, Array, float], Array] | None
+    rhs: Callable[[float, Array, Array, float], Array | list[float]] | None
 
 
 class _NonFinite(Exception):

@@ -24,6 +24,7 @@ from .errors import SpecError, SpecProblem
 from .reduction import ReducedSystem
 
 Array = np.ndarray
+State = Sequence[float] | np.ndarray  #: a state s in state order (a list or a numpy array)
 
 
 class ThetaDependenceError(SpecError):
@@ -88,48 +89,48 @@ class NumericSystem:
     _f_ode: Callable[..., Any]
     _variational_ode: Callable[..., Any]
 
-    def f(self, s: Sequence[float], mu: float) -> Array:
+    def f(self, s: State, mu: float) -> Array:
         return np.array(self._f(s, mu), dtype=float)
 
-    def jac(self, s: Sequence[float], mu: float) -> Array:
+    def jac(self, s: State, mu: float) -> Array:
         return np.array(self._jac(s, mu), dtype=float)
 
-    def h(self, s: Sequence[float], mu: float) -> float:
+    def h(self, s: State, mu: float) -> float:
         return float(self._h(s, mu))
 
-    def grad_h(self, s: Sequence[float], mu: float) -> Array:
+    def grad_h(self, s: State, mu: float) -> Array:
         return np.array(self._grad_h(s, mu), dtype=float)
 
-    def h_lie(self, s: Sequence[float], mu: float) -> tuple[float, float]:
+    def h_lie(self, s: State, mu: float) -> tuple[float, float]:
         h, lie = self._h_lie(s, mu)
         return float(h), float(lie)
 
-    def reset(self, s: Sequence[float], mu: float) -> Array:
+    def reset(self, s: State, mu: float) -> Array:
         return np.array(self._reset(s, mu), dtype=float)
 
-    def reset_jac(self, s: Sequence[float], mu: float) -> Array:
+    def reset_jac(self, s: State, mu: float) -> Array:
         return np.array(self._reset_jac(s, mu), dtype=float)
 
-    def phi(self, s: Sequence[float]) -> Array:
+    def phi(self, s: State) -> Array:
         return np.array(self._phi(s), dtype=float)
 
-    def phi_jac(self, s: Sequence[float]) -> Array:
+    def phi_jac(self, s: State) -> Array:
         return np.array(self._phi_jac(s), dtype=float)
 
-    def theta_dot(self, s: Sequence[float], mu: float) -> float:
+    def theta_dot(self, s: State, mu: float) -> float:
         return float(self._theta_dot(s, mu))
 
-    def mu_plus(self, s: Sequence[float], mu: float) -> float | None:
+    def mu_plus(self, s: State, mu: float) -> float | None:
         if self._mu_plus is None:
             return None
         return float(self._mu_plus(s, mu))
 
-    def theta_plus(self, s: Sequence[float], theta: float, mu: float) -> float | None:
+    def theta_plus(self, s: State, theta: float, mu: float) -> float | None:
         if self._theta_plus is None:
             return None
         return float(self._theta_plus(s, theta, mu))
 
-    def variational(self, z: Sequence[float], mu: float) -> Array:
+    def variational(self, z: State, mu: float) -> Array:
         return np.array(self._variational_ode(mu, 0.0, z), dtype=float)
 
     @property

@@ -6,6 +6,7 @@ import csv
 import json
 
 import numpy as np
+import pytest
 from conftest import ROOT
 from numpy.testing import assert_allclose
 from typer.testing import CliRunner
@@ -13,6 +14,12 @@ from typer.testing import CliRunner
 from hybridroute.cli.main import app
 
 SPECS = ROOT / "specs"
+
+
+@pytest.fixture(autouse=True)
+def private_cache(tmp_path, monkeypatch):
+    """simulate caches the symbolic stage: keep the tests' entries out of the user's cache."""
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
 
 
 def invoke(*args):
