@@ -144,8 +144,8 @@ def judge(*, expect: Expectations | None, spec_error: str | None = None, check: 
     if spec_error is not None:
         # Nothing was simulated. Checks may have run on the spec alone (a reduction that refuses
         # the spec): they are shown, since they say which hypothesis is violated.
-        missing = {"check": f"the spec failed: {first_line(spec_error)}",
-                   "simulation": f"the spec failed: {first_line(spec_error)}"}
+        missing = {"check": "the spec failed before this was computed (see its error)",
+                   "simulation": "the spec failed before this was computed (see its error)"}
         known = [Case("spec", "spec", ERROR, first_line(spec_error), detail=spec_error)]
         if check is not None:
             known += [_certified_case(check, expect), *_check_cases(check, expect)]
