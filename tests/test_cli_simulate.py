@@ -59,6 +59,7 @@ def test_unreadable_spec_exits_2(tmp_path):
 
 
 def test_out_writes_csv_npz_json_and_plots(tmp_path):
+    tmp_path = tmp_path / "out"
     r = invoke(SPECS / "spring_pendulum.yaml", "--out", tmp_path, "--plot", "--periods", "2")
     assert r.exit_code == 0, r.output
     names = sorted(p.name for p in tmp_path.iterdir())
