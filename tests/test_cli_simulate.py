@@ -69,7 +69,8 @@ def test_out_writes_csv_npz_json_and_plots(tmp_path):
     with open(tmp_path / "spring_pendulum_trajectory.csv") as fh:
         rows = list(csv.reader(fh))
     assert rows[0] == ["t", "r", "r_dot", "theta", "impact"]
-    data = np.load(tmp_path / "spring_pendulum_trajectory.npz")
+    with np.load(tmp_path / "spring_pendulum_trajectory.npz") as npz:
+        data = {k: npz[k] for k in npz.files}
     table = np.array(rows[1:], dtype=float)
     assert_allclose(table[:, 0], data["t"], rtol=1e-15)  # %.17g round-trips doubles exactly
     assert_allclose(table[:, 1:3], data["state"], rtol=1e-15)
