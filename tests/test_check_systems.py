@@ -219,7 +219,7 @@ def test_fixed_touchdown_angle_matches_phi_on_a_locus() -> None:
     phi_minus = slip_impact()[1]
     missed = run(slip(phi0="0.2", reset=touchdown))
     check = missed.check("reset_matches_Phi")
-    assert missed.reset_locus == "{phi = 1/5} on S (xi = 1)"
+    assert missed.reset_locus == "{phi = phi0} on S (xi = l0), i.e. {phi = 1/5} on S (xi = 1)"
     assert check.status == "fail" and not missed.ok
     assert check.counterexample is not None and check.counterexample.component == "phi"
     # at s⁻, |Δ − Φ| = |φ⁻ − φ0|; φ⁻ from the independent integration (accurate to ~1e-10)

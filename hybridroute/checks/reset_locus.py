@@ -8,6 +8,7 @@ state. The verdict for the given γ* then rests on its impact point s⁻: it mus
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import mpmath
@@ -17,6 +18,7 @@ from hybridroute.errors import SymbolicTimeout
 from hybridroute.timebox import timeboxed
 
 from .context import Context
+from .domain import Chart, find_chart
 from .evidence import Evidence, Pair, compile_mpmath, evaluate
 from .impact import IMPACT_SLACK, ImpactPoint
 from .result import CheckResult, Counterexample
@@ -84,10 +86,41 @@ def find_locus(ctx: Context) -> Locus:
         if not real:
             return Locus("nowhere", NOWHERE, ev, True)
         parts = [" and ".join(f"{k} = {_number(v)}" for k, v in s.items()) for s in real]
-        return Locus("locus", "{" + " or ".join(parts) + "} " + on_s, ev, True)
+        described = "{" + " or ".join(parts) + "} " + on_s
+        named = _with_parameter_names(ctx, chart, [label for label, _ in ev.symbolic.remaining], free, real)
+        if named and named != described:
+            described = f"{named}, i.e. {described}"
+        return Locus("locus", described, ev, True)
     # solve gave up: name the locus by its equations
     eqs = ", ".join(_equation(e, tuple(ctx.domain.variables)) for e in remaining)
     return Locus("locus", "{" + eqs + "} " + on_s, ev, False)
+
+
+def _with_parameter_names(ctx: Context, chart: Chart, labels: list[str], free: list[sympy.Symbol],
+                          solutions: list[dict[sympy.Symbol, sympy.Expr]]) -> str | None:
+    """The locus in the spec's parameter names (``{phi = phi0} on S (xi = l0)``), when the same
+    computation with symbolic parameters finishes in time and gives the same solutions at the
+    spec's values; None otherwise (the description with numbers stands alone)."""
+    system = ctx.system
+    assert system is not None
+    keep_mu = {system.mu: ctx.spec.momentum}
+    values = ctx.spec.values
+    named_chart = find_chart(system.guard.subs(keep_mu), [chart.variable], ctx.seconds)
+    if named_chart is None or named_chart.solution.subs(values) != chart.solution:
+        return None
+    diffs = {f"Delta[{n}] - Phi[{n}]": (d - p).subs(keep_mu)
+             for n, d, p in zip(system.state_names, system.reset, system.phi, strict=True)}
+    try:
+        eqs = [timeboxed(functools.partial(sympy.simplify, named_chart.restrict(diffs[label])), ctx.seconds,
+                         "naming the locus") for label in labels]
+        named = timeboxed(functools.partial(sympy.solve, eqs, free, dict=True), ctx.seconds, "naming the locus")
+    except (SymbolicTimeout, NotImplementedError, ValueError, TypeError):
+        return None
+    at_values = [{k: v.subs(values) for k, v in sol.items()} for sol in named]
+    if len(named) != len(solutions) or any(sol not in at_values for sol in solutions):
+        return None
+    parts = [" and ".join(f"{k} = {v}" for k, v in sol.items()) for sol in named]
+    return "{" + " or ".join(parts) + "} " + f"on S ({named_chart.variable} = {named_chart.solution})"
 
 
 def impact_residual(ctx: Context, impact: ImpactPoint) -> tuple[float, str] | None:
