@@ -357,3 +357,13 @@ def test_locus_without_a_chart_of_s_is_decided_at_the_impact_point() -> None:
         assert cert.reset_locus is None
         assert "not determined" in check.detail
         assert cert.bounds["Lambda1_min"] is None
+
+
+def test_fixed_point_at_a_singularity_fails_without_crashing() -> None:
+    # ξ = 0: det ∂²L/∂q̇² = I m² ξ² = 0 there, and φ̈ = (g sin φ − 2φ̇ξ̇)/ξ is 0/0
+    cert = run(SLIP.format(phi0="0.2", guard="xi - l0", reset=PHI_RESET, involution="phi: -phi")
+               .replace("fixed_point: {xi: 0.9,", "fixed_point: {xi: 0,"))
+    st = statuses(cert)
+    assert st["lagrangian_regular"] == "fail" and st["fixed_point_valid"] == "fail"
+    assert st["guard_transversal"] == "fail"  # the flow cannot start: no impact point
+    assert cert.fix_dim == 2 and cert.bounds["Lambda0_min"] is None

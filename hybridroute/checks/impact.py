@@ -72,7 +72,10 @@ def find_impact(ctx: Context) -> ImpactPoint:
         ns = compile_system(system)
     except HybridRouteError as exc:
         return ImpactPoint(None, None, None, f"the system cannot be simulated: {exc}", False, None, 0.0)
-    out = first_impact(ns, ns.fixed_point, None, sim)
+    # a γ* at a singularity makes numpy warn on 0/0 before the flow reports the non-finite state
+    # as an outcome; the outcome is what the check reports
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        out = first_impact(ns, ns.fixed_point, None, sim)
     if isinstance(out, FlowFailure):
         grazing = out.kind is FlowFailureKind.grazing
         return ImpactPoint(None, None, None, out.message, grazing, ns, 0.0)
