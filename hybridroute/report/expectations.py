@@ -66,11 +66,15 @@ def format_value(value: Any) -> str:
     return str(value)
 
 
+#: significant digits of compared numbers: enough that a value just outside rtol 1e-12 visibly differs
+COMPARED_DIGITS = 15
+
+
 def format_tolerance(tol: Tolerance) -> str:
     parts = [f"rtol {tol.rtol:g}"]
     if tol.atol:
         parts.append(f"atol {tol.atol:g}")
-    return f"{tol.value:.10g} ({', '.join(parts)})"
+    return f"{tol.value:.{COMPARED_DIGITS}g} ({', '.join(parts)})"
 
 
 def _compare(name: str, expected: Any, got: Any, missing: str) -> Case:
@@ -82,6 +86,8 @@ def _compare(name: str, expected: Any, got: Any, missing: str) -> Case:
         return Case("expect", name, FAILED, f"expected {exp_text}, got nothing: {missing}", exp_text, None)
     got_text = format_value(got)
     if isinstance(expected, Tolerance):
+        if isinstance(got, float):
+            got_text = f"{got:.{COMPARED_DIGITS}g}"
         try:
             number = float(got)
         except (TypeError, ValueError):
