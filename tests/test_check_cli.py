@@ -92,5 +92,5 @@ def test_table_shows_the_counterexample(tmp_path: Path) -> None:
     path.write_text(NOWHERE)
     code, out, _ = invoke(str(path))
     assert code == EXIT_FAILED
-    assert "counterexample [phi_dot]" in out and "off by 1" in out
+    assert "counterexample [phi_dot]" in out and "residual 1" in out
     assert "NOT certified: reset_matches_Phi" in out

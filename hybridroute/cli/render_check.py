@@ -18,7 +18,7 @@ def _evidence(c: CheckResult) -> Text:
         ce = c.counterexample
         point = ", ".join(f"{k}={v:.6g}" for k, v in ce.point.items())
         where = f" [{ce.component}]" if ce.component else ""
-        text.append(f"\ncounterexample{where}: {point}; off by {ce.residual:.3g}", style="red")
+        text.append(f"\ncounterexample{where}: {point}; residual {ce.residual:.3g}", style="red")
     return text
 
 
