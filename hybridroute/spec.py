@@ -227,7 +227,7 @@ class _Builder:
         self.doc = doc
         self.default_name = default_name
         self.problems: list[SpecProblem] = list(doc.problems)
-        self.structural: list[Path] = list(doc.refused)  # paths already reported as malformed
+        self.structural: set[Path] = set(doc.refused)  # paths already reported as malformed
         self.failed: set[sympy.Symbol] = set()  # parameters already reported: do not repeat them
         self.declared: dict[str, str] = {}  # every declared name -> why it may not be usable somewhere
         self.locations: dict[str, Location] = {}
@@ -237,7 +237,7 @@ class _Builder:
     # -- problem reporting ----------------------------------------------------------------------
     def add(self, path: Path, message: str, expected: str = "", *, key: bool = False, offset: int | None = None) -> None:
         """Record a problem at ``path`` (its key with ``key``; character ``offset`` of its value)."""
-        if any(path[: len(bad)] == bad for bad in self.structural):
+        if any(path[:k] in self.structural for k in range(len(path) + 1)):  # a set: 10⁵ problems stay linear
             return  # its shape is wrong, already said: meaning would only repeat it
         loc = self.doc.locate(path, offset) if offset is not None and not key else self.doc.where(path, key=key)
         self.problems.append(SpecProblem(self.doc.file, loc.line, loc.col, _dotted(path), message, expected))
@@ -293,7 +293,7 @@ class _Builder:
         data = self.doc.data
         for sp in fmt.validate_structure(data):
             self.add(sp.path, sp.message, sp.expected, key=sp.key)
-            self.structural.append(sp.path)
+            self.structural.add(sp.path)
         if not isinstance(data, dict):
             raise self.error()
         before = len(self.problems)
