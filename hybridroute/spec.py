@@ -30,6 +30,8 @@ from .yamlio import MAX_BYTES, Document, Location, Path, read_yaml
 MU = sympy.Symbol("mu")  #: the momentum value μ of p_θ, kept symbolic in the reduction
 
 FIX_SOLVE_SECONDS = 5.0  #: time bound for completing γ* from Φ(s) = s
+MAX_COORDINATES = 20  #: the symbolic stage is polynomial in n (a Hessian, a determinant): keep n small
+MAX_PARAMETERS = 500
 EVALUATE_SECONDS = 2.0  #: time bound for evaluating one numeric field (sin(exp(exp(9))) would take hours)
 
 
@@ -340,6 +342,9 @@ class _Builder:
         coords: list[str] = []
         seen: dict[str, int] = {}
         raw = data.get("coordinates")
+        if isinstance(raw, list) and len(raw) > MAX_COORDINATES:
+            self.add(("coordinates",), f"{len(raw)} coordinates are too many", f"at most {MAX_COORDINATES}")
+            raw = []
         for i, c in enumerate(raw if isinstance(raw, list) else []):
             why = name_problem(c)
             if why:
@@ -379,6 +384,9 @@ class _Builder:
         out: list[tuple[str, sympy.Expr]] = []
         raw = data.get("parameters") or {}
         if not isinstance(raw, dict):
+            return out
+        if len(raw) > MAX_PARAMETERS:
+            self.add(("parameters",), f"{len(raw)} parameters are too many", f"at most {MAX_PARAMETERS}")
             return out
         earlier: dict[str, sympy.Symbol] = {}
         values: dict[sympy.Symbol, sympy.Expr] = {}

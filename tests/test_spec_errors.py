@@ -161,6 +161,8 @@ CASES: list[tuple[str, dict[int, str], list[str]]] = [
     # F = id leaves r free: Φ(s) = s only says r_dot = 0
     ("fix-undetermined", {19: "  r_dot: 0"},
      [f"19:3: fixed_point: r not determined by Phi(s) = s; give a value ({IN_FIX})"]),
+    ("too-many-coordinates", {3: "coordinates: [" + ", ".join(f"q{i}" for i in range(21)) + ", theta]"},
+     ["3:14: coordinates: 22 coordinates are too many (at most 20)"]),
     ("not-a-mapping", {n: "" for n in range(2, 20)} | {1: "- 1"},
      ["1:1: <document>: the spec must be a mapping of fields, got a list (a YAML mapping)"]),
     ("invalid-yaml", {10: "momentum: [1"},
