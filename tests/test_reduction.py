@@ -205,12 +205,16 @@ def test_reduced_equations_agree_with_euler_lagrange_of_L(name: str) -> None:
 
 
 def test_coupled_systems_agree_with_euler_lagrange_of_L() -> None:
+    two_dof = _spec("(x_dot**2 + x*x_dot*y_dot/2 + y_dot**2)/2 + (theta_dot + y*x_dot)**2/2"
+                    " - x**2/2 - y**2", coords="[x, y, theta]", guard="x - 1",
+                    reset="  x_dot: -x_dot", involution="  x: x\n  y: y", fixed="  x: 0\n  y: 0")
     for text in (_spec("x_dot**2/2 + (c + x**2)/2*(theta_dot + x*x_dot)**2 - x**2/2", params="  c: 2"),
-                 _spec("x_dot**2/2 + (theta_dot + x_dot)**2/2 - x**2/2")):
+                 _spec("x_dot**2/2 + (theta_dot + x_dot)**2/2 - x**2/2"),
+                 two_dof):  # a full, state-dependent M and coupling in both shape velocities
         system = reduced_text(text)
         spec = system.spec
-        (want,) = euler_lagrange_shape_accelerations(spec)
-        assert_same(system.accelerations[0], want, spec.state + spec.parameter_symbols + (MU,), points=12)
+        for got, want in zip(system.accelerations, euler_lagrange_shape_accelerations(spec), strict=True):
+            assert_same(got, want, spec.state + spec.parameter_symbols + (MU,), points=12)
 
 
 # -- resets, μ⁺ and the reconstruction ------------------------------------------------------------
@@ -248,6 +252,14 @@ def test_reset_using_theta_dot_is_evaluated_before_the_impact() -> None:
     x_d, J, rho = sym(system.spec, "x_dot", "J", "rho")
     assert_same(system.reset[1], -x_d + (MU / J - x_d / rho) * rho / 10, (x_d, J, rho, MU))
     assert system.mu_plus is None  # a reset on TP keeps μ
+
+
+def test_guard_on_TP_replaces_theta_dot_by_Theta() -> None:
+    """h = θ̇ − 1 on TQ is Θ(s) − 1 = μ/J − ẋ/ρ − 1 on TP."""
+    system = reduced_text(FLYWHEEL.replace("h: x - w", "h: theta_dot - 1"))
+    x_d, J, rho = sym(system.spec, "x_dot", "J", "rho")
+    assert_same(system.guard, MU / J - x_d / rho - 1, (x_d, J, rho, MU))
+    assert not system.guard_depends_on_theta
 
 
 def test_numeric_substitutes_parameters_and_mu() -> None:
