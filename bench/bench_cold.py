@@ -11,6 +11,7 @@ Run:  python bench/bench_cold.py        (target: check + simulate under 2 s on 2
 from __future__ import annotations
 
 import os
+import resource
 import shutil
 import subprocess
 import sys
@@ -45,10 +46,16 @@ print(f"{t1 - t0:.3f} {t2 - t1:.3f} {t3 - t2:.3f} {t4 - t3:.3f} {result.timings[
 """
 
 
-def timed(cmd: list[str], env: dict[str, str]) -> tuple[float, int]:
+def timed(cmd: list[str], env: dict[str, str]) -> tuple[float, float, int]:
+    """(wall seconds, CPU seconds of the child, exit code). On a busy machine the CPU time is what
+    the command would take alone (it is single-threaded)."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     proc = subprocess.run(cmd, env=env, cwd=ROOT, capture_output=True, text=True)
-    return time.perf_counter() - start, proc.returncode
+    wall = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return wall, cpu, proc.returncode
 
 
 def main() -> None:
@@ -56,17 +63,17 @@ def main() -> None:
     env = dict(os.environ, XDG_CACHE_HOME=cache, COLUMNS="100")
     have_check = "check" in subprocess.run([str(EXE), "--help"], capture_output=True, text=True).stdout
     try:
+        print(f"load average before: {os.getloadavg()[0]:.2f} (2 cores; wall times grow with it, CPU times do not)")
         for label in ("empty cache", "warm cache"):
-            total = 0.0
+            total = total_cpu = 0.0
             parts = []
-            if have_check:
-                t, code = timed([str(EXE), "check", str(SPEC)], env)
-                total += t
-                parts.append(f"check {t:.2f} s (exit {code})")
-            t, code = timed([str(EXE), "simulate", str(SPEC)], env)
-            total += t
-            parts.append(f"simulate {t:.2f} s (exit {code})")
-            print(f"{label:12s}: " + ", ".join(parts) + f"; total {total:.2f} s")
+            commands = (["check"] if have_check else []) + ["simulate"]
+            for command in commands:
+                wall, cpu, code = timed([str(EXE), command, str(SPEC)], env)
+                total += wall
+                total_cpu += cpu
+                parts.append(f"{command} {wall:.2f} s wall / {cpu:.2f} s CPU (exit {code})")
+            print(f"{label:12s}: " + ", ".join(parts) + f"; total {total:.2f} s wall / {total_cpu:.2f} s CPU")
         if not have_check:
             print("(hybridroute check is not available: simulate measured alone)")
         shutil.rmtree(cache)

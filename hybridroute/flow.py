@@ -6,9 +6,9 @@ it can stop at the first impact instead of running to t_max. After each accepted
 is checked on the step's dense output, not only at the step ends:
 
 * A step that may reach the guard is examined inside (:func:`_may_cross`: h changes sign at its
-  ends, or the rate dh/dt = L_X h at an end covers |h| within one step, or a cubic Hermite
-  model of h from the ends dips towards 0); steps clearly away from S are not, which keeps the
-  cost near that of plain solve_ivp.
+  ends, or h heads for 0 at the start of the step fast enough to reach it within the step, or a
+  cubic Hermite model of h from the ends dips towards 0); steps clearly away from S are not,
+  which keeps the cost near that of plain solve_ivp.
 * h and L_X h are evaluated at interior sample points of the step; between two samples,
   a cubic Hermite model of h(t) from those values and slopes reveals a dip of |h| towards 0,
   which is then resolved by evaluating the dense output there. So a guard crossed twice within
@@ -42,7 +42,7 @@ SAMPLES_PER_STEP = 4  #: interior points of each step where h is sampled on the 
 DIP_DEPTH = 12  #: how often a dip of |h| towards 0 is bisected before it is taken as resolved
 GRAZING_TOL = 1e-7  #: |L_X h| <= GRAZING_TOL * |∇h| |X| is a grazing impact
 MAX_STEPS = 1_000_000  #: a flow that needs more accepted steps is stopped (stiff or runaway)
-REACH_SAFETY = 1.0  #: a step is sampled inside when |h| at an end is within this many "rate × step" of 0
+REACH_SAFETY = 1.0  #: a step is sampled inside when h heads for 0 at its start and would get there within this many steps
 DIP_MARGIN = 0.5  #: ... or when the Hermite model of h dips this fraction of the way from its ends to 0
 _FRACTIONS = np.arange(1, SAMPLES_PER_STEP + 1) / (SAMPLES_PER_STEP + 1)
 _EPS = float(np.finfo(float).eps)
@@ -93,6 +93,8 @@ class Crossing:
         extra: the extra components integrated along (θ, a variational matrix, ...) at t_i⁻;
             empty when there are none.
         steps: accepted integrator steps.
+        first_step: the size of the first accepted step (a good ``first_step`` for a flow
+            started nearby).
         trajectory: the dense solution on [t0, t] (all components) when asked for, else None.
     """
 
@@ -102,6 +104,7 @@ class Crossing:
     extra: Array
     steps: int
     trajectory: Callable[[float | Array], Array] | None = None
+    first_step: float | None = None
 
     ok = True
 
@@ -155,7 +158,8 @@ def _hermite_dip(a: float, ha: float, da: float, b: float, hb: float, db: float,
 
 def flow_to_guard(ns: NumericSystem, s0: Array, mu: float, options: SimulationOptions,
                   extra: Extra | None = None, t0: float = 0.0, keep_trajectory: bool = False,
-                  direction: str | None = None, variational: bool = False) -> Crossing | FlowFailure:
+                  direction: str | None = None, variational: bool = False,
+                  first_step: float | None = None) -> Crossing | FlowFailure:
     """Integrate ṡ = X(s; μ) from ``s0`` at ``t0`` to the first impact with S.
 
     Args:
@@ -167,7 +171,8 @@ def flow_to_guard(ns: NumericSystem, s0: Array, mu: float, options: SimulationOp
         t0: the start time.
         keep_trajectory: return the dense solution in ``Crossing.trajectory``.
         direction: override the guard's direction ('rising', 'falling', 'either').
-        variational: integrate Y with Ẏ = DX Y along (``extra.y0`` = Y(0) flattened).
+        variational: integrate W with Ẇ = DX W along (``extra.y0`` = W(0) flattened).
+        first_step: the first step size to try (default: scipy's choice).
 
     Returns:
         a :class:`Crossing`, or a :class:`FlowFailure` saying why there is none.
@@ -212,6 +217,8 @@ def flow_to_guard(ns: NumericSystem, s0: Array, mu: float, options: SimulationOp
         kwargs["atol"] = np.concatenate((np.full(d, options.atol), np.full(len(y0) - d, 1e300)))
     if options.max_step is not None:
         kwargs["max_step"] = options.max_step
+    if first_step is not None and first_step > 0:
+        kwargs["first_step"] = min(first_step, options.max_step or math.inf, options.t_max)
     if extra is None and options.method in ("Radau", "BDF", "LSODA"):
         kwargs["jac"] = lambda t, y: ns.jac(y, mu)
     try:
@@ -245,6 +252,7 @@ def flow_to_guard(ns: NumericSystem, s0: Array, mu: float, options: SimulationOp
     ts: list[float] = [t0]
     interps: list[object] = []
     steps = 0
+    first_accepted: float | None = None
     t_prev, h_prev, d_prev = t0, h_start, lie0
     while True:
         if steps >= MAX_STEPS:
@@ -262,7 +270,9 @@ def flow_to_guard(ns: NumericSystem, s0: Array, mu: float, options: SimulationOp
                         "domain of the model there, or be stiff.)", solver.t, solver.y)
         steps += 1
         t_new, y_new = solver.t, solver.y
-        if not np.all(np.isfinite(y_new)):
+        if steps == 1:
+            first_accepted = t_new - t0
+        if not math.isfinite(float(y_new @ y_new)):
             return fail(FlowFailureKind.non_finite, f"(after t = {t_prev:g})", t_prev, None)
         try:
             end = (t_new, *guard(y_new[:d]))
@@ -303,7 +313,7 @@ def flow_to_guard(ns: NumericSystem, s0: Array, mu: float, options: SimulationOp
             if keep_trajectory:
                 ts[-1] = t_star  # the last step is used up to the impact only
                 traj = OdeSolution(np.array(ts), interps) if len(ts) > 1 and ts[-1] > ts[-2] else dense
-            return Crossing(float(t_star), s_star, float(lie), np.array(y_star[d:]), steps, traj)
+            return Crossing(float(t_star), s_star, float(lie), np.array(y_star[d:]), steps, traj, first_accepted)
         if solver.status == "finished":
             return fail(FlowFailureKind.guard_not_reached,
                         f"(t_max = {options.t_max:g}; h = {points[-1][1]:.3g} at the end)", t_new, y_new)
@@ -313,19 +323,19 @@ def flow_to_guard(ns: NumericSystem, s0: Array, mu: float, options: SimulationOp
 def _may_cross(a: float, ha: float, da: float, b: float, hb: float, db: float) -> bool:
     """Whether h may reach 0 in the step [a, b], judged from h and dh/dt at its ends.
 
-    Yes when h changes sign; when the rate at an end covers |h| within REACH_SAFETY steps; or
-    when |h| dips inside (dh/dt points at 0 at a and away at b) and the cubic Hermite model of h
-    comes DIP_MARGIN of the way to 0. Only then is the step's dense output computed and sampled.
+    Yes when h changes sign; when h heads for 0 at a fast enough to get there within
+    REACH_SAFETY steps; or when |h| dips inside (dh/dt points at 0 at a and away at b) and the
+    cubic Hermite model of h comes DIP_MARGIN of the way to 0. Only then is the step's dense
+    output computed and sampled. A start on S moving away from it is none of these.
     """
     if ha * hb <= 0:
         return True
-    low = min(abs(ha), abs(hb))
-    if low <= REACH_SAFETY * (b - a) * max(abs(da), abs(db)):
-        return True
     sign = 1.0 if ha > 0 else -1.0
+    if sign * da < 0 and abs(ha) <= REACH_SAFETY * (b - a) * abs(da):
+        return True
     if sign * da < 0 < sign * db:
         _, predicted = _hermite_dip(a, ha, da, b, hb, db, sign)
-        return sign * predicted <= (1.0 - DIP_MARGIN) * low
+        return sign * predicted <= (1.0 - DIP_MARGIN) * min(abs(ha), abs(hb))
     return False
 
 

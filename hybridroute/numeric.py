@@ -64,8 +64,9 @@ class NumericSystem:
         theta_dot(s, mu): Θ(s; μ), the reconstruction θ̇ = Θ.
         mu_plus(s, mu): μ⁺ = p_θ after a full-space reset at s; None for a reset on TP.
         theta_plus(s, theta, mu): θ⁺ after a full-space reset that names θ; None otherwise.
-        variational(z, mu): the right-hand side of the variational system ż = (X(s), DX(s)·Y) for
-            z = (s, Y flattened row by row), in one generated function (for the monodromy).
+        variational(z, mu): the right-hand side of the variational system ż = (X(s), DX(s)·W) for
+            z = (s, W flattened row by row), W a 2n × (2n − 1) matrix (the images Y·DΔ·U of a
+            basis U of TS, which is all the monodromy needs), in one generated function.
     """
 
     n: int
@@ -204,9 +205,9 @@ def compile_system(system: ReducedSystem, cse: bool = True) -> NumericSystem:
     def rows(M: sympy.Matrix) -> list[list[sympy.Expr]]:
         return [list(M.row(i)) for i in range(M.rows)]
 
-    # the variational system in one function: (X, DX·Y) with Y's entries as arguments
-    y_d = [sympy.Dummy(f"y{i}") for i in range(dim * dim)]
-    XY = DX * sympy.Matrix(dim, dim, y_d)
+    # the variational system in one function: (X, DX·W) with W's entries as arguments
+    y_d = [sympy.Dummy(f"y{i}") for i in range(dim * (dim - 1))]
+    XY = DX * sympy.Matrix(dim, dim - 1, y_d)
     # X and the variational system in the solver's signature (mu, t, y): functools.partial(fn, mu)
     # is then the right-hand side itself, without a Python wrapper frame per evaluation
     t_d = sympy.Dummy("t")

@@ -3,8 +3,8 @@
 ``P(s)`` is the flow from Δ(s) to its next impact; its fixed point is s⁻. DP is computed from
 the variational equations ``Ẏ = DX(γ(t)) Y`` along the flow from Δ(s⁻) back to S, with the
 saltation matrix ``Ξ = DΔ + (f⁺ − DΔ f⁻) ∇hᵀ / (∇hᵀ f⁻)`` of the impact: the monodromy is
-``M = Y(T) Ξ`` (2n multipliers, one of them the trivial 1 with eigenvector f⁻), and DP is M
-read in a chart of S: an orthonormal basis U of TS = ker ∇hᵀ, with points of the ambient space
+``M = Y(T) Ξ`` (2n multipliers, one of them the trivial 1 with eigenvector f⁻; only the
+2n − 1 columns Y(T)·Ξ·U are integrated, since M f⁻ = X(s_end)), and DP is M read in a chart of S: an orthonormal basis U of TS = ker ∇hᵀ, with points of the ambient space
 projected onto TS along the flow, ``π = I − f ∇hᵀ / (∇hᵀ f)``. So ``DP = Uᵀ π M U`` has exactly
 2n − 1 eigenvalues; no eigenvalue "nearest 1" is deleted.
 
@@ -205,16 +205,18 @@ def eigen_distance(a: Array, b: Array) -> float:
     return float(cost[rows, cols].max())
 
 
-def _variational(ns: NumericSystem, s_plus: Array, mu: float, options: SimulationOptions) -> Crossing | FlowFailure:
-    """The flow from Δ(s⁻) to S with Ẏ = DX(γ(t)) Y, Y(0) = I, integrated along (one generated RHS)."""
-    d = ns.dim
-    return flow_to_guard(ns, s_plus, mu, options, extra=Extra(np.eye(d).ravel(), None), variational=True)
+def _variational(ns: NumericSystem, s_plus: Array, mu: float, W0: Array,
+                 options: SimulationOptions) -> Crossing | FlowFailure:
+    """The flow from Δ(s⁻) to S with Ẇ = DX(γ(t)) W, W(0) = W0 (2n × (2n − 1)), integrated along."""
+    return flow_to_guard(ns, s_plus, mu, options, extra=Extra(np.asarray(W0, dtype=float).ravel(), None),
+                         variational=True)
 
 
-def poincare_map(ns: NumericSystem, s: Array, mu: float, options: SimulationOptions) -> Crossing | FlowFailure:
+def poincare_map(ns: NumericSystem, s: Array, mu: float, options: SimulationOptions,
+                 first_step: float | None = None) -> Crossing | FlowFailure:
     """P(s): the flow from Δ(s) (with R^{μ⁺} after a full-space reset) to its next impact."""
     mu_after = ns.mu_plus(s, mu)
-    return flow_to_guard(ns, ns.reset(s, mu), mu if mu_after is None else mu_after, options)
+    return flow_to_guard(ns, ns.reset(s, mu), mu if mu_after is None else mu_after, options, first_step=first_step)
 
 
 def default_fd_step(options: SimulationOptions, s_minus: Array) -> float:
@@ -242,27 +244,31 @@ def poincare_spectrum(ns: NumericSystem, s_minus: Array, mu: float, options: Sim
     mu_after = ns.mu_plus(s_minus, mu)
     mu_next = mu if mu_after is None else mu_after
     Xi = saltation_matrix(ns, s_minus, mu)
-    var = _variational(ns, ns.reset(s_minus, mu), mu_next, options)
+    U0 = tangent_basis(ns.grad_h(s_minus, mu))
+    f_minus = ns.f(s_minus, mu)
+    # Only W = Y(T)·Ξ·U0 = Y(T)·DΔ·U0 is integrated (Ξ = DΔ on TS): the monodromy on the basis
+    # (U0, f⁻) of the state space is M·U0 = W and M·f⁻ = Y(T)·f⁺ = X(s_end), the flow carrying
+    # its own velocity along, so M = [W, X(s_end)]·[U0, f⁻]⁻¹.
+    var = _variational(ns, ns.reset(s_minus, mu), mu_next, Xi @ U0, options)
     if isinstance(var, FlowFailure):
         return var
-    Y = var.extra.reshape(d, d)
+    W = var.extra.reshape(d, d - 1)
     s_end = var.state
-    M = Y @ Xi
-    U0 = tangent_basis(ns.grad_h(s_minus, mu))
+    f_end = ns.f(s_end, mu_next)
+    M = np.column_stack([W, f_end]) @ np.linalg.inv(np.column_stack([U0, f_minus]))
     U1 = tangent_basis(ns.grad_h(s_end, mu_next))
-    pi1 = flow_projection(ns.f(s_end, mu_next), ns.grad_h(s_end, mu_next))
+    pi1 = flow_projection(f_end, ns.grad_h(s_end, mu_next))
     chart_out = U1.T @ pi1
-    DP = chart_out @ M @ U0
+    DP = chart_out @ W
 
     # central differences of P in the same chart: start on S (projected along f⁻), read along f
     delta = options.fd_step if options.fd_step is not None else default_fd_step(options, s_minus)
-    f_minus = ns.f(s_minus, mu)
     cols = []
     for j in range(d - 1):
         images = []
         for sign in (1.0, -1.0):
             p = onto_guard(ns, s_minus + sign * delta * U0[:, j], f_minus, mu)
-            out = poincare_map(ns, p, mu, options)
+            out = poincare_map(ns, p, mu, options, first_step=var.first_step)
             if isinstance(out, FlowFailure):
                 return out
             images.append(chart_out @ (out.state - s_end))
