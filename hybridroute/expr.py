@@ -426,6 +426,8 @@ def parse_expression(text: str | int | float, names: Mapping[str, sympy.Symbol])
     result = _Translator(names, source).visit(tree.body, 0)
     if result.has(sympy.zoo, sympy.nan, sympy.oo, -sympy.oo):
         raise ExpressionError("expression is not finite (division by zero?)", 0, "a finite expression")
-    if result.has(sympy.I):
+    if result.has(sympy.I) or any(
+        e.is_number and e.is_real is False for e in sympy.preorder_traversal(result)  # asin(2), (-8)**(1/3)
+    ):
         raise ExpressionError("expression is not real (the root or log of a negative number?)", 0, "a real expression")
     return result
