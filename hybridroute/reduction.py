@@ -36,10 +36,13 @@ class ReducedSystem:
         accelerations: ẍ(s), the Routh equations solved for ẍ.
         vector_field: X(s) = (ẋ, ẍ(s)), in state order.
         guard: h on TP (θ̇ replaced by Θ); it still contains θ if the spec's guard does.
-        reset: Δ(s) on TP, in state order (θ̇ replaced by Θ of the pre-impact state).
+        reset: Δ(s) on TP, in state order (θ̇ replaced by Θ of the pre-impact state). For a
+            reset on TP, μ is kept: after the impact θ̇ = Θ(Δ(s); μ).
         theta_reset: θ⁺ as an expression of the pre-impact state and θ, for a full-space reset
             that names θ; None otherwise (θ is continuous through the impact).
-        mu_plus: p_θ after a full-space reset, μ⁺(s⁻; μ); None for a reset on TP, which keeps μ.
+        mu_plus: p_θ after a full-space reset, μ⁺(s⁻; μ) = p_θ(Δ(s⁻), θ̇⁺), where θ̇⁺ is the
+            spec's θ̇ component (θ̇⁻ = Θ(s⁻; μ) when it names only θ); None for a reset on TP,
+            which keeps μ. Identically μ when the reset conserves p_θ.
         involution: F(x); phi: Φ(s) = (F(x), −DF(x)·ẋ).
         fixed_point: γ*, exact, in state order.
         complete: False if some simplification ran out of time (results are then correct but
@@ -149,7 +152,8 @@ def reduce_spec(spec: Spec, seconds: float = SIMPLIFY_SECONDS) -> ReducedSystem:
 
     Raises:
         SpecError: located at the field to blame, when θ is not cyclic, L is singular or not
-            G-regular, p_θ = μ has no unique solution for θ̇, or R is singular.
+            G-regular (these three together), p_θ = μ has not exactly one real solution for θ̇,
+            or R is singular.
     """
     L = spec.lagrangian
     theta, theta_dot = spec.theta, spec.theta_dot
@@ -165,16 +169,17 @@ def reduce_spec(spec: Spec, seconds: float = SIMPLIFY_SECONDS) -> ReducedSystem:
 
     # θ must be cyclic: ∂L/∂θ ≡ 0.
     dL_dtheta = sympy.diff(L, theta)
+    problems = []  # these three are reported together
     cyc = _zero(dL_dtheta, q_all, seconds)
     if cyc.zero is False:
-        raise _fail(spec, "cyclic", f"'{spec.cyclic}' is not cyclic: dL/d{spec.cyclic} = {simp(dL_dtheta)} is not 0",
-                    f"a coordinate on which the lagrangian does not depend; only {spec.cyclic}_dot may appear")
+        problems.append(_problem(
+            spec, "cyclic", f"'{spec.cyclic}' is not cyclic: dL/d{spec.cyclic} = {simp(dL_dtheta)} is not 0",
+            f"a coordinate on which the lagrangian does not depend; only {spec.cyclic}_dot may appear"))
 
-    # L regular: det ∂²L/∂q̇² ≢ 0; G-regular: ∂²L/∂θ̇² ≢ 0. Both are reported when both fail.
+    # L regular: det ∂²L/∂q̇² ≢ 0; G-regular: ∂²L/∂θ̇² ≢ 0.
     H_L = sympy.hessian(L, spec.qdot)
     p_theta = sympy.diff(L, theta_dot)
     d2 = sympy.diff(p_theta, theta_dot)
-    problems = []
     if _zero(H_L.det(method="berkowitz"), q_all, seconds).zero is True:
         problems.append(_problem(spec, "lagrangian", "the Lagrangian is singular: det d2L/dq_dot2 = 0",
                                  "a regular Lagrangian, whose velocity Hessian is invertible"))

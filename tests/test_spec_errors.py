@@ -191,6 +191,14 @@ REDUCTION_CASES: list[tuple[str, dict[int, str], list[str]]] = [
     ("not-G-regular", {9: "lagrangian: r_dot**2/2 + r_dot*theta_dot - k/2*r**2"},
      ["9:13: lagrangian: the Lagrangian is not G-regular: d2L/dtheta_dot2 = 0 "
       "(a Lagrangian with d2L/dtheta_dot2 not 0, e.g. quadratic in theta_dot)"]),
+    # L = ½ṙ² + rθ̇ + θ: not cyclic, singular (Hessian [[1, 0], [0, 0]]) and not G-regular, all at once
+    ("three-reduction-problems", {9: "lagrangian: r_dot**2/2 + r*theta_dot + theta"},
+     ["4:9: cyclic: 'theta' is not cyclic: dL/dtheta = 1 is not 0 "
+      "(a coordinate on which the lagrangian does not depend; only theta_dot may appear)",
+      "9:13: lagrangian: the Lagrangian is singular: det d2L/dq_dot2 = 0 "
+      "(a regular Lagrangian, whose velocity Hessian is invertible)",
+      "9:13: lagrangian: the Lagrangian is not G-regular: d2L/dtheta_dot2 = 0 "
+      "(a Lagrangian with d2L/dtheta_dot2 not 0, e.g. quadratic in theta_dot)"]),
     # p_θ = -sin(θ̇) = μ = 1 has the real roots -asin(μ) and asin(μ) + π
     ("theta-dot-not-unique", {9: "lagrangian: r_dot**2/2 + cos(theta_dot) - k/2*r**2"},
      ["9:13: lagrangian: p_theta = mu has 2 real solutions for theta_dot, not exactly one "
