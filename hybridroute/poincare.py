@@ -268,7 +268,8 @@ def poincare_spectrum(ns: NumericSystem, s_minus: Array, mu: float, options: Sim
         images = []
         for sign in (1.0, -1.0):
             p = onto_guard(ns, s_minus + sign * delta * U0[:, j], f_minus, mu)
-            out = poincare_map(ns, p, mu, options, first_step=var.first_step)
+            # μ⁺ frozen at its value at s⁻, as in the variational flow, so both differentiate one map
+            out = flow_to_guard(ns, ns.reset(p, mu), mu_next, options, first_step=var.first_step)
             if isinstance(out, FlowFailure):
                 return out
             images.append(chart_out @ (out.state - s_end))

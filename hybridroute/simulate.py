@@ -241,7 +241,7 @@ def _zeno(impacts: list[Impact]) -> Zeno | None:
     gaps = np.diff(times)
     ratios = gaps[1:] / gaps[:-1]
     last = ratios[-ZENO_RATIOS:]
-    if not (np.all(last < 1.0) and gaps[-1] <= ZENO_SHRINK * gaps.max()):
+    if not (np.all(last < 0.99) and gaps[-1] <= ZENO_SHRINK * gaps.max()):
         return None
     q = float(last[-1])
     return Zeno(len(impacts), float(times[-1] + gaps[-1] * q / (1.0 - q)), q)
@@ -265,7 +265,7 @@ def _hybrid_flow(ns: NumericSystem, options: SimulationOptions) -> _Run:
         if isinstance(c, FlowFailure):
             run.zeno = _zeno(run.impacts)
             run.outcome = c
-            if run.zeno is not None or (len(run.impacts) > ZENO_RATIOS + 1 and _shrinking(run.impacts)):
+            if run.zeno is not None or _shrinking(run.impacts):
                 run.outcome = _zeno_outcome(run, f"the flow after the last impact failed: {c.message}")
             return run
         assert c.trajectory is not None
@@ -286,8 +286,13 @@ def _hybrid_flow(ns: NumericSystem, options: SimulationOptions) -> _Run:
             run.outcome = _zeno_outcome(run, "")
             return run
         if len(run.impacts) >= options.max_impacts:
-            run.zeno = _zeno(run.impacts) or Zeno(len(run.impacts), math.nan, math.nan)
-            run.outcome = _zeno_outcome(run, f"(simulation.max_impacts = {options.max_impacts} reached)")
+            if _shrinking(run.impacts):
+                run.outcome = _zeno_outcome(run, f"(simulation.max_impacts = {options.max_impacts} reached)")
+            else:
+                kind = FlowFailureKind.too_many_steps
+                run.outcome = FlowFailure(kind, f"Stopped after simulation.max_impacts = {options.max_impacts} "
+                                          f"impacts, at t = {c.t:g} < {run.t_end:g} = 2K t_i; their spacing does not "
+                                          "shrink (not Zeno): raise simulation.max_impacts.", c.t, s_plus)
             return run
         if not np.all(np.isfinite(s_plus)):
             run.outcome = FlowFailure(FlowFailureKind.non_finite, f"{FlowFailureKind.non_finite.value} "
@@ -297,8 +302,12 @@ def _hybrid_flow(ns: NumericSystem, options: SimulationOptions) -> _Run:
 
 
 def _shrinking(impacts: list[Impact]) -> bool:
+    """The last (up to ZENO_RATIOS, at least 2) spacing ratios of impacts are all clearly below 1."""
     gaps = np.diff([i.t for i in impacts])
-    return bool(len(gaps) >= ZENO_RATIOS + 1 and np.all(gaps[-ZENO_RATIOS:] / gaps[-ZENO_RATIOS - 1:-1] < 1.0))
+    if len(gaps) < 3:
+        return False
+    ratios = gaps[1:] / gaps[:-1]
+    return bool(np.all(ratios[-ZENO_RATIOS:] < 0.99))
 
 
 def _zeno_outcome(run: _Run, detail: str) -> FlowFailure:
@@ -415,10 +424,13 @@ def simulate(system: ReducedSystem, periods: int | None = None, tolerance: float
 
     Raises:
         ThetaDependenceError: when the guard or reset depends on θ (no reduced system).
+        ValueError: when ``periods`` < 1.
     """
     from .symmetry import fixed_set
 
     spec = system.spec
+    if periods is not None and int(periods) < 1:
+        raise ValueError(f"periods must be at least 1, got {periods}")
     options = spec.simulation if periods is None else replace(spec.simulation, periods=int(periods))
     timings: dict[str, float] = {}
     clock = time.perf_counter()

@@ -218,6 +218,14 @@ def test_bouncing_ball_zeno_accumulation_time_matches_the_geometric_series():
     assert d["outcome"] == "zeno" and d["ok"] is False and d["zeno"]["impacts"] == res.zeno.impacts
 
 
+def test_max_impacts_without_accumulation_is_not_called_zeno():
+    text = (SPECS / "spring_pendulum.yaml").read_text().replace("  periods: 3\n", "  periods: 3\n  max_impacts: 2\n")
+    assert "max_impacts: 2" in text
+    res = simulate(reduce_spec(parse_spec(text, "pendulum.yaml")), periods=5)
+    assert res.outcome.kind.name == "too_many_steps"
+    assert "not Zeno" in res.outcome.message and len(res.impacts) == 2
+
+
 def test_max_impacts_stops_a_run_as_zeno():
     text = (SPECS / "bouncing_ball.yaml").read_text().replace("  periods: 3", "  periods: 3\n  max_impacts: 4")
     res = simulate(reduce_spec(parse_spec(text, "ball.yaml")))
@@ -291,3 +299,5 @@ simulation: {periods: 3}
     assert_allclose(res.t_impact, 1.0, rtol=1e-12)  # x = t hits x = 1 at t = 1
     # theta = 1 * 1 (mu = 1 until t = 1) + 0.5 * 1 (until 2 t_i = 2)
     assert_allclose(res.theta_advance, 1.5, rtol=1e-10)
+    assert any("mu+" in w for w in res.warnings)
+    assert res.spectrum.fd_disagreement < 1e-6  # both methods differentiate P with mu+ frozen
