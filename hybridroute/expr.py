@@ -29,7 +29,7 @@ import math
 import re
 import sys
 from collections.abc import Mapping
-from typing import Any
+from typing import Any, NoReturn
 
 import sympy
 
@@ -143,8 +143,10 @@ def _decimal(text: str) -> sympy.Rational | None:
     whole = m.group("int").replace("_", "")
     frac = (m.group("frac") or "").replace("_", "")
     exp_text = (m.group("exp") or "0").replace("_", "")
-    if not (whole + frac) or len(exp_text.lstrip("+-")) > 6:
-        return None if not (whole + frac) else _out_of_range(text)
+    if not (whole + frac):
+        return None
+    if len(exp_text.lstrip("+-")) > 6:
+        _out_of_range(text)
     digits = (whole + frac).lstrip("0")
     if len(digits.rstrip("0")) > MAX_LITERAL_DIGITS:
         raise ExpressionError(f"number '{text.strip()}' has too many digits", 0,
@@ -160,7 +162,7 @@ def _decimal(text: str) -> sympy.Rational | None:
     return -result if m.group("sign") == "-" else result
 
 
-def _out_of_range(text: str) -> None:
+def _out_of_range(text: str) -> NoReturn:
     raise ExpressionError(f"number '{text.strip()}' is outside the range of double precision", 0,
                           "a magnitude between 2.2e-308 and 1.8e308")
 

@@ -128,8 +128,11 @@ def _real_roots(roots: list[sympy.Expr], spec: Spec, seconds: float) -> list[sym
         e = root.subs(spec.values)
         real = True
         for point in points:
+            def evaluate(e: sympy.Expr = e, point: dict[sympy.Symbol, sympy.Expr] = point) -> complex:
+                return complex(sympy.N(e.subs(point), 30))
+
             try:
-                v = complex(timeboxed(lambda e=e, point=point: sympy.N(e.subs(point), 30), seconds, "evaluating a root"))
+                v = timeboxed(evaluate, seconds, "evaluating a root")
             except (SymbolicTimeout, TypeError, ValueError, ZeroDivisionError):
                 continue
             if abs(v.imag) > 1e-9 * max(1.0, abs(v.real)):

@@ -362,7 +362,7 @@ class _Builder:
         cyclic = data.get("cyclic")
         if isinstance(cyclic, str) and coords and cyclic not in coords:
             self.add(("cyclic",), f"'{cyclic}' is not one of the coordinates", "one of: " + ", ".join(coords))
-        if isinstance(cyclic, str) and cyclic in coords and len(coords) < 2 and len(coords) == len(raw):
+        if isinstance(cyclic, str) and cyclic in coords and len(coords) < 2 and len(coords) == len(raw or []):
             self.add(("coordinates",), "there is no shape coordinate besides the cyclic one", "at least two coordinates")
         shape = [c for c in coords if c != cyclic]
         symbols: dict[str, sympy.Symbol] = {}
@@ -496,8 +496,8 @@ class _Builder:
             tuple(e.subs(values) for e in involution), {symbols[k]: v for k, v in given.items()},
         )
         if completed.point is None:
-            path: Path = ("fixed_point", completed.blame) if completed.blame else ("fixed_point",)
-            self.add(path, completed.message, "a point with F(x) = x and DF(x) x_dot = -x_dot")
+            blamed: Path = ("fixed_point", completed.blame) if completed.blame else ("fixed_point",)
+            self.add(blamed, completed.message, "a point with F(x) = x and DF(x) x_dot = -x_dot")
             return None, frozenset(given)
         return completed.point, frozenset(given)
 

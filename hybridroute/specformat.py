@@ -281,7 +281,7 @@ def _schema(f: Field) -> dict[str, Any]:
         out = {"type": "array", "minItems": 1, "uniqueItems": True,
                "items": {"type": "string", "pattern": "^[A-Za-z][A-Za-z0-9_]*$"}}
     elif f.kind in (EXPR, NUMBER):
-        out = {"anyOf": [dict(number_or_expr["anyOf"][0]), dict(number_or_expr["anyOf"][1])]}
+        out = {"anyOf": [{"type": "number"}, {"type": "string", "minLength": 1}]}
         if f.exclusive_minimum is not None:
             out["anyOf"][0]["exclusiveMinimum"] = f.exclusive_minimum
         if f.minimum is not None:
