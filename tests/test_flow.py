@@ -174,3 +174,19 @@ def test_leaving_the_domain_is_an_outcome(potential, kind):
     else:
         assert out.kind in (FlowFailureKind.non_finite, FlowFailureKind.step_failed), out.message
     assert out.message.startswith(out.kind.value)
+
+
+@pytest.mark.parametrize("method", ["DOP853", "RK45", "Radau", "BDF", "LSODA"])
+def test_every_spec_method_finds_the_slip_impact(method):
+    """simulation.method picks the scipy solver; each finds t_i within what its order allows at rtol 1e-10
+    (BDF, order <= 5, is the least accurate: ~2e-9 relative here)."""
+    import dataclasses
+
+    system = reduce_spec(load_spec("specs/slip.yaml"))
+    ns = compile_system(system)
+    options = dataclasses.replace(system.spec.simulation, method=method)
+    c = first_impact(ns, ns.fixed_point, options=options)
+    assert isinstance(c, Crossing)
+    t_ref, s_ref = slip_reference(ns.fixed_point)
+    assert_allclose(c.t, t_ref, rtol=1e-7)
+    assert_allclose(c.state, s_ref, rtol=1e-6, atol=1e-7)
