@@ -19,6 +19,7 @@ import threading
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 
 from .judge import judge
 from .outcome import Report, SpecResult
@@ -81,8 +82,41 @@ def _crashed(path: str, why: str) -> SpecResult:
                       cases=judge(expect=None, spec_error=message))
 
 
+#: evaluates one spec: (path, timeout, plots) -> SpecResult; a module-level function, so that it pickles
+Evaluate = Callable[[str, "float | None", bool], SpecResult]
+
+
+def _pool(jobs: int) -> ProcessPoolExecutor:
+    return ProcessPoolExecutor(max_workers=jobs, mp_context=_context(), initializer=_exit_with,
+                               initargs=(os.getpid(),))
+
+
+def _in_pool(paths: Sequence[str], jobs: int, args: tuple[float | None, bool], evaluate: Evaluate,
+             done: Callable[[SpecResult], None]) -> list[str]:
+    """Run ``paths`` in one pool; returns the paths left unfinished because a worker died."""
+    with _pool(jobs) as pool:
+        pending: dict[Future[SpecResult], str] = {pool.submit(evaluate, p, *args): p for p in paths}
+        try:
+            while pending:
+                finished, _ = wait(pending, return_when=FIRST_COMPLETED)
+                for fut in finished:
+                    path = pending.pop(fut)
+                    try:
+                        done(fut.result())
+                    except BrokenProcessPool:
+                        # A worker died (killed, out of memory, a crash in C code): the pool is gone and
+                        # every unfinished spec with it; which one killed it is not known.
+                        return sorted([path, *pending.values()])
+                    except Exception as exc:  # a result that could not be sent back (pickling)
+                        done(_crashed(path, f"{type(exc).__name__}: {exc}"))
+        except BaseException:
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
+    return []
+
+
 def run_specs(paths: Sequence[str], jobs: int | None = None, timeout: float | None = None, plots: bool = True,
-              on_result: OnResult | None = None) -> Report:
+              on_result: OnResult | None = None, evaluate: Evaluate = evaluate_spec) -> Report:
     """Evaluate every spec in ``paths`` (see :func:`hybridroute.report.worker.evaluate_spec`).
 
     Args:
@@ -91,9 +125,12 @@ def run_specs(paths: Sequence[str], jobs: int | None = None, timeout: float | No
         timeout: wall-clock seconds allowed per spec (None: no bound).
         plots: whether to draw figures.
         on_result: progress callback, called in this process as each spec finishes.
+        evaluate: what is run for each spec (a module-level function; tests replace it).
 
     Returns:
-        the :class:`Report`, sorted by path. A worker that dies gives an error row for its spec.
+        the :class:`Report`, sorted by path. When a worker dies, the specs it took down with it are
+        run again, each in a process of its own, so that only the spec that kills its process gets
+        an error row and the batch goes on.
     """
     paths = sorted(paths)
     jobs = min(jobs or default_jobs(), len(paths)) or 1
@@ -106,21 +143,10 @@ def run_specs(paths: Sequence[str], jobs: int | None = None, timeout: float | No
 
     if jobs == 1:
         for p in paths:
-            done(evaluate_spec(p, timeout, plots))
+            done(evaluate(p, timeout, plots))
     else:
-        with ProcessPoolExecutor(max_workers=jobs, mp_context=_context(), initializer=_exit_with,
-                                 initargs=(os.getpid(),)) as pool:
-            pending: dict[Future[SpecResult], str] = {pool.submit(evaluate_spec, p, timeout, plots): p for p in paths}
-            try:
-                while pending:
-                    finished, _ = wait(pending, return_when=FIRST_COMPLETED)
-                    for fut in finished:
-                        path = pending.pop(fut)
-                        try:
-                            done(fut.result())
-                        except Exception as exc:  # the worker died (BrokenProcessPool) or could not pickle
-                            done(_crashed(path, f"{type(exc).__name__}: {exc}"))
-            except BaseException:
-                pool.shutdown(wait=False, cancel_futures=True)
-                raise
+        for path in _in_pool(paths, jobs, (timeout, plots), evaluate, done):
+            if _in_pool([path], 1, (timeout, plots), evaluate, done):
+                done(_crashed(path, "the worker process running this spec died (killed, out of memory, or a "
+                                    "crash in compiled code)"))
     return Report(tuple(sorted(results, key=lambda r: r.path)))
