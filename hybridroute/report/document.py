@@ -103,8 +103,8 @@ def _modulus(pair: Any) -> str:
 
 
 def _poincare(result: SpecResult) -> dict[str, Any]:
-    sim = result.simulation or {}
-    return sim.get("poincare") if isinstance(sim.get("poincare"), dict) else {}
+    poincare = (result.simulation or {}).get("poincare")
+    return poincare if isinstance(poincare, dict) else {}
 
 
 def _bound(result: SpecResult, count: str) -> Cell:
