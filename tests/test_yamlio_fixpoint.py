@@ -104,3 +104,16 @@ def test_several_solutions_must_be_chosen() -> None:
     assert complete_fixed_point((x,), (xd,), (1 / x,), {x: -1, xd: 2}) == (-1, 2)
     assert complete_fixed_point((x,), (xd,), (1 / x,), {x: 2, xd: 0}) == (
         "the given point is not in Fix(Phi): Phi(s) - s is -3/2 in x")
+
+
+def test_windows_line_endings_give_the_same_locations() -> None:
+    from test_spec_errors import variant
+
+    text = variant({9: "lagrangian: >\n  m/2*(r_dot**2 + r**2*theta_dot**2)\n  - kk/2*r**2", 12: "  h: r - r_ww"})
+    located = []
+    for t in (text, text.replace("\n", "\r\n")):
+        with pytest.raises(SpecError) as info:
+            parse_spec(t.encode(), "crlf.yaml")
+        located.append([(p.line, p.col, p.field) for p in info.value.problems])
+    # 'kk' is on line 11 (the block's third line) at column 5; the guard moved down by two lines
+    assert located[0] == located[1] == [(11, 5, "lagrangian"), (14, 10, "guard.h")]
