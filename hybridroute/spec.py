@@ -300,9 +300,11 @@ class _Builder:
             raise self.error()
         before = len(self.problems)
         symbols, coords, cyclic, shape = self.names(data)
-        if not coords or len(self.problems) > before:
+        if not coords or len(self.problems) > before or not self.names_complete:
             raise self.error()  # every expression would only repeat that its names are undeclared
         params = self.parameters(data, symbols)
+        if ("parameters",) in self.structural:
+            raise self.error()  # the same: no parameter is declared
         values = {symbols[n]: v for n, v in params}
         param_names = {n: symbols[n] for n, _ in params}
         # L, h and Delta are functions of q, q_dot and the parameters; mu is not theirs to use
@@ -364,6 +366,9 @@ class _Builder:
             self.add(("cyclic",), f"'{cyclic}' is not one of the coordinates", "one of: " + ", ".join(coords))
         if isinstance(cyclic, str) and cyclic in coords and len(coords) < 2 and len(coords) == len(raw or []):
             self.add(("coordinates",), "there is no shape coordinate besides the cyclic one", "at least two coordinates")
+        # every later expression names coordinates: with one of them (or θ) missing, stop here
+        self.names_complete = (isinstance(raw, list) and len(coords) == len(raw)
+                               and isinstance(cyclic, str) and cyclic in coords)
         shape = [c for c in coords if c != cyclic]
         symbols: dict[str, sympy.Symbol] = {}
         for c in coords:
@@ -556,7 +561,8 @@ class _Builder:
                 if tol is not None:
                     kwargs[f.name] = tol
             elif f.kind == fmt.ENUM_MAP:
-                kwargs[f.name] = MappingProxyType({str(k): str(v) for k, v in value.items()})
+                if isinstance(value, dict):  # otherwise its shape was reported
+                    kwargs[f.name] = MappingProxyType({str(k): str(v) for k, v in value.items()})
             else:
                 v = self.scalar(path, f, value, params, values)
                 if v is not None:

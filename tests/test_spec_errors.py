@@ -163,6 +163,15 @@ CASES: list[tuple[str, dict[int, str], list[str]]] = [
      [f"19:3: fixed_point: r not determined by Phi(s) = s; give a value ({IN_FIX})"]),
     ("too-many-coordinates", {3: "coordinates: [" + ", ".join(f"q{i}" for i in range(21)) + ", theta]"},
      ["3:14: coordinates: 22 coordinates are too many (at most 20)"]),
+    # structural problems that would otherwise cascade into "undeclared name" everywhere
+    ("coordinate-not-a-name", {3: "coordinates: [[r], theta]"},
+     ["3:15: coordinates[0]: expected a name, got a list (a name)"]),
+    ("cyclic-not-a-name", {4: "cyclic: [theta]"},
+     ["4:9: cyclic: expected a name, got a list (a name)"]),
+    ("parameters-not-a-mapping", {5: "parameters: [1]", 6: "", 7: "", 8: ""},
+     ["5:13: parameters: expected a mapping of names to expressions, got a list (a mapping of names to expressions)"]),
+    ("checks-not-a-mapping", {19: "  r: 1.0\nexpect: {checks: 5}"},  # crashed with AttributeError before
+     ["20:18: expect.checks: expected a mapping of names to values, got an integer (a mapping of names to values)"]),
     ("not-a-mapping", {n: "" for n in range(2, 20)} | {1: "- 1"},
      ["1:1: <document>: the spec must be a mapping of fields, got a list (a YAML mapping)"]),
     ("invalid-yaml", {10: "momentum: [1"},
