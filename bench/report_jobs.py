@@ -35,6 +35,8 @@ def run(paths: list[str], out: Path, jobs: int) -> tuple[float, int]:
     started = time.perf_counter()
     proc = subprocess.run([*HYBRIDROUTE, "report", *paths, "--out", str(out), "--jobs", str(jobs)],
                           capture_output=True, text=True, env={"CI": "1", "PATH": "/usr/bin:/bin"})
+    if proc.returncode:
+        print(f"  --jobs {jobs} failed: " + " | ".join(ln for ln in proc.stdout.splitlines() if ln.strip()))
     return time.perf_counter() - started, proc.returncode
 
 
