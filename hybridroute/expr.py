@@ -313,6 +313,17 @@ class _Translator:
                 digits = abs(float(exponent)) * abs(math.log10(abs(float(base)))) if abs(base) != 1 else 0.0
                 if digits > MAX_POWER_DIGITS:
                     raise ExpressionError("power of numbers is too large", _col(node), f"a result of at most {MAX_POWER_DIGITS} digits")
+            elif base.is_number and not base.is_Number:
+                # exp(700)**100 is exp(70000): no double holds it, and every numeric stage would
+                # see inf (or spend hours on sin of it)
+                try:
+                    magnitude = abs(complex(base.evalf(15)))
+                    digits = abs(float(exponent)) * abs(math.log10(magnitude)) if magnitude > 0 else 0.0
+                except (TypeError, ValueError, OverflowError):
+                    digits = math.inf
+                if digits > 308:
+                    raise ExpressionError("power of numbers overflows double precision", _col(node),
+                                          "a result between 1e-308 and 1e308")
             if base == 0 and exponent.is_negative:
                 raise ExpressionError("division by zero", _col(node), "a non-zero base")
         return sympy.Pow(base, exponent)

@@ -53,6 +53,7 @@ def refused(text: str) -> ExpressionError:
     ("1_000.5", sympy.Rational(2001, 2)),
     ("0x10", sympy.Integer(16)),
     ("9**9", sympy.Integer(387420489)),
+    ("x*pi**100 + exp(700)**1", x * sympy.pi**100 + sympy.exp(700)),  # 50 and 304 digits: within doubles
     # 21 significant digits: kept as typed, not rounded to the nearest double
     ("3.14159265358979323846", sympy.Rational(314159265358979323846, 10**20)),
     ("x\n+ y", x + y),  # YAML block scalars bring newlines
@@ -132,6 +133,9 @@ def test_parser_limits_are_clean_errors() -> None:
     ("(1e300)**2", "power of numbers is too large", 9),
     ("exp(exp(100))", "exp() of a number larger than 700 overflows", 0),
     ("x*cosh(1000)", "cosh() of a number larger than 700 overflows", 2),
+    ("sin(exp(700)**100)", "power of numbers overflows double precision", 14),
+    ("x*pi**1000", "exponent is too large", 6),
+
     ("1e400", "number '1e400' is outside the range of double precision", 0),
     ("x + 1e-400", "number '1e-400' is outside the range of double precision", 4),
     ("0." + "1" * 41, "has too many digits", 0),
