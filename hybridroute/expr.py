@@ -439,6 +439,15 @@ def parse_expression(text: str | int | float, names: Mapping[str, sympy.Symbol])
     result = _Translator(names, source).visit(tree.body, 0)
     if result.has(sympy.zoo, sympy.nan, sympy.oo, -sympy.oo):
         raise ExpressionError("expression is not finite (division by zero?)", 0, "a finite expression")
+    for e in sympy.preorder_traversal(result):
+        # exp(700)*exp(700) is combined into exp(1400) by sympy itself: check what was built
+        if isinstance(e, (sympy.exp, sympy.sinh, sympy.cosh)) and e.args[0].is_number:
+            try:
+                big = abs(float(e.args[0])) > MAX_EXP_ARGUMENT
+            except (TypeError, OverflowError):
+                big = True
+            if big:
+                raise ExpressionError(f"{e} overflows double precision", 0, f"|argument| <= {MAX_EXP_ARGUMENT}")
     if result.has(sympy.I) or any(
         e.is_number and e.is_real is False for e in sympy.preorder_traversal(result)  # asin(2), (-8)**(1/3)
     ):

@@ -135,6 +135,7 @@ def test_parser_limits_are_clean_errors() -> None:
     ("x*cosh(1000)", "cosh() of a number larger than 700 overflows", 2),
     ("sin(exp(700)**100)", "power of numbers overflows double precision", 14),
     ("x*pi**1000", "exponent is too large", 6),
+    ("x*exp(700)*exp(700)", "exp(1400) overflows double precision", 0),
 
     ("1e400", "number '1e400' is outside the range of double precision", 0),
     ("x + 1e-400", "number '1e-400' is outside the range of double precision", 4),
