@@ -50,3 +50,15 @@ def test_a_dying_worker_fails_only_its_spec():
 def test_jobs_1_runs_in_this_process():
     report = run_specs(["/x/s1.yaml", "/x/s2.yaml"], jobs=1, evaluate=quick)
     assert {r.seconds for r in report.results} == {float(os.getpid())}
+
+
+def reports_bound(path: str, timeout: float | None, plots: bool) -> SpecResult:
+    from hybridroute.timebox import can_bound
+
+    return SpecResult(path, "x", description=str(can_bound()), cases=(Case("spec", "spec", PASSED),))
+
+
+def test_workers_can_bound_symbolic_work():
+    # the symbolic time bounds need SIGALRM in the main thread of the process running the spec
+    report = run_specs(["/x/a1.yaml", "/x/b2.yaml"], jobs=2, evaluate=reports_bound)
+    assert [r.description for r in report.results] == ["True", "True"]
