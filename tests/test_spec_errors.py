@@ -152,9 +152,9 @@ CASES: list[tuple[str, dict[int, str], list[str]]] = [
      ["6:6: parameters.m: expression is not finite (division by zero?) (a finite expression)"]),
     ("exp-overflow", {6: "  m: sin(exp(exp(9)))"},  # exp(exp(9)) ~ 1e3519 is a number larger than 700
      ["6:10: parameters.m: exp() of a number larger than 700 overflows (|argument| <= 700)"]),
-    # sin(e^(4.2e6)) needs millions of digits of pi: stopped by the 2 s bound (EVALUATE_SECONDS)
-    ("parameter-too-slow", {6: "  m: sin(" + "*".join(["exp(700)**100"] * 60) + ")"},
-     ["6:6: parameters.m: could not be evaluated within 2 s (a number or an expression of earlier parameters)"]),
+    # sin(e^70000) would need 30000 digits of pi: exp(700)**100 (offset 14) is refused first
+    ("power-overflow", {6: "  m: sin(" + "*".join(["exp(700)**100"] * 60) + ")"},
+     ["6:20: parameters.m: power of numbers overflows double precision (a result between 1e-308 and 1e308)"]),
     # Φ(r, r_dot) = (r, -r_dot): Φ(s) - s = -2 r_dot = -1 in r_dot; blamed at the given r_dot
     ("not-in-fix", {19: "  r: 1.0\n  r_dot: 0.5"},
      [f"20:10: fixed_point.r_dot: the given point is not in Fix(Phi): Phi(s) - s is -1 in r_dot ({IN_FIX})"]),
@@ -308,3 +308,17 @@ def test_payloads_execute_nothing_in_a_real_process(tmp_path: Path, payload: dic
     assert "Traceback" not in proc.stderr
     assert len(proc.stderr.splitlines()) == 1 and proc.stderr.startswith(f"{path}:")
     assert not (tmp_path / "MARKER").exists()
+
+
+def test_slow_numeric_fields_are_stopped(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The time bound on evaluating a numeric field, made small enough for a legal but slow-ish
+    value (199 sines of numbers near 1e304 take tens of milliseconds, the bound is 1 ms)."""
+    import hybridroute.spec as spec_module
+
+    monkeypatch.setattr(spec_module, "EVALUATE_SECONDS", 0.001)
+    slow = "+".join(f"sin(exp(700)*{k})" for k in range(1, 200))
+    with pytest.raises(SpecError) as info:
+        parse_spec(variant({6: f"  m: {slow}"}), "slow.yaml")
+    assert [str(p) for p in info.value.problems] == [
+        "slow.yaml:6:6: parameters.m: could not be evaluated within 0.001 s "
+        "(a number or an expression of earlier parameters)"]
