@@ -5,10 +5,11 @@ The integration steps one of scipy's solvers (the ``OdeSolver`` classes that
 it can stop at the first impact instead of running to t_max. After each accepted step the guard
 is checked on the step's dense output, not only at the step ends:
 
-* A step that may reach the guard is examined inside (:func:`_may_cross`: h changes sign at its
-  ends, or h heads for 0 at the start of the step fast enough to reach it within the step, or a
-  cubic Hermite model of h from the ends dips towards 0); steps clearly away from S are not,
-  which keeps the cost near that of plain solve_ivp.
+* A step that may hold a crossing is examined inside (:func:`_may_cross`): h changes sign at
+  its ends, or h turns within the step (dh/dt = ∇h·X changes sign at the Runge-Kutta stages)
+  close enough to S for its fastest rate to reach it. Steps in which h is monotone (approaching
+  S, leaving it after a reset) or that are far from S are not sampled, which keeps the cost
+  near that of plain solve_ivp. Methods without stages (Radau, BDF, LSODA) examine every step.
 * h and L_X h are evaluated at interior sample points of the step; between two samples,
   a cubic Hermite model of h(t) from those values and slopes reveals a dip of |h| towards 0,
   which is then resolved by evaluating the dense output there. So a guard crossed twice within
@@ -42,8 +43,7 @@ SAMPLES_PER_STEP = 4  #: interior points of each step where h is sampled on the 
 DIP_DEPTH = 12  #: how often a dip of |h| towards 0 is bisected before it is taken as resolved
 GRAZING_TOL = 1e-7  #: |L_X h| <= GRAZING_TOL * |∇h| |X| is a grazing impact
 MAX_STEPS = 1_000_000  #: a flow that needs more accepted steps is stopped (stiff or runaway)
-REACH_SAFETY = 1.0  #: a step is sampled inside when h heads for 0 at its start and would get there within this many steps
-DIP_MARGIN = 0.5  #: ... or when the Hermite model of h dips this fraction of the way from its ends to 0
+REACH_SAFETY = 1.0  #: a step is examined inside when its fastest dh/dt could cover |h| within this many steps
 _FRACTIONS = np.arange(1, SAMPLES_PER_STEP + 1) / (SAMPLES_PER_STEP + 1)
 _EPS = float(np.finfo(float).eps)
 
@@ -182,6 +182,10 @@ def flow_to_guard(ns: NumericSystem, s0: Array, mu: float, options: SimulationOp
     d = ns.dim
     direction = direction or ns.direction
     f, h_lie = ns._f, ns._h_lie
+    grad_h_raw = ns._grad_h
+
+    def grad_h(s: Array, mu: float) -> Array:
+        return np.asarray(grad_h_raw(s, mu), dtype=float)
     s0 = np.asarray(s0, dtype=float)
     y0 = s0 if extra is None else np.concatenate((s0, extra.y0))
 
@@ -237,11 +241,6 @@ def flow_to_guard(ns: NumericSystem, s0: Array, mu: float, options: SimulationOp
     start_on_s = abs(h0) <= eps_h
     h_start = math.copysign(max(eps_h, 1e-300), lie0) if start_on_s and lie0 != 0 else h0
 
-    def h_of(t: float, dense: Callable[[float], Array]) -> float:
-        if start_on_s and t <= t0:
-            return h_start
-        return guard(dense(t)[:d])[0]
-
     def wanted(ha: float, hb: float) -> bool:
         if direction == "rising":
             return ha < 0 < hb
@@ -249,6 +248,9 @@ def flow_to_guard(ns: NumericSystem, s0: Array, mu: float, options: SimulationOp
             return ha > 0 > hb
         return True
 
+    # Runge-Kutta solvers keep their stage derivatives in one array, overwritten in place by each step
+    K = getattr(solver, "K", None)
+    stages = K[:, :d] if isinstance(K, np.ndarray) else None
     ts: list[float] = [t0]
     interps: list[object] = []
     steps = 0
@@ -276,7 +278,14 @@ def flow_to_guard(ns: NumericSystem, s0: Array, mu: float, options: SimulationOp
             return fail(FlowFailureKind.non_finite, f"(after t = {t_prev:g})", t_prev, None)
         try:
             end = (t_new, *guard(y_new[:d]))
-            may_cross = _may_cross(t_prev, h_prev, d_prev, *end)
+            low: float | None = None
+            high = 0.0
+            if stages is not None:
+                gradient = ns.guard_gradient if ns.guard_gradient is not None else grad_h(y_new[:d], mu)
+                rates = stages @ gradient
+                low = min(float(rates.min()), d_prev, end[2])
+                high = max(float(rates.max()), d_prev, end[2])
+            may_cross = _may_cross(h_prev, end[1], t_new - t_prev, low, high)
             dense = solver.dense_output() if may_cross or keep_trajectory else None
             if keep_trajectory:
                 ts.append(t_new)
@@ -297,14 +306,16 @@ def flow_to_guard(ns: NumericSystem, s0: Array, mu: float, options: SimulationOp
                         touch, dense(touch))
         if bracket is not None:
             assert dense is not None
-            a, b = bracket
+            def probe(t: float, interpolant: Callable[[float], Array] = dense) -> tuple[Array, float, float]:
+                y = interpolant(t)
+                return (y, *guard(y[:d]))
+
             try:
-                t_star = _refine(a, h_of(a, dense), b, h_of(b, dense), dense, d, guard)
+                t_star, y_star, lie = _refine(bracket[0], bracket[1], probe)
             except _NonFinite:
-                return fail(FlowFailureKind.non_finite, f"(near the impact at t = {a:g})", a, dense(a))
-            y_star = dense(t_star)
+                return fail(FlowFailureKind.non_finite, f"(near the impact at t = {bracket[0][0]:g})",
+                            bracket[0][0], dense(bracket[0][0]))
             s_star = np.array(y_star[:d])
-            _, lie = guard(s_star)
             scale = float(np.linalg.norm(ns.grad_h(s_star, mu)) * np.linalg.norm(ns.f(s_star, mu)))
             if abs(lie) <= GRAZING_TOL * scale:
                 return fail(FlowFailureKind.grazing, f"(at t = {t_star:.12g}: L_X h = {lie:.3g}, "
@@ -320,54 +331,71 @@ def flow_to_guard(ns: NumericSystem, s0: Array, mu: float, options: SimulationOp
         t_prev, h_prev, d_prev = points[-1]
 
 
-def _may_cross(a: float, ha: float, da: float, b: float, hb: float, db: float) -> bool:
-    """Whether h may reach 0 in the step [a, b], judged from h and dh/dt at its ends.
+def _may_cross(ha: float, hb: float, length: float, low: float | None, high: float) -> bool:
+    """Whether h may reach 0 in a step of ``length`` from h = ha to h = hb.
 
-    Yes when h changes sign; when h heads for 0 at a fast enough to get there within
-    REACH_SAFETY steps; or when |h| dips inside (dh/dt points at 0 at a and away at b) and the
-    cubic Hermite model of h comes DIP_MARGIN of the way to 0. Only then is the step's dense
-    output computed and sampled. A start on S moving away from it is none of these.
+    ``low`` and ``high`` bound dh/dt inside the step and at its ends (from the Runge-Kutta stage
+    derivatives, ∇h·Kᵢ); ``low`` None (a method without stages) means "examine every step".
+    A single crossing changes the sign of h between the ends. Two crossings (or a touch) inside
+    the step need h to turn, i.e. dh/dt to change sign within the step, and its fastest rate
+    to cover the distance to 0 within REACH_SAFETY steps. A step in which h is monotone (at the
+    stages) cannot hide a crossing: approaching S, leaving it after a reset, or far from it.
     """
-    if ha * hb <= 0:
+    if ha * hb <= 0 or low is None:
         return True
-    sign = 1.0 if ha > 0 else -1.0
-    if sign * da < 0 and abs(ha) <= REACH_SAFETY * (b - a) * abs(da):
-        return True
-    if sign * da < 0 < sign * db:
-        _, predicted = _hermite_dip(a, ha, da, b, hb, db, sign)
-        return sign * predicted <= (1.0 - DIP_MARGIN) * min(abs(ha), abs(hb))
-    return False
+    if not low < 0 < high:
+        return False
+    return min(abs(ha), abs(hb)) <= REACH_SAFETY * length * max(-low, high)
 
 
-def _refine(a: float, ha: float, b: float, hb: float, dense: Callable[[float], Array], d: int,
-            guard: Callable[[Array], tuple[float, float]]) -> float:
-    """The root of h(t) on the dense output in [a, b] (h(a), h(b) of opposite signs).
+def _refine(left: tuple[float, float, float], right: tuple[float, float, float],
+            probe: Callable[[float], tuple[Array, float, float]]) -> tuple[float, Array, float]:
+    """The root of h(t) on the dense output between ``left`` and ``right`` = (t, h, dh/dt), h of
+    opposite signs there. Returns (t, y(t), L_X h) at the root.
 
-    Newton's method with dh/dt = L_X h, safeguarded by bisection of the bracket: it converges in
-    a few evaluations where brentq would need about ten, and stops at rounding level of t.
+    The first guess is the root of the cubic Hermite model of h from the two ends; then Newton's
+    method with dh/dt = L_X h on the dense output (``probe(t)`` = (y, h, L_X h)), safeguarded by
+    bisection of the bracket, until the Newton step is at rounding level of t. That takes 2-3
+    evaluations of the dense output where brentq would need about ten.
     """
-    t = a - ha * (b - a) / (hb - ha)
+    (a, ha, da), (b, hb, db) = left, right
+    L = b - a
+    c1, c2 = L * da, 3 * (hb - ha) - 2 * L * da - L * db
+    c3 = 2 * (ha - hb) + L * da + L * db
+    u = ha / (ha - hb)  # secant, then Newton on the model (no dense evaluations)
+    for _ in range(8):
+        slope = c1 + 2 * c2 * u + 3 * c3 * u * u
+        if slope == 0:
+            break
+        u_new = u - (ha + c1 * u + c2 * u * u + c3 * u ** 3) / slope
+        if not 0.0 < u_new < 1.0:
+            break
+        u = u_new
+    t = a + L * u
+    if not a < t < b:
+        t = 0.5 * (a + b)
     for _ in range(100):
-        h, lie = guard(dense(t)[:d])
+        y, h, lie = probe(t)
         if h == 0.0:
-            return t
+            return t, y, lie
         if (h < 0) == (ha < 0):
             a, ha = t, h
         else:
             b, hb = t, h
         t_new = t - h / lie if lie != 0.0 else math.nan
+        if abs(t_new - t) <= 2 * _EPS * max(1.0, abs(t)) or b - a <= 2 * _EPS * max(1.0, abs(b)):
+            return t, y, lie
         if not a < t_new < b:
             t_new = 0.5 * (a + b)
-        if abs(t_new - t) <= 2 * _EPS * max(1.0, abs(t)) or b - a <= 2 * _EPS * max(1.0, abs(b)):
-            return t_new
         t = t_new
-    return t
+    return t, y, lie
 
 
 def _scan(points: list[tuple[float, float, float]], dense: Callable[[float], Array], d: int,
           guard: Callable[[Array], tuple[float, float]], eps_h: float,
-          wanted: Callable[[float, float], bool]) -> tuple[tuple[float, float] | None, float | None]:
-    """The first bracket [a, b] of a wanted sign change of h among ``points`` (t, h, dh/dt).
+          wanted: Callable[[float, float], bool]
+          ) -> tuple[tuple[tuple[float, float, float], tuple[float, float, float]] | None, float | None]:
+    """The first bracket ((a, h, dh/dt), (b, h, dh/dt)) of a wanted sign change of h among ``points``.
 
     Between two points of the same sign, a dip of |h| towards 0 (dh/dt pointing at 0 at the
     left end and away at the right) is resolved by evaluating the dense output at the minimum of
@@ -380,7 +408,7 @@ def _scan(points: list[tuple[float, float, float]], dense: Callable[[float], Arr
         (a, ha, da), (b, hb, db), depth = stack.pop()
         if ha * hb < 0 or (hb == 0 and ha != 0):
             if wanted(ha, hb):
-                return (a, b), None
+                return ((a, ha, da), (b, hb, db)), None
             continue
         if ha == 0:
             continue

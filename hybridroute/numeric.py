@@ -55,6 +55,7 @@ class NumericSystem:
         fixed_point: γ*, as floats.
         direction: which crossings of h = 0 are impacts ('rising', 'falling', 'either').
         full_space_reset: whether Δ names θ or θ̇ (then μ may change at impacts).
+        guard_gradient: ∇h when it is constant (h affine in s, as xi - l0), else None.
 
     Methods (``s``: a state, ``mu``: the momentum of the current flow):
         f(s, mu): X(s), the Routh vector field. jac(s, mu): DX(s).
@@ -75,6 +76,7 @@ class NumericSystem:
     fixed_point: Array
     direction: str
     full_space_reset: bool
+    guard_gradient: Array | None
     _f: Callable[..., Any]
     _jac: Callable[..., Any]
     _h: Callable[..., Any]
@@ -224,6 +226,8 @@ def compile_system(system: ReducedSystem, cse: bool = True) -> NumericSystem:
         fixed_point=np.array([float(v) for v in system.fixed_point], dtype=float),
         direction=spec.guard_direction,
         full_space_reset=spec.full_space_reset,
+        guard_gradient=np.array([float(e) for e in grad], dtype=float)
+        if all(e.free_symbols.isdisjoint(set(s_d) | {mu_d}) for e in grad) else None,
         _f=_lambdify(args, list(X), cse),
         _jac=_lambdify(args, rows(DX), cse),
         _h=_lambdify(args, h, cse),
