@@ -232,6 +232,7 @@ class _Builder:
         self.structural: set[Path] = set(doc.refused)  # paths already reported as malformed
         self.failed: set[sympy.Symbol] = set()  # parameters already reported: do not repeat them
         self.declared: dict[str, str] = {}  # every declared name -> why it may not be usable somewhere
+        self.names_complete = False  # set by names(): every coordinate and the cyclic one accepted
         self.locations: dict[str, Location] = {}
         for p in doc.values:
             self.locations[_dotted(p)] = doc.values[p]
