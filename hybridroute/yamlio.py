@@ -185,7 +185,7 @@ class _StrictLoader(yaml.SafeLoader):
             refusal = (event.start_mark, f"YAML anchor '&{anchor}' is not allowed", "write the value out")
             event.anchor = None  # dropped: aliases to it are refused anyway
         tag = getattr(event, "tag", None)
-        if tag is not None and tag != "!":
+        if tag is not None:  # "!" (non-specific) too: a spec needs no tag at all
             shown = "!!" + tag[len(_YAML_TAGS):] if tag.startswith(_YAML_TAGS) else tag  # as the user wrote it
             refusal = refusal or (event.start_mark, f"YAML tag '{shown}' is not allowed", "plain values without tags")
             event.tag = None  # resolved as if untagged; nothing is ever constructed from a tag

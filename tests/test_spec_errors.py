@@ -105,6 +105,8 @@ CASES: list[tuple[str, dict[int, str], list[str]]] = [
      ["6:6: parameters.m: YAML tag '!!python/object/apply:os.system' is not allowed (plain values without tags)"]),
     ("str-tag", {10: "momentum: !!str 1"},
      ["10:11: momentum: YAML tag '!!str' is not allowed (plain values without tags)"]),
+    ("non-specific-tag", {10: "momentum: ! 1"},
+     ["10:11: momentum: YAML tag '!' is not allowed (plain values without tags)"]),
     ("anchor-alias", {7: "  k: &K 4.0", 8: "  r_w: *K"},
      ["7:6: parameters.k: YAML anchor '&K' is not allowed (write the value out)",
       "8:8: parameters.r_w: YAML alias '*K' is not allowed (write the value out)"]),
