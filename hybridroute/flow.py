@@ -251,6 +251,10 @@ def flow_to_guard(ns: NumericSystem, s0: Array, mu: float, options: SimulationOp
     # Runge-Kutta solvers keep their stage derivatives in one array, overwritten in place by each step
     K = getattr(solver, "K", None)
     stages = K[:, :d] if isinstance(K, np.ndarray) else None
+    stage_c = np.append(getattr(solver, "C", np.zeros(0)), 1.0)  # stage times, the last row is f(t_new)
+    if stages is not None and len(stage_c) != stages.shape[0]:
+        stages = None  # an unknown stage layout: examine every step
+    grad_prev = grad0
     ts: list[float] = [t0]
     interps: list[object] = []
     steps = 0
@@ -281,8 +285,12 @@ def flow_to_guard(ns: NumericSystem, s0: Array, mu: float, options: SimulationOp
             low: float | None = None
             high = 0.0
             if stages is not None:
-                gradient = ns.guard_gradient if ns.guard_gradient is not None else grad_h(y_new[:d], mu)
-                rates = stages @ gradient
+                if ns.guard_gradient is not None:
+                    rates = stages @ ns.guard_gradient
+                else:  # ∇h at the stages, interpolated between the step's ends
+                    grad_new = grad_h(y_new[:d], mu)
+                    rates = stages @ grad_prev + stage_c * (stages @ (grad_new - grad_prev))
+                    grad_prev = grad_new
                 low = min(float(rates.min()), d_prev, end[2])
                 high = max(float(rates.max()), d_prev, end[2])
             may_cross = _may_cross(h_prev, end[1], t_new - t_prev, low, high)
