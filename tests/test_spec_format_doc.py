@@ -36,3 +36,17 @@ def test_limits_and_exit_codes_match_the_code() -> None:
         assert f"\n| {code} |" in DOC
     for name in expr.FUNCTIONS:
         assert f"{name}" in DOC
+
+
+def test_reduce_doc_lists_every_json_key() -> None:
+    import json
+
+    from typer.testing import CliRunner
+
+    from hybridroute.cli.main import app
+
+    doc = (Path(__file__).resolve().parent.parent / "docs" / "reduce.md").read_text()
+    result = CliRunner().invoke(app, ["reduce", "--json", str(Path(__file__).resolve().parent.parent / "specs" / "slip.yaml")])
+    assert result.exit_code == 0
+    missing = [key for key in json.loads(result.stdout) if f"`{key}`" not in doc]
+    assert not missing
