@@ -27,7 +27,6 @@ t_max, a non-finite state, a grazing impact (L_X h ≈ 0), a solver that cannot 
 from __future__ import annotations
 
 import enum
-import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -185,16 +184,24 @@ def flow_to_guard(ns: NumericSystem, s0: Array, mu: float, options: SimulationOp
     grad_h_raw = ns._grad_h
 
     def grad_h(s: Array, mu: float) -> Array:
-        return np.asarray(grad_h_raw(s, mu), dtype=float)
+        return np.asarray(grad_h_raw(s.tolist(), mu), dtype=float)
     s0 = np.asarray(s0, dtype=float)
     y0 = s0 if extra is None else np.concatenate((s0, extra.y0))
 
     # No finiteness test on the hot path: nan or inf in X makes scipy reject the step until it
     # fails, and domain errors of ``math`` (sqrt of a negative, ...) raise; both are caught below.
     if extra is None:
-        fun = functools.partial(ns._f_ode, mu)
+        f_ode = ns._f_ode
+
+        # y.tolist(): the generated code then does its arithmetic on Python floats, about three
+        # times faster than on the numpy scalars that unpacking an array gives
+        def fun(t: float, y: Array) -> list[float] | Array:
+            return f_ode(mu, t, y.tolist())
     elif extra.rhs is None:
-        fun = functools.partial(ns._variational_ode, mu)
+        var_ode = ns._variational_ode
+
+        def fun(t: float, y: Array) -> list[float] | Array:
+            return var_ode(mu, t, y.tolist())
     else:
         g = extra.rhs
 
@@ -204,7 +211,7 @@ def flow_to_guard(ns: NumericSystem, s0: Array, mu: float, options: SimulationOp
 
     def guard(s: Array) -> tuple[float, float]:
         try:
-            return h_lie(s, mu)
+            return h_lie(s.tolist(), mu)
         except (ArithmeticError, ValueError):
             raise _NonFinite from None
 

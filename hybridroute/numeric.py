@@ -93,53 +93,58 @@ class NumericSystem:
     _variational_ode: Callable[..., Any]
 
     def f(self, s: State, mu: float) -> Array:
-        return np.array(self._f(s, mu), dtype=float)
+        return np.array(self._f(_floats(s), mu), dtype=float)
 
     def jac(self, s: State, mu: float) -> Array:
-        return np.array(self._jac(s, mu), dtype=float)
+        return np.array(self._jac(_floats(s), mu), dtype=float)
 
     def h(self, s: State, mu: float) -> float:
-        return float(self._h(s, mu))
+        return float(self._h(_floats(s), mu))
 
     def grad_h(self, s: State, mu: float) -> Array:
-        return np.array(self._grad_h(s, mu), dtype=float)
+        return np.array(self._grad_h(_floats(s), mu), dtype=float)
 
     def h_lie(self, s: State, mu: float) -> tuple[float, float]:
-        h, lie = self._h_lie(s, mu)
+        h, lie = self._h_lie(_floats(s), mu)
         return float(h), float(lie)
 
     def reset(self, s: State, mu: float) -> Array:
-        return np.array(self._reset(s, mu), dtype=float)
+        return np.array(self._reset(_floats(s), mu), dtype=float)
 
     def reset_jac(self, s: State, mu: float) -> Array:
-        return np.array(self._reset_jac(s, mu), dtype=float)
+        return np.array(self._reset_jac(_floats(s), mu), dtype=float)
 
     def phi(self, s: State) -> Array:
-        return np.array(self._phi(s), dtype=float)
+        return np.array(self._phi(_floats(s)), dtype=float)
 
     def phi_jac(self, s: State) -> Array:
-        return np.array(self._phi_jac(s), dtype=float)
+        return np.array(self._phi_jac(_floats(s)), dtype=float)
 
     def theta_dot(self, s: State, mu: float) -> float:
-        return float(self._theta_dot(s, mu))
+        return float(self._theta_dot(_floats(s), mu))
 
     def mu_plus(self, s: State, mu: float) -> float | None:
         if self._mu_plus is None:
             return None
-        return float(self._mu_plus(s, mu))
+        return float(self._mu_plus(_floats(s), mu))
 
     def theta_plus(self, s: State, theta: float, mu: float) -> float | None:
         if self._theta_plus is None:
             return None
-        return float(self._theta_plus(s, theta, mu))
+        return float(self._theta_plus(_floats(s), theta, mu))
 
     def variational(self, z: State, mu: float) -> Array:
-        return np.array(self._variational_ode(mu, 0.0, z), dtype=float)
+        return np.array(self._variational_ode(mu, 0.0, _floats(z)), dtype=float)
 
     @property
     def dim(self) -> int:
         """The state dimension 2n."""
         return 2 * self.n
+
+
+def _floats(s: State) -> Sequence[float]:
+    """A state as Python floats: generated code is much faster on them than on numpy scalars."""
+    return s.tolist() if isinstance(s, np.ndarray) else s
 
 
 def _lambdify(args: list[Any], exprs: Any, cse: bool) -> Callable[..., Any]:

@@ -228,7 +228,7 @@ def _theta_extra(ns: NumericSystem, theta0: float) -> Extra:
     td = ns._theta_dot
 
     def rhs(t: float, s: Array, e: Array, mu: float) -> list[float]:
-        return [td(s, mu)]
+        return [td(s.tolist(), mu)]
 
     return Extra(np.array([theta0]), rhs)
 
