@@ -75,9 +75,10 @@ def write_plots(result: SimulationResult, out_dir: str | Path) -> list[Path]:
 
 
 def _title(result: SimulationResult) -> str:
+    stopped = "" if result.outcome is None else f" [stopped: {result.outcome.kind.name}]"
     if result.period is None:
-        return result.spec
-    return f"{result.spec}: t_i = {result.t_impact:.6g}, period 2 t_i = {result.period:.6g}"
+        return result.spec + stopped
+    return f"{result.spec}: t_i = {result.t_impact:.6g}, period 2 t_i = {result.period:.6g}{stopped}"
 
 
 def _timeseries(plt: Any, result: SimulationResult, path: Path) -> Path:
