@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import sys
 from typing import Any
 
 import sympy
@@ -14,10 +15,18 @@ from rich.text import Text
 from hybridroute.reduction import ReducedSystem
 from hybridroute.spec import MU, Spec
 
+#: Width when output goes to a file or a CI log: rich would assume 80 columns, which folds the
+#: evidence of ``check`` into a narrow column; logs do not wrap, so use more.
+LOG_WIDTH = 120
+
 
 def console(stderr: bool = False) -> Console:
-    """A console whose width is fixed when ``COLUMNS`` is set (tests, CI logs)."""
-    width = int(os.environ["COLUMNS"]) if os.environ.get("COLUMNS", "").isdigit() else None
+    """A console whose width is ``COLUMNS`` when set (tests), the terminal's on a terminal, and
+    :data:`LOG_WIDTH` otherwise."""
+    width: int | None = int(os.environ["COLUMNS"]) if os.environ.get("COLUMNS", "").isdigit() else None
+    stream = sys.stderr if stderr else sys.stdout
+    if width is None and not stream.isatty():
+        width = LOG_WIDTH
     return Console(stderr=stderr, width=width, highlight=False)
 
 

@@ -25,12 +25,12 @@ def _evidence(c: CheckResult) -> Text:
 def print_certification(cert: Certification) -> None:
     """The check table of one spec, the bounds, and the verdict."""
     out = console()
-    table = Table(title=f"{cert.spec}: hypotheses of the period theorem ({cert.file})", show_lines=False,
+    table = Table(title=f"{cert.spec}: hypotheses of the period theorem ({cert.file})", show_lines=True,
                   title_justify="left")
     table.add_column("check", no_wrap=True)
     table.add_column("status", no_wrap=True)
     table.add_column("method", no_wrap=True)
-    table.add_column("evidence")
+    table.add_column("evidence", ratio=1, min_width=40)
     for c in cert.checks:
         table.add_row(c.id, Text(c.status, style=STYLES[c.status]), c.method, _evidence(c))
     out.print(table)
