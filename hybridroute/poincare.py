@@ -54,6 +54,8 @@ def onto_guard(ns: NumericSystem, p: Array, direction: Array, mu: float, tol: fl
         q = p + c * direction
         h = ns.h(q, mu)
         slope = float(ns.grad_h(q, mu) @ direction)
+        if slope == 0.0 or not math.isfinite(slope) or not math.isfinite(h):
+            break  # the line is tangent to S here: keep the last point (the caller's flow decides)
         step = h / slope
         c -= step
         if abs(step) <= tol * (1.0 + abs(c)):

@@ -274,11 +274,17 @@ def _hybrid_flow(ns: NumericSystem, options: SimulationOptions) -> _Run:
             run.t_end = 2 * options.periods * c.t
         if c.t >= run.t_end:
             return run
-        mu_after = ns.mu_plus(c.state, mu)
-        mu_after = mu if mu_after is None else mu_after
         theta_minus = float(c.extra[0])
-        theta_after = ns.theta_plus(c.state, theta_minus, mu)
-        s_plus = ns.reset(c.state, mu)
+        try:
+            mu_after = ns.mu_plus(c.state, mu)
+            mu_after = mu if mu_after is None else mu_after
+            theta_after = ns.theta_plus(c.state, theta_minus, mu)
+            s_plus = ns.reset(c.state, mu)
+        except (ArithmeticError, ValueError):
+            kind = FlowFailureKind.non_finite
+            run.outcome = FlowFailure(kind, f"{kind.value} (the reset cannot be evaluated at the impact at t = "
+                                      f"{c.t:g})", c.t, c.state)
+            return run
         run.impacts.append(Impact(c.t, c.state, s_plus, c.lie_derivative, mu, mu_after,
                                   theta_minus if theta_after is None else theta_after))
         run.zeno = _zeno(run.impacts)
@@ -294,7 +300,7 @@ def _hybrid_flow(ns: NumericSystem, options: SimulationOptions) -> _Run:
                                           f"impacts, at t = {c.t:g} < {run.t_end:g} = 2K t_i; their spacing does not "
                                           "shrink (not Zeno): raise simulation.max_impacts.", c.t, s_plus)
             return run
-        if not np.all(np.isfinite(s_plus)):
+        if not (np.all(np.isfinite(s_plus)) and math.isfinite(mu_after)):
             run.outcome = FlowFailure(FlowFailureKind.non_finite, f"{FlowFailureKind.non_finite.value} "
                                       f"(the reset gives a non-finite state at t = {c.t:g})", c.t, c.state)
             return run
@@ -447,13 +453,18 @@ def simulate(system: ReducedSystem, periods: int | None = None, tolerance: float
     t_i = s_minus = rc = beta = None
     closure: list[float] = []
     theta_adv = None
-    if first is not None and (run.impacts or run.outcome is None):
+    if first is not None:
         t_i = first.t1
-        s_minus = run.impacts[0].s_minus if run.impacts else first.solution(t_i)[: ns.dim]
-        rc = reset_condition(ns, s_minus, ns.mu0, options)
-        beta = reset_rank(ns, s_minus, ns.mu0)
-        s_plus = ns.reset(s_minus, ns.mu0)
-        if abs(ns.h(s_plus, ns.mu0)) <= 1e3 * (options.atol + options.rtol * (1 + float(np.linalg.norm(s_plus)))):
+        s_minus = run.impacts[0].s_minus if run.impacts else np.array(first.solution(t_i)[: ns.dim])
+        try:
+            rc = reset_condition(ns, s_minus, ns.mu0, options)
+            beta = reset_rank(ns, s_minus, ns.mu0)
+            s_plus = ns.reset(s_minus, ns.mu0)
+            lands_on_s = abs(ns.h(s_plus, ns.mu0)) <= 1e3 * (
+                options.atol + options.rtol * (1 + float(np.linalg.norm(s_plus))))
+        except (ArithmeticError, ValueError):  # the reset cannot be evaluated at s-: the outcome says so
+            lands_on_s = False
+        if lands_on_s:
             warnings.append("The reset lands on the guard (Delta(S) is in S, MATH.md §2): only crossings in the "
                             f"'{ns.direction}' direction are impacts; a post-reset state on S moving away is not.")
         for k in range(1, options.periods + 1):

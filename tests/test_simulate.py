@@ -301,3 +301,24 @@ simulation: {periods: 3}
     assert_allclose(res.theta_advance, 1.5, rtol=1e-10)
     assert any("mu+" in w for w in res.warnings)
     assert res.spectrum.fd_disagreement < 1e-6  # both methods differentiate P with mu+ frozen
+
+
+def test_reset_outside_its_domain_is_an_outcome():
+    """A reset sqrt(x - 2) at the wall x = 1 cannot be evaluated: an outcome, not a traceback."""
+    text = """
+hybridroute: 1
+coordinates: [x, theta]
+cyclic: theta
+lagrangian: x_dot**2/2 + theta_dot**2/2
+momentum: 1
+guard: {h: x - 1, direction: rising}
+reset: {x_dot: -sqrt(x - 2)}
+involution: {x: -x}
+fixed_point: {x: 0, x_dot: 1}
+"""
+    res = simulate(reduce_spec(parse_spec(text, "bad_reset.yaml")))
+    assert not res.ok
+    assert res.outcome.kind.name == "non_finite"
+    assert "reset cannot be evaluated" in res.outcome.message
+    assert_allclose(res.t_impact, 1.0, rtol=1e-12)  # the impact itself was found
+    assert res.to_dict()["reset_rank"] is None
