@@ -190,3 +190,15 @@ def test_every_spec_method_finds_the_slip_impact(method):
     t_ref, s_ref = slip_reference(ns.fixed_point)
     assert_allclose(c.t, t_ref, rtol=1e-7)
     assert_allclose(c.state, s_ref, rtol=1e-6, atol=1e-7)
+
+
+def test_which_steps_are_examined_inside():
+    """_may_cross(ha, hb, length, low, high): low/high bound dh/dt over the step (RK stages and ends)."""
+    from hybridroute.flow import _may_cross
+
+    assert _may_cross(-1.0, 2.0, 0.1, 5.0, 40.0)  # a sign change at the ends
+    assert not _may_cross(-1.0, -0.5, 1.0, 0.1, 5.0)  # h rises monotonically towards S: no crossing inside
+    assert not _may_cross(1e-17, 0.3, 0.1, 2.0, 3.0)  # leaving S monotonically (after a reset)
+    assert _may_cross(0.2, 0.3, 0.1, -4.0, 3.0)  # turns within the step, close enough to reach 0
+    assert not _may_cross(5.0, 6.0, 0.1, -4.0, 3.0)  # turns, but |h| is beyond 0.1 * 4 of S
+    assert _may_cross(5.0, 6.0, 0.1, None, 0.0)  # no stage information: always examined
