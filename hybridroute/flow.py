@@ -338,7 +338,10 @@ def flow_to_guard(ns: NumericSystem, s0: Array, mu: float, options: SimulationOp
             traj = None
             if keep_trajectory:
                 ts[-1] = t_star  # the last step is used up to the impact only
-                traj = OdeSolution(np.array(ts), interps) if len(ts) > 1 and ts[-1] > ts[-2] else dense
+                if ts[-1] <= ts[-2] and len(ts) > 2:  # the impact is the previous step's end
+                    ts.pop()
+                    interps.pop()
+                traj = OdeSolution(np.array(ts), interps) if ts[-1] > ts[-2] else dense
             return Crossing(float(t_star), s_star, float(lie), np.array(y_star[d:]), steps, traj, first_accepted)
         if solver.status == "finished":
             return fail(FlowFailureKind.guard_not_reached,
