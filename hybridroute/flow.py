@@ -2,15 +2,15 @@
 
 The integration steps one of scipy's solvers (the ``OdeSolver`` classes that
 ``scipy.integrate.solve_ivp`` drives: DOP853 by default, the spec's rtol/atol/max_step), so that
-it can stop at the first impact instead of running to t_max. After each accepted step the guard
-is checked on the step's dense output, not only at the step ends:
+it can stop at the first impact instead of running to t_max. Each accepted step is checked for
+a crossing, inside the step on its dense output and not only at the step ends:
 
 * A step that may hold a crossing is examined inside (:func:`_may_cross`): h changes sign at
   its ends, or h turns within the step (dh/dt = ∇h·X changes sign at the Runge-Kutta stages)
   close enough to S for its fastest rate to reach it. Steps in which h is monotone (approaching
   S, leaving it after a reset) or that are far from S are not sampled, which keeps the cost
   near that of plain solve_ivp. Methods without stages (Radau, BDF, LSODA) examine every step.
-* h and L_X h are evaluated at interior sample points of the step; between two samples,
+* In an examined step, h and L_X h are evaluated at interior sample points; between two samples,
   a cubic Hermite model of h(t) from those values and slopes reveals a dip of |h| towards 0,
   which is then resolved by evaluating the dense output there. So a guard crossed twice within
   one large step (an even number of sign changes between step ends) is found.
@@ -207,7 +207,7 @@ def flow_to_guard(ns: NumericSystem, s0: Array, mu: float, options: SimulationOp
 
         def fun(t: float, y: Array) -> list[float] | Array:  # type: ignore[misc]
             s = y[:d]
-            return np.concatenate((f(s, mu), g(t, s, y[d:], mu)))
+            return np.concatenate((f(s.tolist(), mu), g(t, s, y[d:], mu)))
 
     def guard(s: Array) -> tuple[float, float]:
         try:
