@@ -41,11 +41,11 @@ def fixed_set(system: ReducedSystem) -> FixedSet:
     spec = system.spec
     state = sympy.Matrix(spec.state)
     phi = sympy.Matrix([system.numeric(e) for e in system.phi])
-    at_star = dict(zip(spec.state, system.fixed_point))
+    at_star = dict(zip(spec.state, system.fixed_point, strict=True))
     D = phi.jacobian(state).subs(at_star)
     r = int((sympy.eye(len(spec.state)) + D).rank(simplify=True))
     equations: list[str] = []
-    for s, e in zip(spec.state, phi):
+    for s, e in zip(spec.state, phi, strict=True):
         residual = sympy.expand(e - s)
         if residual == 0:
             continue

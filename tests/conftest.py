@@ -2,12 +2,22 @@
 
 from __future__ import annotations
 
+import atexit
 import os
+import shutil
+import tempfile
 from pathlib import Path
 
 import pytest
 
 os.environ["COLUMNS"] = "120"
+
+# The symbolic-stage cache of `hybridroute simulate` lives under $XDG_CACHE_HOME: point it at a
+# private folder for the test session (and the CLI subprocesses it starts, which inherit it), so
+# tests neither read a user's cache nor leave entries in it.
+_CACHE_HOME = tempfile.mkdtemp(prefix="hybridroute-test-cache-")
+os.environ["XDG_CACHE_HOME"] = _CACHE_HOME
+atexit.register(shutil.rmtree, _CACHE_HOME, True)
 
 ROOT = Path(__file__).resolve().parent.parent
 SPECS = ROOT / "specs"

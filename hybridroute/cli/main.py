@@ -13,7 +13,7 @@ from typing import Any, TypeVar
 
 import typer
 
-from hybridroute.errors import EXIT_INTERNAL, HybridRouteError
+from hybridroute.errors import EXIT_FAILED, EXIT_INTERNAL, HybridRouteError
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -62,6 +62,14 @@ def exit_on_error(fn: F) -> F:
             raise typer.Exit(code=exc.exit_code) from None
         except (typer.Exit, typer.Abort, typer.TyperException, KeyboardInterrupt):
             raise  # click reports usage errors itself (exit code 2)
+        except BrokenPipeError:
+            # The reader went away (`hybridroute ... | head`). Exit 1 without a message, as rich's
+            # console does: the result was not delivered, so it must not read as a success.
+            # stdout goes to devnull so that Python's flush at exit does not complain again.
+            import os
+
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+            raise typer.Exit(code=EXIT_FAILED) from None
         except Exception as exc:  # a bug: say so in one line, no traceback unless asked
             if "--debug" in sys.argv or _debug():
                 raise
@@ -88,4 +96,8 @@ def main() -> None:
 
 
 if __name__ == "__main__":  # pragma: no cover
-    main()
+    # Run as `python -m hybridroute.cli.main`: the commands registered themselves on the imported
+    # module `hybridroute.cli.main`, not on this `__main__` copy, so call that module's entry point.
+    from hybridroute.cli.main import main as _main
+
+    _main()
