@@ -23,8 +23,9 @@ import types
 from pathlib import Path
 
 from . import __version__
+from .errors import SpecError
 from .reduction import ReducedSystem, reduce_spec
-from .spec import parse_spec
+from .spec import Spec, parse_spec
 
 
 def _mappingproxy(d: dict[object, object]) -> types.MappingProxyType[object, object]:
@@ -62,28 +63,60 @@ def reduce_file(path: str | os.PathLike[str]) -> ReducedSystem:
     Raises:
         SpecError: as :func:`~hybridroute.spec.load_spec` and :func:`~hybridroute.reduction.reduce_spec`.
     """
+    _, system = load_reduced(path)
+    if isinstance(system, SpecError):
+        raise system
+    return system
+
+
+def load_reduced(path: str | os.PathLike[str]) -> tuple[Spec, ReducedSystem | SpecError]:
+    """The spec at ``path`` and its reduction (from the cache when the spec has not changed), or
+    the :class:`SpecError` with which the reduction refused the spec (θ not cyclic, L singular, ...):
+    ``hybridroute check`` still certifies what it can of such a spec. Refusals are not cached.
+
+    Raises:
+        SpecError: the spec cannot be read, as :func:`~hybridroute.spec.load_spec`.
+    """
     from .spec import load_spec
 
     p = Path(path)
-    if not enabled():
-        return reduce_spec(load_spec(p))
+    entry = _entry(p) if enabled() else None
+    if entry is None:
+        spec = load_spec(p)
+    else:
+        where, raw = entry
+        cached = _load(where)
+        if cached is not None:
+            return cached.spec, cached
+        spec = parse_spec(raw, str(p), default_name=p.stem)
+    try:
+        system = reduce_spec(spec)
+    except SpecError as exc:
+        return spec, exc
+    if entry is not None:
+        _store(entry[0], system)
+    return spec, system
+
+
+def _entry(p: Path) -> tuple[Path, bytes] | None:
+    """The cache file of the spec at ``p`` and the spec's bytes; None when it cannot be read
+    (the loader then says what is wrong)."""
     try:
         if p.is_dir():
-            raise OSError
+            return None
         raw = p.read_bytes()[: MAX_SPEC_BYTES + 1]
     except OSError:
-        return reduce_spec(load_spec(p))  # let the loader say what is wrong
-    entry = cache_dir() / f"{_key(p, raw)}.pickle"
+        return None
+    return cache_dir() / f"{_key(p, raw)}.pickle", raw
+
+
+def _load(entry: Path) -> ReducedSystem | None:
     try:
         with open(entry, "rb") as fh:
             system = pickle.load(fh)
-        if isinstance(system, ReducedSystem):
-            return system
     except Exception:  # noqa: BLE001 - a missing, corrupt or stale entry: recompute
-        pass
-    system = reduce_spec(parse_spec(raw, str(p), default_name=p.stem))
-    _store(entry, system)
-    return system
+        return None
+    return system if isinstance(system, ReducedSystem) else None
 
 
 def _store(entry: Path, system: ReducedSystem) -> None:

@@ -69,3 +69,44 @@ def test_errors_are_not_cached(cache_home):
     assert not where.exists() or not list(where.glob("*.pickle"))
     with pytest.raises(SpecError):
         cache.reduce_file(spec.parent / "missing.yaml")
+
+
+def test_refusal_is_data_and_is_not_cached(cache_home):
+    where, spec = cache_home
+    text = spec.read_text()
+    refused = text.replace("kappa/2*(xi - l0)**2", "kappa/2*(xi - l0)**2 + cos(theta)")  # theta not cyclic
+    assert refused != text
+    spec.write_text(refused)
+    loaded, refusal = cache.load_reduced(spec)
+    assert isinstance(refusal, SpecError) and loaded.file == str(spec)
+    assert not where.exists() or not list(where.glob("*.pickle"))
+    with pytest.raises(SpecError):  # what reduce_file says for the same spec
+        cache.reduce_file(spec)
+    with pytest.raises(SpecError):  # a spec that cannot be read is raised, not returned
+        cache.load_reduced(spec.parent / "missing.yaml")
+
+
+def _without_timings(obj):
+    if isinstance(obj, dict):
+        return {k: _without_timings(v) for k, v in obj.items() if k != "seconds"}
+    if isinstance(obj, list):
+        return [_without_timings(v) for v in obj]
+    return obj
+
+
+def test_check_reduces_through_the_cache_and_certifies_as_without_it(cache_home):
+    import json
+
+    from typer.testing import CliRunner
+
+    from hybridroute.checks import certify_spec
+    from hybridroute.cli.main import app
+
+    where, spec = cache_home
+    runs = [CliRunner().invoke(app, ["check", "--json", str(spec)]) for _ in range(2)]  # a miss, then a hit
+    assert [r.exit_code for r in runs] == [0, 0]
+    assert len(list(where.glob("*.pickle"))) == 1  # check stored the reduction that simulate reads
+    # the reference: the certification of a fresh reduction, no cache involved
+    fresh = _without_timings(certify_spec(load_spec(spec)).to_dict())
+    for r in runs:
+        assert _without_timings(json.loads(r.stdout)) == fresh

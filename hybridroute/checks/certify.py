@@ -119,11 +119,13 @@ def certify_spec(spec: Spec, options: CheckOptions | None = None) -> Certificati
         # the proofs of the checks, and a tiny one asks for numeric evidence, not a refused reduction
         system = reduce_spec(spec)
     except SpecError as exc:
-        return _unreduced(spec, options, exc)
+        return certify_unreduced(spec, options, exc)
     return certify(system, options)
 
 
-def _unreduced(spec: Spec, options: CheckOptions, exc: SpecError) -> Certification:
+def certify_unreduced(spec: Spec, options: CheckOptions, exc: SpecError) -> Certification:
+    """The certification of a ``spec`` whose reduction refused it with ``exc``: the checks that
+    need only the spec run, the others are ``undecided`` (what :func:`certify_spec` returns then)."""
     started = time.monotonic()
     why = "; ".join(p.message for p in exc.problems)
     ctx = build_context(spec, None, options, why)

@@ -44,18 +44,21 @@ def check(
     A spec whose reduction fails (theta not cyclic, L singular, ...) still gets a table: those
     checks fail and the ones that need the reduction are undecided.
 
+    The Routh reduction is cached under $XDG_CACHE_HOME/hybridroute (shared with simulate), keyed
+    by the spec's content; the checks themselves always run. HYBRIDROUTE_NO_CACHE=1 disables it.
+
     Exit codes: 0 every spec is certified (each check passed or only warned); 1 some spec is not
     certified (a check failed or could not be decided); 2 a spec could not be read (its error is
     printed, the other specs are still checked).
     """
-    from hybridroute.checks import certify_spec
-    from hybridroute.spec import load_spec
+    from hybridroute.cache import load_reduced
+    from hybridroute.checks.certify import certify, certify_unreduced
 
     code = EXIT_OK
     objects: list[dict[str, Any]] = []
     for path in specs:
         try:
-            spec = load_spec(path)
+            spec, system = load_reduced(path)
         except SpecError as exc:
             print_errors(exc)
             code = EXIT_INPUT
@@ -66,7 +69,8 @@ def check(
             options = dataclasses.replace(options, timeout=timeout)
         if samples is not None:
             options = dataclasses.replace(options, samples=samples)
-        cert = certify_spec(spec, options)
+        # as certify_spec(spec, options), with the reduction from the cache that simulate shares
+        cert = certify_unreduced(spec, options, system) if isinstance(system, SpecError) else certify(system, options)
         if not cert.ok and code == EXIT_OK:
             code = EXIT_FAILED
         if as_json:
