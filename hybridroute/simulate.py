@@ -35,6 +35,7 @@ ZENO_SHRINK = 1e-4  #: impacts are Zeno when their spacing has shrunk below this
 ZENO_RATIOS = 3  #: ... and the last this-many spacing ratios are all < 1 (geometric accumulation)
 SAMPLES_PER_SEGMENT = 200  #: exported points per flow segment (besides its ends)
 REVERSIBILITY_POINTS = 16  #: points of the first flow segment where X(Φ(s)) = −DΦ(s) X(s) is measured
+CROSSING_SAMPLES = 401  #: points of the first flow segment where h is sampled for a non-impact crossing of S
 
 
 @dataclass(frozen=True)
@@ -106,6 +107,10 @@ class SimulationResult:
         spectrum: DP at s⁻ and its counts, or None.
         fix_dim, beta, bounds: r, β = rank(DΔ|TS) and the theorem's bounds.
         warnings: things the user should know (e.g. Δ(S) ⊂ S).
+        crossing_before_impact: the first time in (0, t_i⁻) at which γ crosses S against the guard
+            direction (not an impact), or None. Its mirror image Φ(γ(−t)) crosses S in the impact
+            direction, so the flow from Δ(s⁻) has another impact before it reaches γ*: the period
+            theorem's conclusion does not follow (MATH.md §4 with a directional guard).
         timings: seconds spent compiling, integrating and in the spectrum.
     """
 
@@ -134,6 +139,7 @@ class SimulationResult:
     warnings: tuple[str, ...]
     trajectory: Trajectory
     timings: dict[str, float] = field(default_factory=dict)
+    crossing_before_impact: float | None = None
 
     @property
     def ok(self) -> bool:
@@ -190,6 +196,7 @@ class SimulationResult:
             "reversibility_residual": _num(self.reversibility_residual),
             "theta_advance": _num(self.theta_advance),
             "mu_sequence": [_num(m) for m in self.mu_sequence],
+            "crossing_before_impact": _num(self.crossing_before_impact),
             "impacts": len(self.impacts),
             "impact_times": [_num(i.t) for i in self.impacts],
             "zeno": None if self.zeno is None else {
@@ -384,6 +391,39 @@ def _reversibility(ns: NumericSystem, run: _Run) -> float | None:
     return worst
 
 
+def _crossing_before_impact(ns: NumericSystem, run: _Run) -> float | None:
+    """The first sign change of h along the first flow segment strictly before its impact, or None.
+
+    The flow stops only at crossings in the guard direction, so a sign change of h inside
+    (0, t_i⁻) is a crossing against it. h is sampled at CROSSING_SAMPLES points (a pair of crossings
+    closer together than the spacing can be missed; the caller only uses this to withhold a claim)
+    and the crossing refined by brentq. Samples where |h| is at rounding level count as no sign.
+    """
+    from scipy.optimize import brentq
+
+    if not run.impacts or not run.segments:
+        return None
+    seg = run.segments[0]
+    d = ns.dim
+
+    def h_at(t: float) -> float:
+        return float(ns.h(seg.solution(t)[:d], seg.mu))
+
+    ts = np.linspace(seg.t0, seg.t1, CROSSING_SAMPLES)[1:-1]
+    states = np.atleast_2d(seg.solution(ts)).reshape(d + 1, -1)[:d].T
+    values = np.array([float(ns.h(x, seg.mu)) for x in states])
+    floor = 1e3 * np.finfo(float).eps * (1.0 + float(np.max(np.abs(values), initial=0.0)))
+    last = None
+    for k, v in enumerate(values):
+        if abs(v) <= floor:
+            continue
+        if last is not None and np.sign(v) != np.sign(values[last]):
+            return float(brentq(h_at, ts[last], ts[k], xtol=1e-15 * max(1.0, abs(ts[k])),
+                                rtol=4 * np.finfo(float).eps))
+        last = k
+    return None
+
+
 def _trajectory(ns: NumericSystem, run: _Run, cyclic: str) -> Trajectory:
     ts: list[Array] = []
     ys: list[Array] = []
@@ -492,6 +532,14 @@ def simulate(system: ReducedSystem, periods: int | None = None, tolerance: float
 
     returned = _return_time(ns, run)
     bounds = theorem_bounds(ns.n, fix_dim, beta, None if rc is None else rc.holds_near_impact)
+    early = _crossing_before_impact(ns, run)
+    if early is not None:
+        warnings.append(f"gamma crosses S against the '{ns.direction}' direction at t = {early:.10g}, before the "
+                        "impact: its mirror image under Phi is an impact of the flow from Delta(s-), which therefore "
+                        "does not return to gamma* as the period theorem needs (MATH.md §4).")
+        if bounds.Lambda1_min is not None:
+            bounds = replace(bounds, Lambda1_min=None, Lambda1_reason="gamma crosses S before the impact: the "
+                             "orbits from Fix(Phi) near gamma* are not the theorem's periodic orbits")
     return SimulationResult(
         spec=spec.name, file=spec.file, periods=options.periods, options=options,
         state_names=ns.state_names, outcome=outcome, zeno=run.zeno, t_impact=t_i, impact_state=s_minus,
@@ -500,7 +548,7 @@ def simulate(system: ReducedSystem, periods: int | None = None, tolerance: float
         reset=rc, reversibility_residual=_reversibility(ns, run), theta_advance=theta_adv,
         mu_sequence=tuple(seg.mu for seg in run.segments), impacts=tuple(run.impacts), spectrum=spectrum,
         fix_dim=fix_dim, beta=beta, bounds=bounds, warnings=tuple(warnings), trajectory=_trajectory(ns, run, spec.cyclic),
-        timings=timings,
+        timings=timings, crossing_before_impact=early,
     )
 
 
@@ -516,13 +564,20 @@ def _certified_note(r: SimulationResult) -> str:
     parts.append(f"Numerically, Phi reverses X along the first flow segment to {rev:.2g} "
                  f"({REVERSIBILITY_POINTS} points)" if rev is not None and math.isfinite(rev)
                  else "Phi could not be tested as a reversing symmetry")
-    if r.reset.holds_at_impact and rev_ok:
+    first = r.impacts[0] if r.impacts else None
+    mu_changes = first is not None and abs(first.mu_after - first.mu_before) > 1e-12 * (1 + abs(first.mu_before))
+    if r.reset.holds_at_impact and rev_ok and r.crossing_before_impact is None and not mu_changes:
         parts.append(f"and Delta(s-) = Phi(s-) to {r.reset.residual:.2g}: the theorem's hypotheses hold numerically, "
                      "so the orbit should be periodic with period 2 t_i; the closure error measures it.")
     else:
         why = [] if rev_ok else ["Phi does not reverse X"]
         if not r.reset.holds_at_impact:
             why.append(f"Delta(s-) != Phi(s-) (residual {r.reset.residual:.3g})")
+        if r.crossing_before_impact is not None:
+            why.append(f"gamma crosses S against the guard direction at t = {r.crossing_before_impact:.6g} < t_i "
+                       "(its mirror image is an earlier impact)")
+        if mu_changes:
+            why.append("the reset changes the momentum, so the flow after the impact is that of another Routhian")
         parts.append("; " + " and ".join(why) + ": periodicity is NOT guaranteed; the closure error and the "
                      "return time measure what happens instead.")
     if r.spectrum is not None and r.spectrum.return_residual > 1e3 * (r.options.rtol + r.options.atol) * 10:
