@@ -1,11 +1,22 @@
 """Cold start: ``hybridroute check`` then ``hybridroute simulate`` on specs/slip.yaml, each a new process.
 
-Measured twice: with an empty symbolic cache (first run after an edit of the spec) and with the
-cache warm ($XDG_CACHE_HOME/hybridroute, see hybridroute/cache.py). Then, in one fresh process,
-the breakdown of simulate: imports, symbolic work (read + Routh reduction, cache miss and hit),
-compilation (lambdify with cse, dim Fix(Phi)), integration (hybrid flow, then the spectrum).
+Three measurements, all in this one run:
 
-Run:  python bench/bench_cold.py        (target: check + simulate under 2 s on 2 cores)
+1. The two commands as a user runs them, each a fresh process, with an empty symbolic cache
+   (the first run after an edit of the spec: check reduces and stores, then simulate reads
+   what check stored) and with the cache warm ($XDG_CACHE_HOME/hybridroute, see hybridroute/cache.py). Wall and CPU seconds.
+2. A plain baseline measured the same way: a fresh ``python -c "import scipy.integrate, sympy"``
+   (the libraries every such tool must load; typer, rich and the work itself are extra). Two
+   commands pay it twice, so the ratio printed is (check + simulate) / (2 x baseline).
+3. The breakdown of each command, each in its own fresh process, by the same steps the commands
+   take: import (libraries and hybridroute), symbolic work (read + Routh reduction or cache hit;
+   for check also the checks' proofs and mpmath evidence), compilation (lambdify with cse) and
+   integration (check: the flow to the impact point; simulate: the hybrid flow and the spectrum).
+
+CPU seconds are what a command takes alone (each is single-threaded); wall seconds grow with the
+load of the machine, which is printed first. The medians of REPEATS runs are reported.
+
+Run:  python bench/bench_cold.py [REPEATS]     (target: check + simulate under 2 s on 2 cores)
 """
 
 from __future__ import annotations
@@ -13,6 +24,7 @@ from __future__ import annotations
 import os
 import resource
 import shutil
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -22,69 +34,132 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 SPEC = ROOT / "specs" / "slip.yaml"
 EXE = Path(sys.executable).parent / "hybridroute"
+REPEATS = int(sys.argv[1]) if len(sys.argv) > 1 else 3
+BASELINE = [sys.executable, "-c", "import scipy.integrate, sympy"]
 
-BREAKDOWN = r"""
-import time, sys
-t0 = time.perf_counter()
-import numpy, scipy.integrate, scipy.optimize, sympy
-import hybridroute.cli.main
-t1 = time.perf_counter()
+# Each breakdown script prints "name seconds" lines (CPU seconds of this process).
+_IMPORTS = r"""
+import sys, time
+clock = time.process_time
+t0 = clock()
+import typer, hybridroute.cli.main
+import numpy, sympy, scipy.integrate
+t1 = clock()
+"""
+
+CHECK_BREAKDOWN = _IMPORTS + r"""
+import hybridroute.cache, hybridroute.cli.render_check, hybridroute.flow, hybridroute.numeric
+from hybridroute.checks.certify import certify
+t2 = clock()
+spent = {"compilation": 0.0, "integration": 0.0}
+
+def charged(fn, key):
+    def run(*args, **kwargs):
+        start = clock()
+        try:
+            return fn(*args, **kwargs)
+        finally:
+            spent[key] += clock() - start
+    return run
+
+# find_impact imports these two at call time: wrap them to split the flow from the checks
+hybridroute.numeric.compile_system = charged(hybridroute.numeric.compile_system, "compilation")
+hybridroute.flow.first_impact = charged(hybridroute.flow.first_impact, "integration")
+spec, system = hybridroute.cache.load_reduced(sys.argv[1])
+t3 = clock()
+cert = certify(system)
+t4 = clock()
+assert cert.ok
+print("import(libraries)", t1 - t0)
+print("import(hybridroute)", t2 - t1)
+print("symbolic(reduction)", t3 - t2)
+print("symbolic(checks)", t4 - t3 - spent["compilation"] - spent["integration"])
+print("compilation", spent["compilation"])
+print("integration", spent["integration"])
+"""
+
+SIMULATE_BREAKDOWN = _IMPORTS + r"""
 from hybridroute.cache import reduce_file
 from hybridroute.numeric import compile_system
 from hybridroute.simulate import simulate
 from hybridroute.symmetry import fixed_set
-t2 = time.perf_counter()
+import hybridroute.cli.render_simulate
+t2 = clock()
 system = reduce_file(sys.argv[1])
-t3 = time.perf_counter()
+t3 = clock()
 ns = compile_system(system)
 fixed_set(system)
-t4 = time.perf_counter()
+t4 = clock()
 result = simulate(system, numeric=ns)
-t5 = time.perf_counter()
-print(f"{t1 - t0:.3f} {t2 - t1:.3f} {t3 - t2:.3f} {t4 - t3:.3f} {result.timings['integration']:.3f} "
-      f"{result.timings['spectrum']:.3f} {t5 - t4:.3f}")
+t5 = clock()
+assert result.ok
+print("import(libraries)", t1 - t0)
+print("import(hybridroute)", t2 - t1)
+print("symbolic(reduction)", t3 - t2)
+print("compilation", t4 - t3)
+print("integration", t5 - t4)
 """
 
 
-def timed(cmd: list[str], env: dict[str, str]) -> tuple[float, float, int]:
-    """(wall seconds, CPU seconds of the child, exit code). On a busy machine the CPU time is what
-    the command would take alone (it is single-threaded)."""
+def timed(cmd: list[str], env: dict[str, str]) -> tuple[float, float, str]:
+    """(wall seconds, CPU seconds of the child, its stdout); raises when the command fails."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     proc = subprocess.run(cmd, env=env, cwd=ROOT, capture_output=True, text=True)
     wall = time.perf_counter() - start
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if proc.returncode != 0:
+        raise SystemExit(f"{' '.join(cmd)} exited {proc.returncode}:\n{proc.stderr}")
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
-    return wall, cpu, proc.returncode
+    return wall, cpu, proc.stdout
+
+
+def breakdown(script: str, env: dict[str, str]) -> dict[str, float]:
+    _, _, out = timed([sys.executable, "-c", script, str(SPEC)], env)
+    return {name: float(v) for name, v in (line.split() for line in out.splitlines())}
 
 
 def main() -> None:
     cache = tempfile.mkdtemp(prefix="hybridroute-bench-cache-")
     env = dict(os.environ, XDG_CACHE_HOME=cache, COLUMNS="100")
-    have_check = "check" in subprocess.run([str(EXE), "--help"], capture_output=True, text=True).stdout
+    env.pop("HYBRIDROUTE_NO_CACHE", None)
     try:
         print(f"load average before: {os.getloadavg()[0]:.2f} (2 cores; wall times grow with it, CPU times do not)")
+        timed(BASELINE, env)  # warm the file cache once, untimed
+        runs: dict[str, list[tuple[float, float]]] = {}
+        for _ in range(REPEATS):  # interleaved, so machine load affects all alike
+            runs.setdefault("baseline", []).append(timed(BASELINE, env)[:2])
+            shutil.rmtree(cache)
+            os.makedirs(cache)
+            for label in ("empty cache", "warm cache"):
+                for command in ("check", "simulate"):
+                    runs.setdefault(f"{label}/{command}", []).append(timed([str(EXE), command, str(SPEC)], env)[:2])
+
+        def med(key: str, i: int) -> float:
+            return statistics.median(r[i] for r in runs[key])
+
+        base_wall, base_cpu = med("baseline", 0), med("baseline", 1)
+        print(f"median of {REPEATS} fresh processes each")
+        print(f"  baseline python -c 'import scipy.integrate, sympy': {base_wall:.2f} s wall / {base_cpu:.2f} s CPU "
+              f"(x2 for two commands: {2 * base_wall:.2f} s wall / {2 * base_cpu:.2f} s CPU)")
         for label in ("empty cache", "warm cache"):
-            total = total_cpu = 0.0
-            parts = []
-            commands = (["check"] if have_check else []) + ["simulate"]
-            for command in commands:
-                wall, cpu, code = timed([str(EXE), command, str(SPEC)], env)
-                total += wall
-                total_cpu += cpu
-                parts.append(f"{command} {wall:.2f} s wall / {cpu:.2f} s CPU (exit {code})")
-            print(f"{label:12s}: " + ", ".join(parts) + f"; total {total:.2f} s wall / {total_cpu:.2f} s CPU")
-        if not have_check:
-            print("(hybridroute check is not available: simulate measured alone)")
-        shutil.rmtree(cache)
-        os.makedirs(cache)
+            parts = [f"{c} {med(f'{label}/{c}', 0):.2f} s wall / {med(f'{label}/{c}', 1):.2f} s CPU"
+                     for c in ("check", "simulate")]
+            wall = sum(med(f"{label}/{c}", 0) for c in ("check", "simulate"))
+            cpu = sum(med(f"{label}/{c}", 1) for c in ("check", "simulate"))
+            print(f"  {label:11s}: " + ", ".join(parts) + f"; total {wall:.2f} s wall / {cpu:.2f} s CPU; "
+                  f"ratio to 2 x baseline {wall / (2 * base_wall):.2f} wall / {cpu / (2 * base_cpu):.2f} CPU; "
+                  f"target 2 s: {'met' if max(wall, cpu) < 2.0 else 'NOT met'}")
+        print("breakdown, CPU seconds, one fresh process per line:")
         for label in ("empty cache", "warm cache"):
-            out = subprocess.run([sys.executable, "-c", BREAKDOWN, str(SPEC)], env=env, capture_output=True,
-                                 text=True, check=True).stdout.split()
-            imp, mods, sym, comp, integ, spec, sim = map(float, out)
-            print(f"simulate breakdown ({label}): import {imp + mods:.3f} s (numpy/scipy/sympy/typer {imp:.3f}, "
-                  f"hybridroute modules {mods:.3f}), symbolic {sym:.3f} s, compilation {comp:.3f} s, "
-                  f"integration {integ:.3f} s + spectrum {spec:.3f} s (simulate() total {sim:.3f} s)")
+            for command, script in (("check", CHECK_BREAKDOWN), ("simulate", SIMULATE_BREAKDOWN)):
+                if label == "empty cache" and command == "check":
+                    shutil.rmtree(cache)
+                    os.makedirs(cache)
+                parts = breakdown(script, env)
+                total = sum(parts.values())
+                text = ", ".join(f"{k} {v:.3f}" for k, v in parts.items())
+                print(f"  {label:11s} {command:8s}: {text}; sum {total:.3f}")
     finally:
         shutil.rmtree(cache, ignore_errors=True)
 
