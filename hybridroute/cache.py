@@ -1,9 +1,20 @@
-"""A disk cache of the symbolic stage: spec file → :class:`~hybridroute.reduction.ReducedSystem`.
+"""A disk cache of the symbolic stage (spec file → :class:`~hybridroute.reduction.ReducedSystem`)
+and of ``hybridroute check``'s certifications.
 
 The Routh reduction (time-bounded ``simplify`` calls) dominates a cold ``hybridroute simulate``;
-its result depends only on the spec's bytes and on the versions of hybridroute, sympy and
-Python, so it is pickled under ``$XDG_CACHE_HOME/hybridroute`` (default ``~/.cache/hybridroute``)
-keyed by the sha256 of those and of the spec's path (which appears in messages).
+its result depends only on the spec's bytes, on hybridroute's code and on the versions of sympy
+and Python, so it is pickled under ``$XDG_CACHE_HOME/hybridroute`` (default
+``~/.cache/hybridroute``) keyed by the sha256 of those and of the spec's path (which appears in
+messages). The code enters as a digest of every module of the package, so an edit of the code
+(an editable install keeps its version number) is a miss.
+
+A certification is stored under the same key plus the versions of mpmath, numpy, scipy and the
+``--timeout``/``--samples`` overrides, and only when it cannot depend on the machine's speed: it
+certifies the spec, no proof ran out of time, the reduction finished its simplifications, and the
+whole certification took under half of ``check.timeout``, the smallest time bound of any of its
+steps. Its sampled points are seeded (``check.seed``), so the same inputs give the same evidence.
+``hybridroute check`` says when it shows a stored certification; ``hybridroute report`` never
+uses the cache.
 
 * A corrupt, truncated or incompatible entry is ignored and rewritten; writes are atomic.
 * Only successful reductions are stored: a spec with errors is read and refused every time.
@@ -14,6 +25,7 @@ keyed by the sha256 of those and of the spec's path (which appears in messages).
 from __future__ import annotations
 
 import copyreg
+import functools
 import hashlib
 import os
 import pickle
@@ -21,11 +33,15 @@ import sys
 import tempfile
 import types
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from . import __version__
 from .errors import SpecError
 from .reduction import ReducedSystem, reduce_spec
 from .spec import Spec, parse_spec
+
+if TYPE_CHECKING:
+    from .checks.result import Certification
 
 
 def _mappingproxy(d: dict[object, object]) -> types.MappingProxyType[object, object]:
@@ -47,14 +63,38 @@ def enabled() -> bool:
     return os.environ.get("HYBRIDROUTE_NO_CACHE", "") in ("", "0")
 
 
-def _key(path: Path, raw: bytes) -> str:
+@functools.lru_cache(maxsize=1)
+def code_digest() -> str:
+    """sha256 of every module of the hybridroute package (their paths and contents)."""
+    root = Path(__file__).resolve().parent
+    h = hashlib.sha256()
+    for module in sorted(root.rglob("*.py")):
+        h.update(str(module.relative_to(root)).encode() + b"\0" + module.read_bytes() + b"\0")
+    return h.hexdigest()
+
+
+def _key(path: Path, raw: bytes, *extra: str) -> str:
     import sympy
 
     h = hashlib.sha256()
-    for part in (__version__, sympy.__version__, sys.version, str(path)):
+    for part in (__version__, code_digest(), sympy.__version__, sys.version, str(path), *extra):
         h.update(part.encode() + b"\0")
     h.update(raw)
     return h.hexdigest()
+
+
+def read_spec_bytes(path: str | os.PathLike[str]) -> bytes | None:
+    """The bytes of the spec at ``path`` as the cache keys them; None when the cache is disabled
+    or the file cannot be read (the loader then says what is wrong)."""
+    p = Path(path)
+    if not enabled():
+        return None
+    try:
+        if p.is_dir():
+            return None
+        return p.read_bytes()[: MAX_SPEC_BYTES + 1]
+    except OSError:
+        return None
 
 
 def reduce_file(path: str | os.PathLike[str]) -> ReducedSystem:
@@ -69,10 +109,13 @@ def reduce_file(path: str | os.PathLike[str]) -> ReducedSystem:
     return system
 
 
-def load_reduced(path: str | os.PathLike[str]) -> tuple[Spec, ReducedSystem | SpecError]:
+def load_reduced(path: str | os.PathLike[str],
+                 raw: bytes | None = None) -> tuple[Spec, ReducedSystem | SpecError]:
     """The spec at ``path`` and its reduction (from the cache when the spec has not changed), or
     the :class:`SpecError` with which the reduction refused the spec (θ not cyclic, L singular, ...):
     ``hybridroute check`` still certifies what it can of such a spec. Refusals are not cached.
+    ``raw``: the spec's bytes when the caller has read them (:func:`read_spec_bytes`), so that
+    what is reduced is what the caller keys its own entries by.
 
     Raises:
         SpecError: the spec cannot be read, as :func:`~hybridroute.spec.load_spec`.
@@ -80,12 +123,12 @@ def load_reduced(path: str | os.PathLike[str]) -> tuple[Spec, ReducedSystem | Sp
     from .spec import load_spec
 
     p = Path(path)
-    entry = _entry(p) if enabled() else None
-    if entry is None:
+    raw = read_spec_bytes(p) if raw is None else raw
+    entry = None if raw is None or not enabled() else cache_dir() / f"{_key(p, raw)}.pickle"
+    if entry is None or raw is None:
         spec = load_spec(p)
     else:
-        where, raw = entry
-        cached = _load(where)
+        cached = _load(entry)
         if cached is not None:
             return cached.spec, cached
         spec = parse_spec(raw, str(p), default_name=p.stem)
@@ -94,32 +137,52 @@ def load_reduced(path: str | os.PathLike[str]) -> tuple[Spec, ReducedSystem | Sp
     except SpecError as exc:
         return spec, exc
     if entry is not None:
-        _store(entry[0], system)
+        _store(entry, system)
     return spec, system
 
 
-def _entry(p: Path) -> tuple[Path, bytes] | None:
-    """The cache file of the spec at ``p`` and the spec's bytes; None when it cannot be read
-    (the loader then says what is wrong)."""
-    try:
-        if p.is_dir():
-            return None
-        raw = p.read_bytes()[: MAX_SPEC_BYTES + 1]
-    except OSError:
-        return None
-    return cache_dir() / f"{_key(p, raw)}.pickle", raw
-
-
-def _load(entry: Path) -> ReducedSystem | None:
+def _load(entry: Path, kind: type = ReducedSystem) -> Any:
     try:
         with open(entry, "rb") as fh:
-            system = pickle.load(fh)
+            obj = pickle.load(fh)
     except Exception:  # noqa: BLE001 - a missing, corrupt or stale entry: recompute
         return None
-    return system if isinstance(system, ReducedSystem) else None
+    return obj if isinstance(obj, kind) else None
 
 
-def _store(entry: Path, system: ReducedSystem) -> None:
+def _certification_entry(path: Path, raw: bytes, overrides: tuple[object, ...]) -> Path:
+    from importlib.metadata import version
+
+    libraries = [f"{name} {version(name)}" for name in ("mpmath", "numpy", "scipy")]
+    return cache_dir() / f"{_key(path, raw, 'certification', *libraries, repr(overrides))}.check.pickle"
+
+
+def cached_certification(path: str | os.PathLike[str], raw: bytes | None,
+                         overrides: tuple[object, ...]) -> Certification | None:
+    """The stored certification of the spec whose bytes are ``raw``, checked with the option
+    ``overrides`` (the command line's), or None (nothing stored, the cache disabled, ``raw`` None)."""
+    from .checks.result import Certification
+
+    if raw is None or not enabled():
+        return None
+    cert: Certification | None = _load(_certification_entry(Path(path), raw, overrides), Certification)
+    return cert
+
+
+def store_certification(path: str | os.PathLike[str], raw: bytes | None, overrides: tuple[object, ...],
+                        cert: Certification, system: ReducedSystem | SpecError, timeout: float) -> bool:
+    """Store ``cert`` when it cannot depend on the machine's speed (see the module docstring);
+    ``timeout`` is the ``check.timeout`` it ran with. Returns whether it was stored."""
+    if raw is None or not enabled() or not isinstance(system, ReducedSystem):
+        return False
+    if not (cert.ok and system.complete and not any(c.timed_out for c in cert.checks)
+            and cert.seconds < timeout / 2):
+        return False
+    _store(_certification_entry(Path(path), raw, overrides), cert)
+    return True
+
+
+def _store(entry: Path, system: object) -> None:
     try:
         entry.parent.mkdir(mode=0o700, parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(dir=entry.parent, suffix=".tmp")

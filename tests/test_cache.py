@@ -88,25 +88,73 @@ def test_refusal_is_data_and_is_not_cached(cache_home):
 
 def _without_timings(obj):
     if isinstance(obj, dict):
-        return {k: _without_timings(v) for k, v in obj.items() if k != "seconds"}
+        return {k: _without_timings(v) for k, v in obj.items() if k not in ("seconds", "from_cache")}
     if isinstance(obj, list):
         return [_without_timings(v) for v in obj]
     return obj
 
 
-def test_check_reduces_through_the_cache_and_certifies_as_without_it(cache_home):
+def _check(*args: str):
     import json
 
     from typer.testing import CliRunner
 
-    from hybridroute.checks import certify_spec
     from hybridroute.cli.main import app
 
+    result = CliRunner().invoke(app, ["check", *args])
+    return result.exit_code, (json.loads(result.stdout) if "--json" in args else result.stdout)
+
+
+def test_check_reduces_and_certifies_through_the_cache_as_without_it(cache_home):
+    from hybridroute.checks import certify_spec
+
     where, spec = cache_home
-    runs = [CliRunner().invoke(app, ["check", "--json", str(spec)]) for _ in range(2)]  # a miss, then a hit
-    assert [r.exit_code for r in runs] == [0, 0]
-    assert len(list(where.glob("*.pickle"))) == 1  # check stored the reduction that simulate reads
+    runs = [_check("--json", str(spec)) for _ in range(2)]  # a miss, then a hit
+    assert [code for code, _ in runs] == [0, 0]
+    assert [out["from_cache"] for _, out in runs] == [False, True]
+    # the reduction that simulate reads, and the certification
+    assert len(list(where.glob("*.check.pickle"))) == 1 and len(list(where.glob("*.pickle"))) == 2
     # the reference: the certification of a fresh reduction, no cache involved
     fresh = _without_timings(certify_spec(load_spec(spec)).to_dict())
-    for r in runs:
-        assert _without_timings(json.loads(r.stdout)) == fresh
+    for _, out in runs:
+        assert _without_timings(out) == fresh
+    code, text = _check(str(spec))
+    assert code == 0 and "stored result" in text and "HYBRIDROUTE_NO_CACHE=1" in text
+
+
+def test_stored_certification_is_keyed_by_code_and_options(cache_home, monkeypatch):
+    _, spec = cache_home
+    _check("--json", str(spec))
+    assert _check("--json", "--samples", "8", str(spec))[1]["from_cache"] is False  # other options
+    # an edit of hybridroute's code (an editable install keeps its version) is a miss
+    monkeypatch.setattr(cache, "code_digest", lambda: "edited")
+    code, out = _check("--json", str(spec))
+    assert code == 0 and out["from_cache"] is False
+
+
+def test_certification_that_can_depend_on_speed_or_fails_is_not_stored(cache_home):
+    where, spec = cache_home
+    # --timeout 0: the proofs ran out of time and numbers decided, which depends on the machine
+    for _ in range(2):
+        code, out = _check("--json", "--timeout", "0", "--samples", "8", str(spec))
+        assert code == 0 and out["from_cache"] is False
+    failing = spec.parent / "nowhere.yaml"
+    text = spec.read_text()
+    failing.write_text(text.replace("  phi_dot: phi_dot\n", "  phi_dot: phi_dot + 1\n"))
+    assert failing.read_text() != text
+    for _ in range(2):
+        code, out = _check("--json", str(failing))
+        assert code == 1 and out["from_cache"] is False
+    assert not list(where.glob("*.check.pickle"))
+
+
+def test_corrupt_certification_is_recomputed_and_no_cache_disables_it(cache_home, monkeypatch):
+    where, spec = cache_home
+    _check("--json", str(spec))
+    (entry,) = where.glob("*.check.pickle")
+    entry.write_bytes(b"\x80garbage")
+    code, out = _check("--json", str(spec))
+    assert code == 0 and out["from_cache"] is False and out["ok"] is True
+    monkeypatch.setenv("HYBRIDROUTE_NO_CACHE", "1")
+    code, out = _check("--json", str(spec))
+    assert code == 0 and out["from_cache"] is False

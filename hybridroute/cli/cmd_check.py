@@ -5,13 +5,18 @@ from __future__ import annotations
 import dataclasses
 import json
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
 from hybridroute.errors import EXIT_FAILED, EXIT_INPUT, EXIT_OK, SpecError
 
 from .main import app, exit_on_error, print_errors
+
+if TYPE_CHECKING:
+    from hybridroute.checks.result import Certification
+    from hybridroute.reduction import ReducedSystem
+    from hybridroute.spec import Spec
 
 
 @app.command()
@@ -45,40 +50,62 @@ def check(
     checks fail and the ones that need the reduction are undecided.
 
     The Routh reduction is cached under $XDG_CACHE_HOME/hybridroute (shared with simulate), keyed
-    by the spec's content; the checks themselves always run. HYBRIDROUTE_NO_CACHE=1 disables it.
+    by the spec's content and hybridroute's code. So is a certification that passed well within
+    its time bounds (its evidence is seeded, so it is what a new run gives); the output then says
+    it is a stored result. HYBRIDROUTE_NO_CACHE=1 disables the cache; 'hybridroute report' never
+    uses it.
 
     Exit codes: 0 every spec is certified (each check passed or only warned); 1 some spec is not
     certified (a check failed or could not be decided); 2 a spec could not be read (its error is
     printed, the other specs are still checked).
     """
-    from hybridroute.cache import load_reduced
-    from hybridroute.checks.certify import certify, certify_unreduced
+    from hybridroute import cache
 
     code = EXIT_OK
     objects: list[dict[str, Any]] = []
+    overrides = (timeout, samples)
     for path in specs:
-        try:
-            spec, system = load_reduced(path)
-        except SpecError as exc:
-            print_errors(exc)
-            code = EXIT_INPUT
-            objects.append({"spec": None, "file": str(path), "ok": False, "errors": [str(p) for p in exc.problems]})
-            continue
-        options = spec.check
-        if timeout is not None:
-            options = dataclasses.replace(options, timeout=timeout)
-        if samples is not None:
-            options = dataclasses.replace(options, samples=samples)
-        # as certify_spec(spec, options), with the reduction from the cache that simulate shares
-        cert = certify_unreduced(spec, options, system) if isinstance(system, SpecError) else certify(system, options)
+        raw = cache.read_spec_bytes(path)
+        cert = cache.cached_certification(path, raw, overrides)
+        from_cache = cert is not None
+        if cert is None:
+            try:
+                spec, system = cache.load_reduced(path, raw)
+            except SpecError as exc:
+                print_errors(exc)
+                code = EXIT_INPUT
+                objects.append({"spec": None, "file": str(path), "ok": False,
+                                "errors": [str(p) for p in exc.problems]})
+                continue
+            cert = _certify(spec, system, timeout, samples)
+            cache.store_certification(path, raw, overrides, cert, system,
+                                      timeout if timeout is not None else spec.check.timeout)
         if not cert.ok and code == EXIT_OK:
             code = EXIT_FAILED
         if as_json:
-            objects.append(cert.to_dict())
+            objects.append({**cert.to_dict(), "from_cache": from_cache})
         else:
+            from .render import console
             from .render_check import print_certification
 
             print_certification(cert)
+            if from_cache:
+                console().print(f"(stored result: these checks already ran on this spec with this code and "
+                                f"these options, in {cert.seconds:.2f} s; HYBRIDROUTE_NO_CACHE=1 runs them again)\n")
     if as_json:
         print(json.dumps(objects[0] if len(objects) == 1 else objects, indent=2))
     raise typer.Exit(code=code)
+
+
+def _certify(spec: Spec, system: ReducedSystem | SpecError, timeout: float | None,
+             samples: int | None) -> Certification:
+    """``certify_spec(spec, options)`` with the reduction already done (``system``, or the error
+    the reduction refused the spec with)."""
+    from hybridroute.checks.certify import certify, certify_unreduced
+
+    options = spec.check
+    if timeout is not None:
+        options = dataclasses.replace(options, timeout=timeout)
+    if samples is not None:
+        options = dataclasses.replace(options, samples=samples)
+    return certify_unreduced(spec, options, system) if isinstance(system, SpecError) else certify(system, options)
