@@ -42,6 +42,21 @@ def tangent_basis(grad_h: Array) -> Array:
     return vt[1:].T
 
 
+def aligned_basis(grad_h: Array, reference: Array) -> Array:
+    """The orthonormal basis of TS = ker ∇hᵀ nearest ``reference`` (2n × (2n − 1)).
+
+    :func:`tangent_basis` is not continuous in ∇h: its Householder step flips the sign of a whole
+    row of U when a component of ∇h at rounding level changes sign, so two bases at nearly equal
+    ∇h can differ by a reflection. Reading DP at s⁻ in U0 and at P(s⁻) in such a U1 gives
+    ``U1ᵀU0·DP``, with wrong eigenvalues (and the finite differences, read in the same chart, agree).
+    Rotating U1 by the orthogonal polar factor of ``U1ᵀ·reference`` (orthogonal Procrustes) makes
+    it equal to ``reference`` whenever both span the same TS, as at a fixed point of P.
+    """
+    U = tangent_basis(grad_h)
+    left, _, right = np.linalg.svd(U.T @ reference)
+    return U @ (left @ right)
+
+
 def flow_projection(f: Array, grad_h: Array) -> Array:
     """π = I − f ∇hᵀ / (∇hᵀ f): the projection onto TS along the flow direction f."""
     return np.eye(len(f)) - np.outer(f, grad_h) / float(grad_h @ f)
@@ -258,7 +273,7 @@ def poincare_spectrum(ns: NumericSystem, s_minus: Array, mu: float, options: Sim
     s_end = var.state
     f_end = ns.f(s_end, mu_next)
     M = np.column_stack([W, f_end]) @ np.linalg.inv(np.column_stack([U0, f_minus]))
-    U1 = tangent_basis(ns.grad_h(s_end, mu_next))
+    U1 = aligned_basis(ns.grad_h(s_end, mu_next), U0)  # the chart U0 again when s_end = s⁻ (fixed point)
     pi1 = flow_projection(f_end, ns.grad_h(s_end, mu_next))
     chart_out = U1.T @ pi1
     DP = chart_out @ W
