@@ -106,3 +106,23 @@ fixed_point:
     assert "should be periodic" not in res.certified_note
     assert "NOT guaranteed" in res.certified_note
     assert np.isfinite(res.closure_errors).all()
+
+
+def test_flywheel_and_ball_expectations_are_their_closed_forms():
+    """specs/flywheel_cart.yaml: R = m x_dot^2/2 - mu^2/(2J) + mu x_dot/rho - V gives m x_ddot = -k (x - x0)
+    (the gyroscopic term is a total derivative), so from rest at 0: x = x0 (1 - cos wt), w = sqrt(k/m);
+    x = w_wall when cos(w t_i) = 1 - w_wall/x0; theta_dot = mu/J - x_dot/rho and x returns to 0, so
+    theta advances (mu/J) 2 t_i. specs/bouncing_ball.yaml: free fall from y0 = 1, t_1 = sqrt(2 y0/g).
+    rtol 1e-15: the specs hold these numbers to the last digit printed."""
+    from hybridroute.spec import load_spec
+
+    fly = load_spec(SPECS / "flywheel_cart.yaml")
+    p = {n: float(v) for n, v in fly.parameters}
+    mu = float(fly.momentum)
+    t_i = math.acos(1 - p["w"] / p["x0"]) / math.sqrt(p["k"] / p["m"])
+    e = fly.expect
+    assert_allclose([e.t_impact.value, e.period.value, e.theta_advance.value],
+                    [t_i, 2 * t_i, mu / p["J"] * 2 * t_i], rtol=1e-15)
+    ball = load_spec(SPECS / "bouncing_ball.yaml")
+    pb = {n: float(v) for n, v in ball.parameters}
+    assert_allclose(ball.expect.t_impact.value, math.sqrt(2 * float(ball.fixed_point[0]) / pb["g"]), rtol=1e-15)
