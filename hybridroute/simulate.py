@@ -505,8 +505,11 @@ def simulate(system: ReducedSystem, periods: int | None = None, tolerance: float
         except (ArithmeticError, ValueError):  # the reset cannot be evaluated at s-: the outcome says so
             lands_on_s = False
         if lands_on_s:
-            warnings.append("The reset lands on the guard (Delta(S) is in S, MATH.md §2): only crossings in the "
-                            f"'{ns.direction}' direction are impacts; a post-reset state on S moving away is not.")
+            which = ("every crossing of S is an impact, but the post-reset state on S itself is not"
+                     if ns.direction == "either" else
+                     f"only crossings in the '{ns.direction}' direction are impacts; a post-reset state on S "
+                     "moving away is not")
+            warnings.append(f"The reset lands on the guard (Delta(S) is in S, MATH.md §2): {which}.")
         for k in range(1, options.periods + 1):
             seg = _segment_at(run, 2 * k * t_i)
             if seg is None:

@@ -126,3 +126,16 @@ def test_flywheel_and_ball_expectations_are_their_closed_forms():
     ball = load_spec(SPECS / "bouncing_ball.yaml")
     pb = {n: float(v) for n, v in ball.parameters}
     assert_allclose(ball.expect.t_impact.value, math.sqrt(2 * float(ball.fixed_point[0]) / pb["g"]), rtol=1e-15)
+
+
+def test_either_direction_warning_reads_as_a_sentence_and_keeps_the_period():
+    """guard.direction 'either' on the spring pendulum: the first crossing from gamma* (r0 = 1 < r_w) is
+    rising anyway, so t_i is the closed form of specs/spring_pendulum.yaml (isotropic oscillator:
+    r^2 = A + B cos 2wt, t_i = acos((r_w^2 - A)/B)/(2w) with A = 1.625, B = -0.625, w = 2)."""
+    text = (SPECS / "spring_pendulum.yaml").read_text().replace("direction: rising", "direction: either")
+    res = simulate(reduce_spec(parse_spec(text.split("\nexpect:")[0] + "\n", "either.yaml")))
+    t_i = math.acos((1.2**2 - 1.625) / -0.625) / 4
+    assert_allclose(res.t_impact, t_i, rtol=1e-8)  # integrator rtol 1e-10
+    assert_allclose(res.period, 2 * t_i, rtol=1e-8)
+    assert not any("'either' direction" in w for w in res.warnings)
+    assert any("every crossing of S is an impact" in w for w in res.warnings)
