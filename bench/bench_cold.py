@@ -2,15 +2,18 @@
 
 Three measurements, all in this one run:
 
-1. The two commands as a user runs them, each a fresh process, with an empty symbolic cache
-   (the first run after an edit of the spec: check reduces and stores, then simulate reads
-   what check stored) and with the cache warm ($XDG_CACHE_HOME/hybridroute, see hybridroute/cache.py). Wall and CPU seconds.
+1. The two commands as a user runs them, each a fresh process, in three states of the cache
+   ($XDG_CACHE_HOME/hybridroute, see hybridroute/cache.py): empty (the first run after an edit
+   of the spec: check reduces, certifies and stores both, then simulate reads the reduction);
+   warm (check shows its stored certification, simulate reads the reduction); and the reduction
+   cached without a stored certification (the checks run, as with other --samples). Wall and
+   CPU seconds.
 2. A plain baseline measured the same way: a fresh ``python -c "import scipy.integrate, sympy"``
    (the libraries every such tool must load; typer, rich and the work itself are extra). Two
    commands pay it twice, so the ratio printed is (check + simulate) / (2 x baseline).
 3. The breakdown of each command, each in its own fresh process, by the same steps the commands
    take: import (libraries and hybridroute), symbolic work (read + Routh reduction or cache hit;
-   for check also the checks' proofs and mpmath evidence), compilation (lambdify with cse) and
+   for check also the checks' proofs and mpmath evidence, or reading a stored certification), compilation (lambdify with cse) and
    integration (check: the flow to the impact point; simulate: the hybrid flow and the spectrum).
 
 CPU seconds are what a command takes alone (each is single-threaded); wall seconds grow with the
@@ -36,49 +39,64 @@ SPEC = ROOT / "specs" / "slip.yaml"
 EXE = Path(sys.executable).parent / "hybridroute"
 REPEATS = int(sys.argv[1]) if len(sys.argv) > 1 else 3
 BASELINE = [sys.executable, "-c", "import scipy.integrate, sympy"]
+#: the cache before ``check``: empty (first run after an edit of the spec); warm (reduction and
+#: certification stored); reduction cached but no stored certification (e.g. other --samples)
+STATES = ("empty cache", "warm cache", "reduction cached")
 
 # Each breakdown script prints "name seconds" lines (CPU seconds of this process).
-_IMPORTS = r"""
+# check imports what cli/cmd_check.py imports, in its order: the cache first (sympy, the spec and
+# reduction modules), then, only when no certification is stored, the checks, numpy and scipy
+CHECK_BREAKDOWN = r"""
+import sys, time
+clock = time.process_time
+t0 = clock()
+import typer, hybridroute.cli.main
+from hybridroute import cache
+t1 = clock()
+raw = cache.read_spec_bytes(sys.argv[1])
+cert = cache.cached_certification(sys.argv[1], raw, (None, None))
+t2 = clock()
+if cert is not None:
+    import hybridroute.cli.render_check
+    print("import", t1 - t0 + clock() - t2)
+    print("symbolic(stored-certification)", t2 - t1)
+else:
+    import numpy, scipy.integrate, hybridroute.cli.render_check, hybridroute.flow, hybridroute.numeric
+    from hybridroute.checks.certify import certify
+    t3 = clock()
+    spent = {"compilation": 0.0, "integration": 0.0}
+
+    def charged(fn, key):
+        def run(*args, **kwargs):
+            start = clock()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                spent[key] += clock() - start
+        return run
+
+    # find_impact imports these two at call time: wrap them to split the flow from the checks
+    hybridroute.numeric.compile_system = charged(hybridroute.numeric.compile_system, "compilation")
+    hybridroute.flow.first_impact = charged(hybridroute.flow.first_impact, "integration")
+    spec, system = cache.load_reduced(sys.argv[1], raw)
+    t4 = clock()
+    cert = certify(system)
+    t5 = clock()
+    cache.store_certification(sys.argv[1], raw, (None, None), cert, system, spec.check.timeout)
+    print("import", t1 - t0 + t3 - t2)
+    print("symbolic(lookup+reduction)", t2 - t1 + t4 - t3)
+    print("symbolic(checks)", t5 - t4 - spent["compilation"] - spent["integration"])
+    print("compilation", spent["compilation"])
+    print("integration", spent["integration"])
+assert cert.ok
+"""
+
+SIMULATE_BREAKDOWN = r"""
 import sys, time
 clock = time.process_time
 t0 = clock()
 import typer, hybridroute.cli.main
 import numpy, sympy, scipy.integrate
-t1 = clock()
-"""
-
-CHECK_BREAKDOWN = _IMPORTS + r"""
-import hybridroute.cache, hybridroute.cli.render_check, hybridroute.flow, hybridroute.numeric
-from hybridroute.checks.certify import certify
-t2 = clock()
-spent = {"compilation": 0.0, "integration": 0.0}
-
-def charged(fn, key):
-    def run(*args, **kwargs):
-        start = clock()
-        try:
-            return fn(*args, **kwargs)
-        finally:
-            spent[key] += clock() - start
-    return run
-
-# find_impact imports these two at call time: wrap them to split the flow from the checks
-hybridroute.numeric.compile_system = charged(hybridroute.numeric.compile_system, "compilation")
-hybridroute.flow.first_impact = charged(hybridroute.flow.first_impact, "integration")
-spec, system = hybridroute.cache.load_reduced(sys.argv[1])
-t3 = clock()
-cert = certify(system)
-t4 = clock()
-assert cert.ok
-print("import(libraries)", t1 - t0)
-print("import(hybridroute)", t2 - t1)
-print("symbolic(reduction)", t3 - t2)
-print("symbolic(checks)", t4 - t3 - spent["compilation"] - spent["integration"])
-print("compilation", spent["compilation"])
-print("integration", spent["integration"])
-"""
-
-SIMULATE_BREAKDOWN = _IMPORTS + r"""
 from hybridroute.cache import reduce_file
 from hybridroute.numeric import compile_system
 from hybridroute.simulate import simulate
@@ -93,8 +111,7 @@ t4 = clock()
 result = simulate(system, numeric=ns)
 t5 = clock()
 assert result.ok
-print("import(libraries)", t1 - t0)
-print("import(hybridroute)", t2 - t1)
+print("import", t2 - t0)
 print("symbolic(reduction)", t3 - t2)
 print("compilation", t4 - t3)
 print("integration", t5 - t4)
@@ -131,7 +148,10 @@ def main() -> None:
             runs.setdefault("baseline", []).append(timed(BASELINE, env)[:2])
             shutil.rmtree(cache)
             os.makedirs(cache)
-            for label in ("empty cache", "warm cache"):
+            for label in STATES:
+                if label == "reduction cached":
+                    for entry in Path(cache, "hybridroute").glob("*.check.pickle"):
+                        entry.unlink()
                 for command in ("check", "simulate"):
                     runs.setdefault(f"{label}/{command}", []).append(timed([str(EXE), command, str(SPEC)], env)[:2])
 
@@ -142,24 +162,29 @@ def main() -> None:
         print(f"median of {REPEATS} fresh processes each")
         print(f"  baseline python -c 'import scipy.integrate, sympy': {base_wall:.2f} s wall / {base_cpu:.2f} s CPU "
               f"(x2 for two commands: {2 * base_wall:.2f} s wall / {2 * base_cpu:.2f} s CPU)")
-        for label in ("empty cache", "warm cache"):
+        for label in STATES:
             parts = [f"{c} {med(f'{label}/{c}', 0):.2f} s wall / {med(f'{label}/{c}', 1):.2f} s CPU"
                      for c in ("check", "simulate")]
             wall = sum(med(f"{label}/{c}", 0) for c in ("check", "simulate"))
             cpu = sum(med(f"{label}/{c}", 1) for c in ("check", "simulate"))
-            print(f"  {label:11s}: " + ", ".join(parts) + f"; total {wall:.2f} s wall / {cpu:.2f} s CPU; "
+            print(f"  {label:16s}: " + ", ".join(parts) + f"; total {wall:.2f} s wall / {cpu:.2f} s CPU; "
                   f"ratio to 2 x baseline {wall / (2 * base_wall):.2f} wall / {cpu / (2 * base_cpu):.2f} CPU; "
                   f"target 2 s: {'met' if max(wall, cpu) < 2.0 else 'NOT met'}")
         print("breakdown, CPU seconds, one fresh process per line:")
-        for label in ("empty cache", "warm cache"):
+        for label in STATES:
             for command, script in (("check", CHECK_BREAKDOWN), ("simulate", SIMULATE_BREAKDOWN)):
                 if label == "empty cache" and command == "check":
                     shutil.rmtree(cache)
                     os.makedirs(cache)
+                if label == "reduction cached" and command == "check":
+                    for entry in Path(cache, "hybridroute").glob("*.check.pickle"):
+                        entry.unlink()
                 parts = breakdown(script, env)
                 total = sum(parts.values())
                 text = ", ".join(f"{k} {v:.3f}" for k, v in parts.items())
-                print(f"  {label:11s} {command:8s}: {text}; sum {total:.3f}")
+                rest = med(f"{label}/{command}", 1) - total
+                print(f"  {label:16s} {command:8s}: {text}; sum {total:.3f} (the command's median CPU is "
+                      f"{rest:+.3f} s more: interpreter start, typer parsing with pydantic, rendering)")
     finally:
         shutil.rmtree(cache, ignore_errors=True)
 

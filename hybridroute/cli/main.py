@@ -7,6 +7,7 @@ here prints a traceback for bad input.
 from __future__ import annotations
 
 import functools
+import gc
 import sys
 from collections.abc import Callable
 from typing import Any, TypeVar
@@ -92,7 +93,13 @@ from . import cmd_check, cmd_reduce, cmd_report, cmd_schema, cmd_simulate  # noq
 
 def main() -> None:
     """Console-script entry point."""
-    app()
+    try:
+        app()
+    finally:
+        # The interpreter's last garbage collection walks every object the command made (all of
+        # sympy's cached expressions: 0.15 s after a check); the process ends here, so exempt them.
+        # Files are closed and atexit handlers run as usual.
+        gc.freeze()
 
 
 if __name__ == "__main__":  # pragma: no cover
