@@ -16,8 +16,10 @@ Three measurements, all in this one run:
    for check also the checks' proofs and mpmath evidence, or reading a stored certification), compilation (lambdify with cse) and
    integration (check: the flow to the impact point; simulate: the hybrid flow and the spectrum).
 
-CPU seconds are what a command takes alone (each is single-threaded); wall seconds grow with the
-load of the machine, which is printed first. The medians of REPEATS runs are reported.
+The target is on wall time, what a user waits; wall seconds grow with the load of the machine,
+which is printed first. CPU seconds do not, but they count every thread: numpy's OpenBLAS starts
+a worker per core at import, which makes even the baseline's CPU time exceed its wall time.
+The medians of REPEATS runs are reported.
 
 Run:  python bench/bench_cold.py [REPEATS]     (target: check + simulate under 2 s on 2 cores)
 """
@@ -44,14 +46,15 @@ BASELINE = [sys.executable, "-c", "import scipy.integrate, sympy"]
 STATES = ("empty cache", "warm cache", "reduction cached")
 
 # Each breakdown script prints "name seconds" lines (CPU seconds of this process).
-# check imports what cli/cmd_check.py imports, in its order: the cache first (sympy, the spec and
-# reduction modules), then, only when no certification is stored, the checks, numpy and scipy
+# check imports what cli/cmd_check.py imports, in its order: the cache and the checks package
+# first (sympy, numpy, mpmath), then, only when no certification is stored, scipy.integrate
 CHECK_BREAKDOWN = r"""
 import sys, time
 clock = time.process_time
 t0 = clock()
 import typer, hybridroute.cli.main
 from hybridroute import cache
+import hybridroute.checks  # what unpickling a certification imports (numpy, sympy, mpmath)
 t1 = clock()
 raw = cache.read_spec_bytes(sys.argv[1])
 cert = cache.cached_certification(sys.argv[1], raw, (None, None))
@@ -169,7 +172,7 @@ def main() -> None:
             cpu = sum(med(f"{label}/{c}", 1) for c in ("check", "simulate"))
             print(f"  {label:16s}: " + ", ".join(parts) + f"; total {wall:.2f} s wall / {cpu:.2f} s CPU; "
                   f"ratio to 2 x baseline {wall / (2 * base_wall):.2f} wall / {cpu / (2 * base_cpu):.2f} CPU; "
-                  f"target 2 s: {'met' if max(wall, cpu) < 2.0 else 'NOT met'}")
+                  f"target 2 s wall: {'met' if wall < 2.0 else 'NOT met'}")
         print("breakdown, CPU seconds, one fresh process per line:")
         for label in STATES:
             for command, script in (("check", CHECK_BREAKDOWN), ("simulate", SIMULATE_BREAKDOWN)):
