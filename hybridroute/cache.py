@@ -150,10 +150,14 @@ def _load(entry: Path, kind: type = ReducedSystem) -> Any:
     return obj if isinstance(obj, kind) else None
 
 
-def _certification_entry(path: Path, raw: bytes, overrides: tuple[object, ...]) -> Path:
-    from importlib.metadata import version
+def _certification_entry(path: Path, raw: bytes, overrides: tuple[object, ...]) -> Path | None:
+    """Its file, or None when a library's version cannot be read (nothing is then stored)."""
+    from importlib.metadata import PackageNotFoundError, version
 
-    libraries = [f"{name} {version(name)}" for name in ("mpmath", "numpy", "scipy")]
+    try:
+        libraries = [f"{name} {version(name)}" for name in ("mpmath", "numpy", "scipy")]
+    except PackageNotFoundError:
+        return None
     return cache_dir() / f"{_key(path, raw, 'certification', *libraries, repr(overrides))}.check.pickle"
 
 
@@ -165,7 +169,8 @@ def cached_certification(path: str | os.PathLike[str], raw: bytes | None,
 
     if raw is None or not enabled():
         return None
-    cert: Certification | None = _load(_certification_entry(Path(path), raw, overrides), Certification)
+    entry = _certification_entry(Path(path), raw, overrides)
+    cert: Certification | None = None if entry is None else _load(entry, Certification)
     return cert
 
 
@@ -178,17 +183,19 @@ def store_certification(path: str | os.PathLike[str], raw: bytes | None, overrid
     if not (cert.ok and system.complete and not any(c.timed_out for c in cert.checks)
             and cert.seconds < timeout / 2):
         return False
-    _store(_certification_entry(Path(path), raw, overrides), cert)
-    return True
+    entry = _certification_entry(Path(path), raw, overrides)
+    if entry is not None:
+        _store(entry, cert)
+    return entry is not None
 
 
-def _store(entry: Path, system: object) -> None:
+def _store(entry: Path, obj: object) -> None:
     try:
         entry.parent.mkdir(mode=0o700, parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(dir=entry.parent, suffix=".tmp")
         try:
             with os.fdopen(fd, "wb") as fh:
-                pickle.dump(system, fh, protocol=pickle.HIGHEST_PROTOCOL)
+                pickle.dump(obj, fh, protocol=pickle.HIGHEST_PROTOCOL)
             os.replace(tmp, entry)
         finally:
             if os.path.exists(tmp):
