@@ -25,7 +25,7 @@ from . import specformat as fmt
 from .errors import ExpressionError, SpecError, SpecProblem, SymbolicTimeout
 from .expr import name_problem, number, parse_expression
 from .timebox import timeboxed
-from .yamlio import MAX_BYTES, Document, Location, Path, read_yaml
+from .yamlio import MAX_BYTES, Document, Location, Path, dotted, read_yaml
 
 MU = sympy.Symbol("mu")  #: the momentum value μ of p_θ, kept symbolic in the reduction
 
@@ -235,7 +235,7 @@ class _Builder:
         self.names_complete = False  # set by names(): every coordinate and the cyclic one accepted
         self.locations: dict[str, Location] = {}
         for p in doc.values:
-            self.locations[_dotted(p)] = doc.values[p]
+            self.locations[dotted(p)] = doc.values[p]
 
     # -- problem reporting ----------------------------------------------------------------------
     def add(self, path: Path, message: str, expected: str = "", *, key: bool = False, offset: int | None = None) -> None:
@@ -243,7 +243,7 @@ class _Builder:
         if any(path[:k] in self.structural for k in range(len(path) + 1)):  # a set: 10⁵ problems stay linear
             return  # its shape is wrong, already said: meaning would only repeat it
         loc = self.doc.locate(path, offset) if offset is not None and not key else self.doc.where(path, key=key)
-        self.problems.append(SpecProblem(self.doc.file, loc.line, loc.col, _dotted(path), message, expected))
+        self.problems.append(SpecProblem(self.doc.file, loc.line, loc.col, dotted(path), message, expected))
 
     def expr(self, path: Path, value: Any, names: Mapping[str, sympy.Symbol]) -> sympy.Expr | None:
         try:
@@ -679,16 +679,6 @@ def fixed_point_completion(
     if any(off(sympy.expand(e.subs(sol))) for e in equations):  # pragma: no cover - solve returned a non-solution
         return FixedPointCompletion(None, "the completed point is not in Fix(Phi)")
     return FixedPointCompletion(tuple(sympy.nsimplify(point[s]) if point[s].is_Float else point[s] for s in state))
-
-
-def _dotted(path: Path) -> str:
-    out = ""
-    for p in path:
-        if isinstance(p, int):
-            out += f"[{p}]"
-        else:
-            out += ("." if out else "") + p
-    return out
 
 
 def _closest(name: str, candidates: list[str]) -> str | None:

@@ -224,7 +224,7 @@ class _Builder:
         self.refused: set[Path] = set()
 
     def refuse(self, path: Path, mark: Any, message: str, expected: str) -> None:
-        self.problems.append(_problem(self.file, mark, message, expected, _dotted(path)))
+        self.problems.append(_problem(self.file, mark, message, expected, dotted(path)))
         self.refused.add(path)
 
     def build(self, node: Node, path: Path) -> Any:
@@ -246,14 +246,14 @@ class _Builder:
                     continue
                 if key_node.tag == "tag:yaml.org,2002:merge":
                     self.problems.append(_problem(self.file, key_node.start_mark, "YAML merge key '<<' is not allowed",
-                                                  "write the fields out", _dotted(path + ("<<",))))
+                                                  "write the fields out", dotted(path + ("<<",))))
                     continue
                 key = str(key_node.value)
                 if key in out or path + (key,) in self.keys:
                     first = self.keys[path + (key,)]
                     self.problems.append(
                         _problem(self.file, key_node.start_mark, f"duplicate key '{key}'",
-                                 f"each key once; first given at line {first.line}", _dotted(path + (key,)))
+                                 f"each key once; first given at line {first.line}", dotted(path + (key,)))
                     )
                     continue
                 self.keys[path + (key,)] = Location(key_node.start_mark.line + 1, key_node.start_mark.column + 1)
@@ -283,7 +283,8 @@ class _Builder:
         return str(node.value)
 
 
-def _dotted(path: Path) -> str:
+def dotted(path: Path) -> str:
+    """A path as users write a field: ``("guard", "h")`` is ``guard.h``, ``("coordinates", 1)`` is ``coordinates[1]``."""
     out = ""
     for p in path:
         if isinstance(p, int):
