@@ -43,6 +43,7 @@ DIP_DEPTH = 12  #: how often a dip of |h| towards 0 is bisected before it is tak
 GRAZING_TOL = 1e-7  #: |L_X h| <= GRAZING_TOL * |∇h| |X| is a grazing impact
 MAX_STEPS = 1_000_000  #: a flow that needs more accepted steps is stopped (stiff or runaway)
 REACH_SAFETY = 1.0  #: a step is examined inside when its fastest dh/dt could cover |h| within this many steps
+CROSSING_SAMPLES = 401  #: points of a flow segment where h is sampled for a crossing against the guard direction
 _FRACTIONS = np.arange(1, SAMPLES_PER_STEP + 1) / (SAMPLES_PER_STEP + 1)
 _EPS = float(np.finfo(float).eps)
 
@@ -447,6 +448,50 @@ def _scan(points: list[tuple[float, float, float]], dense: Callable[[float], Arr
             stack.append(((tm, hm, dm), (b, hb, db), depth + 1))
             stack.append(((a, ha, da), (tm, hm, dm), depth + 1))
     return None, None
+
+
+def crossing_against_direction(ns: NumericSystem, solution: Callable[[float | Array], Array], t0: float,
+                               t1: float, mu: float) -> float | None:
+    """The first sign change of h on the flow segment ``solution`` strictly inside (t0, t1), or None.
+
+    Used on the segment from γ* to its first impact at t1 = t_i⁻ (MATH.md §4): the flow stops only
+    at crossings in the guard direction, so a sign change of h inside (0, t_i⁻) is a crossing of S
+    *against* it. The theorem's t_i⁻ is the first time γ reaches S; when γ crosses S earlier, the
+    mirror image of that crossing under Φ is an impact of the flow from Δ(s⁻) before it can reach
+    γ*, and the theorem's conclusion fails (`simulate`'s ``crossing_before_impact``, `check`'s
+    ``first_crossing_is_impact``).
+
+    Args:
+        ns: the numeric system.
+        solution: the dense output of the segment (rows: the state first, then any extras).
+        t0, t1: the segment's start and its impact time.
+        mu: the momentum of the segment.
+
+    Returns:
+        the crossing time, refined by brentq to rounding level, or None. h is sampled at
+        :data:`CROSSING_SAMPLES` points, so this is numeric evidence: a pair of crossings closer
+        together than (t1 − t0)/(CROSSING_SAMPLES − 1) can be missed. Samples where |h| is at
+        rounding level count as no sign (a start on S, e.g. a post-reset state, is not a crossing).
+    """
+    from scipy.optimize import brentq
+
+    d = ns.dim
+
+    def h_at(t: float) -> float:
+        return float(ns.h(np.asarray(solution(t))[:d], mu))
+
+    ts = np.linspace(t0, t1, CROSSING_SAMPLES)[1:-1]
+    states = np.asarray(solution(ts)).reshape(-1, len(ts))[:d].T
+    values = np.array([float(ns.h(x, mu)) for x in states])
+    floor = 1e3 * _EPS * (1.0 + float(np.max(np.abs(values), initial=0.0)))
+    last = None
+    for k, v in enumerate(values):
+        if abs(v) <= floor:
+            continue
+        if last is not None and np.sign(v) != np.sign(values[last]):
+            return float(brentq(h_at, ts[last], ts[k], xtol=1e-15 * max(1.0, abs(ts[k])), rtol=4 * _EPS))
+        last = k
+    return None
 
 
 def first_impact(ns: NumericSystem, s0: Array, mu: float | None = None,

@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from .flow import Extra, FlowFailure, FlowFailureKind, flow_to_guard
+from .flow import Extra, FlowFailure, FlowFailureKind, crossing_against_direction, flow_to_guard
 from .numeric import NumericSystem, compile_system
 from .poincare import PoincareSpectrum, ResetCondition, poincare_spectrum, reset_condition, reset_rank
 from .reduction import ReducedSystem
@@ -35,7 +35,6 @@ ZENO_SHRINK = 1e-4  #: impacts are Zeno when their spacing has shrunk below this
 ZENO_RATIOS = 3  #: ... and the last this-many spacing ratios are all < 1 (geometric accumulation)
 SAMPLES_PER_SEGMENT = 200  #: exported points per flow segment (besides its ends)
 REVERSIBILITY_POINTS = 16  #: points of the first flow segment where X(Φ(s)) = −DΦ(s) X(s) is measured
-CROSSING_SAMPLES = 401  #: points of the first flow segment where h is sampled for a non-impact crossing of S
 
 
 @dataclass(frozen=True)
@@ -392,36 +391,12 @@ def _reversibility(ns: NumericSystem, run: _Run) -> float | None:
 
 
 def _crossing_before_impact(ns: NumericSystem, run: _Run) -> float | None:
-    """The first sign change of h along the first flow segment strictly before its impact, or None.
-
-    The flow stops only at crossings in the guard direction, so a sign change of h inside
-    (0, t_i⁻) is a crossing against it. h is sampled at CROSSING_SAMPLES points (a pair of crossings
-    closer together than the spacing can be missed; the caller only uses this to withhold a claim)
-    and the crossing refined by brentq. Samples where |h| is at rounding level count as no sign.
-    """
-    from scipy.optimize import brentq
-
+    """The first crossing of S against the guard direction on the first flow segment, before its
+    impact (:func:`hybridroute.flow.crossing_against_direction`), or None."""
     if not run.impacts or not run.segments:
         return None
     seg = run.segments[0]
-    d = ns.dim
-
-    def h_at(t: float) -> float:
-        return float(ns.h(seg.solution(t)[:d], seg.mu))
-
-    ts = np.linspace(seg.t0, seg.t1, CROSSING_SAMPLES)[1:-1]
-    states = np.atleast_2d(seg.solution(ts)).reshape(d + 1, -1)[:d].T
-    values = np.array([float(ns.h(x, seg.mu)) for x in states])
-    floor = 1e3 * np.finfo(float).eps * (1.0 + float(np.max(np.abs(values), initial=0.0)))
-    last = None
-    for k, v in enumerate(values):
-        if abs(v) <= floor:
-            continue
-        if last is not None and np.sign(v) != np.sign(values[last]):
-            return float(brentq(h_at, ts[last], ts[k], xtol=1e-15 * max(1.0, abs(ts[k])),
-                                rtol=4 * np.finfo(float).eps))
-        last = k
-    return None
+    return crossing_against_direction(ns, seg.solution, seg.t0, seg.t1, seg.mu)
 
 
 def _trajectory(ns: NumericSystem, run: _Run, cyclic: str) -> Trajectory:

@@ -27,6 +27,7 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
+from hybridroute.checks import CHECK_IDS
 from hybridroute.cli.main import app
 from hybridroute.report import run_report
 
@@ -120,7 +121,7 @@ def test_junit_testcases_and_failures(batch):
     good = suites["spring_pendulum.yaml"]
     names = [t.get("name") for t in good.iter("testcase")]
     assert names[:2] == ["spec", "certified"] and "simulation" in names and "expect: period" in names
-    assert sum(n.startswith("check: ") for n in names) == 15  # one testcase per check of `check`
+    assert sum(n.startswith("check: ") for n in names) == len(CHECK_IDS)  # one testcase per check of `check`
     assert failures(good) == {}
     tilted = failures(suites["tilted.yml"])
     assert tilted["check: vector_field_reversible"].startswith("expected pass, got fail")

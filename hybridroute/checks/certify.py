@@ -82,6 +82,7 @@ def certify(system: ReducedSystem, options: CheckOptions | None = None) -> Certi
     transversal = _timed(lambda: impact.guard_transversal(ctx, point))
     # the flow to s⁻ is part of the evidence of transversality: charge its time there
     results["guard_transversal"] = dataclasses.replace(transversal, seconds=transversal.seconds + flow_seconds)
+    results["first_crossing_is_impact"] = _timed(lambda: impact.first_crossing_is_impact(ctx, point))
     results["zeno_reset_clear"] = _timed(lambda: impact.zeno_reset_clear(ctx, point))
     checks = tuple(results[c] for c in CHECK_IDS)
 
@@ -92,6 +93,11 @@ def certify(system: ReducedSystem, options: CheckOptions | None = None) -> Certi
         locus.kind, False if locus.evidence.holds is False else None)
     if point.found:
         bounds = theorem_bounds(system.n, fix.dimension, beta, holds_near)
+        if point.crossed_against is not None and bounds.Lambda1_min is not None:
+            # as in simulate: the orbits from Fix(Phi) near gamma* are not the theorem's periodic orbits
+            bounds = dataclasses.replace(bounds, Lambda1_min=None, Lambda1_reason="gamma crosses S against the guard "
+                                         "direction before its impact: the orbits from Fix(Phi) near gamma* are not "
+                                         "the theorem's periodic orbits")
     else:  # no impact, no Poincaré map: neither bound has anything to bound
         why = "no impact point from gamma*, so there is no Poincare map"
         bounds = Bounds(None, None, why, why)

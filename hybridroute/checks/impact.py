@@ -1,5 +1,5 @@
 """Checks at the impact point s⁻ of the orbit from γ* (MATH.md §2, §4, §5): ``guard_transversal``,
-``zeno_reset_clear``, and β = rank(DΔ|TS).
+``first_crossing_is_impact``, ``zeno_reset_clear``, and β = rank(DΔ|TS).
 
 s⁻ comes from the simulator's flow (:func:`hybridroute.flow.first_impact`, the spec's
 ``simulation:`` tolerances). Everything evaluated *at* s⁻ is then recomputed here in mpmath from
@@ -45,6 +45,9 @@ class ImpactPoint:
         grazing: the flow stopped because the crossing is tangential.
         ns: the numeric system (None when it could not be compiled).
         error: the size of the error of s⁻, rtol·max(1, |s⁻|) + atol.
+        crossed_against: the first time in (0, t_i⁻) at which the orbit crosses S against the
+            guard direction (:func:`hybridroute.flow.crossing_against_direction`), or None;
+            against_state: the state there.
     """
 
     t: float | None
@@ -54,6 +57,8 @@ class ImpactPoint:
     grazing: bool
     ns: NumericSystem | None
     error: float
+    crossed_against: float | None = None
+    against_state: tuple[float, ...] | None = None
 
     @property
     def found(self) -> bool:
@@ -61,8 +66,9 @@ class ImpactPoint:
 
 
 def find_impact(ctx: Context) -> ImpactPoint:
-    """Integrate from γ* to the first crossing of S with the spec's simulation settings."""
-    from hybridroute.flow import FlowFailure, FlowFailureKind, first_impact
+    """Integrate from γ* to the first impact with the spec's simulation settings, and look for a
+    crossing of S against the guard direction before it."""
+    from hybridroute.flow import FlowFailure, FlowFailureKind, crossing_against_direction, flow_to_guard
     from hybridroute.numeric import compile_system
 
     system = ctx.system
@@ -75,13 +81,16 @@ def find_impact(ctx: Context) -> ImpactPoint:
     # a γ* at a singularity makes numpy warn on 0/0 before the flow reports the non-finite state
     # as an outcome; the outcome is what the check reports
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        out = first_impact(ns, ns.fixed_point, None, sim)
+        out = flow_to_guard(ns, ns.fixed_point, ns.mu0, sim, keep_trajectory=True)
     if isinstance(out, FlowFailure):
         grazing = out.kind is FlowFailureKind.grazing
         return ImpactPoint(None, None, None, out.message, grazing, ns, 0.0)
     s = tuple(float(v) for v in out.state)
     error = sim.rtol * max(1.0, float(np.linalg.norm(s))) + sim.atol
-    return ImpactPoint(float(out.t), s, float(out.lie_derivative), "", False, ns, error)
+    assert out.trajectory is not None
+    early = crossing_against_direction(ns, out.trajectory, 0.0, float(out.t), ns.mu0)
+    early_state = None if early is None else tuple(float(v) for v in np.asarray(out.trajectory(early))[:ns.dim])
+    return ImpactPoint(float(out.t), s, float(out.lie_derivative), "", False, ns, error, early, early_state)
 
 
 def _at(ctx: Context, exprs: list[sympy.Expr], s: tuple[float, ...]) -> list | None:
@@ -146,6 +155,39 @@ def guard_transversal(ctx: Context, impact: ImpactPoint) -> CheckResult:
     return CheckResult("guard_transversal", "fail", "numeric",
                        "not transversal at the integration accuracy: " + text,
                        Counterexample(_names(ctx, s), abs(lx), "L_X h"), 1, 0, abs(lx))
+
+
+def first_crossing_is_impact(ctx: Context, impact: ImpactPoint) -> CheckResult:
+    """γ does not cross S against the guard direction on (0, t_i⁻): its impact is its first crossing.
+
+    The theorem's t_i⁻ = inf{t > 0 : γ(t) ∈ S} is the first time γ reaches S (MATH.md §4). An
+    earlier crossing against the guard direction, at t_c, is not an impact, but its mirror image
+    Φ(γ(−t)) crosses S in the impact direction at t_i⁻ − t_c after Δ(s⁻): the flow from Δ(s⁻) then
+    has another impact before it can reach γ*, and the orbit need not close (SLIP with a falling
+    guard). With direction ``either`` every crossing is an impact, so none can come earlier.
+    """
+    from hybridroute.flow import CROSSING_SAMPLES
+
+    cid = "first_crossing_is_impact"
+    if not impact.found:
+        return CheckResult(cid, "undecided", "none", "there is no impact point, so there is no first impact to "
+                           f"compare with: {impact.failure}")
+    points = CROSSING_SAMPLES - 2
+    direction = ctx.spec.guard_direction
+    if impact.crossed_against is None:
+        why = ("guard direction 'either': every crossing of S is an impact, and " if direction == "either" else "")
+        return CheckResult(cid, "pass", "numeric",
+                           f"{why}h keeps one sign on (0, t_i) = (0, {impact.t:.10g}) at {points} points of the flow "
+                           "from gamma*: the impact is the first crossing of S", None, points, 0)
+    assert impact.against_state is not None
+    return CheckResult(cid, "fail", "numeric",
+                       f"gamma crosses S against the '{direction}' direction at t = {impact.crossed_against:.10g}, "
+                       f"before its impact at t_i = {impact.t:.10g}: that crossing is not an impact, but its mirror "
+                       f"image under Phi is an impact of the flow from Delta(s-) after t_i - t = "
+                       f"{impact.t - impact.crossed_against:.6g}, before it can reach gamma*, so the period "
+                       "theorem's conclusion does not follow",
+                       Counterexample(_names(ctx, impact.against_state), impact.crossed_against,
+                                      "t of the crossing against the guard direction"), points, 0)
 
 
 def _continues(lie_after: float, lie_before: float) -> bool:

@@ -1,6 +1,7 @@
 """``reset_matches_Phi``: where Δ = Φ on S (MATH.md §4).
 
-Three answers: on all of S (every γ* gives a periodic orbit, a family of dimension r), only on a
+Three answers: on all of S (every γ* whose first crossing of S is an impact gives a periodic
+orbit, a family of dimension r), only on a
 locus of S (only the γ* whose impact lands on it; the locus is named), or nowhere. The locus is
 found in a chart of S: the components of Δ − Φ that do not simplify to 0 there are solved for the
 state. The verdict for the given γ* then rests on its impact point s⁻: it must lie on the locus.
@@ -137,6 +138,17 @@ def impact_residual(ctx: Context, impact: ImpactPoint) -> tuple[float, str] | No
     return float(abs(values[k])), system.state_names[k]
 
 
+def _this_orbit(impact: ImpactPoint) -> str:
+    """What the reset condition gives for the orbit from the spec's γ*, when it gives nothing."""
+    if not impact.found:
+        return "; the orbit from this gamma* has no impact, so the theorem gives no periodic orbit from it"
+    if impact.crossed_against is not None:
+        return (f"; the orbit from this gamma* crosses S against the guard direction at t = "
+                f"{impact.crossed_against:.6g} before its impact, so the theorem gives no periodic orbit from it "
+                "(first_crossing_is_impact)")
+    return ""
+
+
 def reset_matches_phi(ctx: Context, locus: Locus, impact: ImpactPoint) -> CheckResult:
     """The check's result: pass on all of S; on a locus, warn if s⁻ lands on it and fail if not."""
     ev = locus.evidence
@@ -148,7 +160,8 @@ def reset_matches_phi(ctx: Context, locus: Locus, impact: ImpactPoint) -> CheckR
                            n.max_residual if n.points else None, ev.symbolic.timed_out)
 
     if locus.kind == "all":
-        return out("pass", "Delta = Phi on all of S: every gamma* in Fix(Phi) gives a periodic orbit")
+        return out("pass", "Delta = Phi on all of S: every gamma* whose first crossing of S is an impact gives a "
+                   "periodic orbit" + _this_orbit(impact))
     at = impact_residual(ctx, impact)
     star = impact.state
     at_impact = None if at is None or star is None else \
@@ -168,8 +181,8 @@ def reset_matches_phi(ctx: Context, locus: Locus, impact: ImpactPoint) -> CheckR
     tol = IMPACT_SLACK * impact.error
     if at_impact.residual <= tol:
         return out("warn", f"{found}; at the impact of gamma*, |Delta(s-) - Phi(s-)| = {at_impact.residual:.2e} "
-                   f"<= {tol:.1e}: this orbit is periodic, but only the gamma* whose impact lands where "
-                   "Delta = Phi give periodic orbits")
+                   f"<= {tol:.1e}: this orbit is periodic if its impact is its first crossing of S, but only the gamma* "
+                   "whose impact lands where Delta = Phi give periodic orbits" + _this_orbit(impact))
     return out("fail", f"{found}; the impact of gamma* misses it (|Delta(s-) - Phi(s-)| = {at_impact.residual:.3g} "
                f"in {at_impact.component}): no periodic orbit from this gamma* by the theorem; only the gamma* "
                "whose impact lands where Delta = Phi give periodic orbits", at_impact)

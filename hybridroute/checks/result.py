@@ -28,6 +28,7 @@ CHECK_IDS = (
     "reset_matches_Phi",
     "guard_regular",
     "guard_transversal",
+    "first_crossing_is_impact",
     "zeno_reset_clear",
     "fixed_point_valid",
 )
