@@ -69,7 +69,7 @@ def guard_regular(ctx: Context) -> CheckResult:
     if any(g.is_number and g != 0 for g in grad):
         k = next(str(s) for s, g in zip(state, grad, strict=True) if g.is_number and g != 0)
         return CheckResult("guard_regular", "pass", "symbolic+numeric" if used else "symbolic",
-                           f"dh/d{k} is a non-zero constant; {near}", None, used, skipped, smallest)
+                           f"dh/d{k} is a non-zero constant; {near}", None, used, skipped, min_value=smallest)
     try:
         sols = timeboxed(lambda: sympy.solve([h] + grad, list(d.variables), dict=True), ctx.seconds,
                          "solving h = 0, grad h = 0")
@@ -82,7 +82,7 @@ def guard_regular(ctx: Context) -> CheckResult:
         real = [s for s in sols if all(v.is_real is not False for v in s.values())]
         if not real:
             return CheckResult("guard_regular", "pass", "symbolic+numeric" if used else "symbolic",
-                               f"h = 0 and grad h = 0 have no common solution; {near}", None, used, skipped, smallest)
+                               f"h = 0 and grad h = 0 have no common solution; {near}", None, used, skipped, min_value=smallest)
         point = {str(k): float(sympy.N(v)) for k, v in real[0].items() if v.is_number}
         return CheckResult("guard_regular", "fail", "symbolic",
                            f"grad h = 0 on S at {real[0]}: S is not a regular surface there",
@@ -93,7 +93,7 @@ def guard_regular(ctx: Context) -> CheckResult:
     if smallest <= 10.0 ** (-(ctx.digits // 2)):
         assert where is not None
         return CheckResult("guard_regular", "fail", "numeric", f"grad h vanishes on S; {near}",
-                           Counterexample(ctx.point_names(where), smallest, "grad h"), used, skipped, smallest,
-                           timed_out)
+                           Counterexample(ctx.point_names(where), smallest, "grad h"), used, skipped,
+                           timed_out=timed_out, min_value=smallest)
     return CheckResult("guard_regular", "pass", "numeric", near + (" (symbolic solve ran out of time)" if timed_out
-                                                                   else ""), None, used, skipped, smallest, timed_out)
+                                                                   else ""), None, used, skipped, timed_out=timed_out, min_value=smallest)

@@ -151,10 +151,10 @@ def guard_transversal(ctx: Context, impact: ImpactPoint) -> CheckResult:
     text = (f"L_X h(s-) = {lx:.6g} at t_i = {impact.t:.10g} (|L_X h|/(|grad h||X|) = {cosine:.3g}; "
             f"grazing could fake at most {fake:.2g}; the flow's own value differs by {agree:.1e})")
     if abs(lx) > margin and cosine > 0:
-        return CheckResult("guard_transversal", "pass", "numeric", "transversal: " + text, None, 1, 0, 0.0)
+        return CheckResult("guard_transversal", "pass", "numeric", "transversal: " + text, None, 1, 0, min_value=abs(lx))
     return CheckResult("guard_transversal", "fail", "numeric",
                        "not transversal at the integration accuracy: " + text,
-                       Counterexample(_names(ctx, s), abs(lx), "L_X h"), 1, 0, abs(lx))
+                       Counterexample(_names(ctx, s), abs(lx), "L_X h"), 1, 0, min_value=abs(lx))
 
 
 def first_crossing_is_impact(ctx: Context, impact: ImpactPoint) -> CheckResult:
@@ -258,34 +258,34 @@ def zeno_reset_clear(ctx: Context, impact: ImpactPoint) -> CheckResult:
             return CheckResult("zeno_reset_clear", "warn", method,
                                f"{where}: the reset lands on the guard; it is treated as a directional guard "
                                f"(impacts are crossings with h {direction}); the direction after the impact was "
-                               "not checked (no impact point)", None, points, skipped, smallest, timed_out)
+                               "not checked (no impact point)", None, points, skipped, timed_out=timed_out, min_value=smallest)
         if _continues(after[1], impact.lie_derivative or 0.0):
             return CheckResult("zeno_reset_clear", "fail", "numeric",
                                f"{where}, and at Delta(s-) the flow crosses S in the impact direction "
                                f"(L_X h = {after[1]:.6g}, guard {direction}): the next impact is immediate (Zeno)",
                                Counterexample(_names(ctx, after[2]), abs(after[1]), "L_X h at Delta(s-)"),
-                               points, skipped, smallest, timed_out)
+                               points, skipped, timed_out=timed_out, min_value=smallest)
         return CheckResult("zeno_reset_clear", "warn", method,
                            f"{where}: the reset lands on the guard, so closure(Delta(S)) meets S; the guard is "
                            f"treated as directional (impacts are crossings with h {direction}), and Delta(s-) "
                            f"leaves S against that direction (L_X h = {after[1]:.6g}), so it is not an impact",
-                           None, points, skipped, smallest, timed_out)
+                           None, points, skipped, timed_out=timed_out, min_value=smallest)
     if clear_exact:
         return CheckResult("zeno_reset_clear", "pass", method,
                            f"h(Delta(s)) = {exact} on S, a non-zero constant: Delta(S) stays away from S",
-                           None, points, skipped, smallest, timed_out)
+                           None, points, skipped, timed_out=timed_out, min_value=smallest)
     if meets:
         return CheckResult("zeno_reset_clear", "warn", "numeric",
                            "h(Delta(s)) changes sign or vanishes on S: Delta(S) meets S somewhere, although not at "
                            "the impact of gamma*; orbits through those points reset onto the guard",
-                           None, points, skipped, smallest, timed_out)
+                           None, points, skipped, timed_out=timed_out, min_value=smallest)
     if not vals:
         return CheckResult("zeno_reset_clear", "undecided", "none", "no point of S could be sampled",
-                           None, 0, skipped, None, timed_out)
+                           None, 0, skipped, timed_out=timed_out)
     at = "" if after is None else f"; h(Delta(s-)) = {after[0]:.6g}"
     return CheckResult("zeno_reset_clear", "pass", "numeric",
                        f"h(Delta(s)) keeps one sign on S, min |h(Delta(s))| = {smallest:.3g} at {points} points{at}",
-                       None, points, skipped, smallest, timed_out)
+                       None, points, skipped, timed_out=timed_out, min_value=smallest)
 
 
 def reset_rank(ctx: Context, impact: ImpactPoint) -> int | None:

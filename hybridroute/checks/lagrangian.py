@@ -92,8 +92,9 @@ def _nonzero_result(check_id: str, parts: Sequence[NonZero], star_point: dict[st
     method = "symbolic+numeric" if all(p.points for p in parts) else "symbolic"
     points = min(p.points for p in parts)
     smallest = [p.minimum for p in parts if p.minimum is not None]
+    # a minimum, not a residual: the margin by which the quantity stays away from 0
     return CheckResult(check_id, "pass", method, "; ".join(details), None, points, max(p.skipped for p in parts),
-                       min(smallest) if smallest else None)
+                       min_value=min(smallest) if smallest else None)
 
 
 def _tq_star(ctx: Context) -> tuple[dict[sympy.Symbol, sympy.Expr], dict[str, float]]:
@@ -124,7 +125,7 @@ def lagrangian_regular(ctx: Context) -> CheckResult:
     if ctx.system is None and out.status == "pass":
         return CheckResult(out.id, out.status, out.method,
                            out.detail + "; R not checked: " + ctx.reduction_error, None, out.points, out.skipped,
-                           out.max_residual)
+                           min_value=out.min_value)
     return out
 
 

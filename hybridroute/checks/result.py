@@ -68,7 +68,12 @@ class CheckResult:
         counterexample: where it fails (always given for ``fail`` when a point exists).
         points: sampled points used by the numeric evidence (0 when there was none).
         skipped: sampled points discarded because an expression was not finite or not real there.
-        max_residual: the largest residual over the points (None without numeric evidence).
+        max_residual: the largest residual |lhs − rhs| over the points, for a check of an identity
+            (None without numeric evidence, and None for the checks that a quantity does not vanish).
+        min_value: for a check that a quantity does not vanish (``lagrangian_regular``: |det|;
+            ``g_regular``: |∂²L/∂θ̇²|; ``guard_regular``: |∇h| on S; ``guard_transversal``: |L_X h(s⁻)|;
+            ``zeno_reset_clear``: |h∘Δ| on S), its smallest value over the points: the margin by
+            which it holds (None for identities, or without numeric evidence).
         timed_out: the symbolic attempt ran out of time (spec.check.timeout) and numeric evidence
             decided instead.
     """
@@ -83,6 +88,7 @@ class CheckResult:
     max_residual: float | None = None
     timed_out: bool = False
     seconds: float = 0.0
+    min_value: float | None = None
 
     def __post_init__(self) -> None:
         if self.id not in CHECK_IDS:
@@ -100,7 +106,7 @@ class CheckResult:
             "detail": self.detail,
             "counterexample": None if self.counterexample is None else self.counterexample.to_dict(),
             "evidence": {"points": self.points, "skipped": self.skipped, "max_residual": self.max_residual,
-                         "timed_out": self.timed_out, "seconds": self.seconds},
+                         "min_value": self.min_value, "timed_out": self.timed_out, "seconds": self.seconds},
         }
 
 
