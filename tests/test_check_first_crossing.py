@@ -89,3 +89,19 @@ def test_unreached_guard_is_undecided_and_promises_no_orbit():
     reset = cert.check("reset_matches_Phi")
     assert "every gamma* in Fix(Phi) gives a periodic orbit" not in reset.detail
     assert "has no impact" in reset.detail
+
+
+def test_zeno_text_reads_correctly_for_either():
+    """SLIP with direction 'either': Delta(S) in S, and at Delta(s-) = (l0, -phi, -xi_dot, phi_dot) the flow
+    moves back into xi < l0 (xi_dot changed sign), the opposite way to the impact: a warning whose text
+    must not speak of 'crossings with h either' nor of 'against that direction'."""
+    cert = certify_spec(_spec(SLIP.replace("direction: rising", "direction: either"), "e.yaml"))
+    zeno = cert.check("zeno_reset_clear")
+    assert zeno.status == "warn"
+    assert "with h either" not in zeno.detail
+    assert "against that direction" not in zeno.detail
+    assert "every crossing of S is an impact" in zeno.detail
+    assert "opposite way to the impact" in zeno.detail
+    # the rising guard keeps its directional wording
+    rising = certify_spec(_spec(SLIP, "slip.yaml")).check("zeno_reset_clear")
+    assert "impacts are crossings with h rising" in rising.detail

@@ -200,6 +200,21 @@ def _continues(lie_after: float, lie_before: float) -> bool:
     return lie_after * lie_before > 0
 
 
+def _treated(direction: str) -> str:
+    """How a guard whose reset lands on S is read (MATH.md §2 caveat), for the guard's direction."""
+    if direction == "either":
+        return ("every crossing of S is an impact (guard direction 'either'), except a post-reset state on S "
+                "that moves away from it")
+    return f"the guard is treated as directional (impacts are crossings with h {direction})"
+
+
+def _leaves(direction: str, lie_after: float) -> str:
+    """Why Δ(s⁻) on S is not an impact: it moves off S the opposite way to the impact."""
+    if direction == "either":
+        return f"Delta(s-) moves off S the opposite way to the impact (L_X h = {lie_after:.6g})"
+    return f"Delta(s-) leaves S against that direction (L_X h = {lie_after:.6g})"
+
+
 def zeno_reset_clear(ctx: Context, impact: ImpactPoint) -> CheckResult:
     """closure(Δ(S)) ∩ S = ∅, or: the reset lands on S (warn), or re-triggers an impact at once (fail).
 
@@ -256,19 +271,19 @@ def zeno_reset_clear(ctx: Context, impact: ImpactPoint) -> CheckResult:
             "Delta(s-) lies on S"
         if after is None:
             return CheckResult("zeno_reset_clear", "warn", method,
-                               f"{where}: the reset lands on the guard; it is treated as a directional guard "
-                               f"(impacts are crossings with h {direction}); the direction after the impact was "
-                               "not checked (no impact point)", None, points, skipped, timed_out=timed_out, min_value=smallest)
+                               f"{where}: the reset lands on the guard; {_treated(direction)}; the direction "
+                               "after the impact was not checked (no impact point)", None, points, skipped,
+                               timed_out=timed_out, min_value=smallest)
         if _continues(after[1], impact.lie_derivative or 0.0):
             return CheckResult("zeno_reset_clear", "fail", "numeric",
-                               f"{where}, and at Delta(s-) the flow crosses S in the impact direction "
-                               f"(L_X h = {after[1]:.6g}, guard {direction}): the next impact is immediate (Zeno)",
+                               f"{where}, and at Delta(s-) the flow crosses S the way the impact did "
+                               f"(L_X h = {after[1]:.6g}, guard direction '{direction}'): the next impact is "
+                               "immediate (Zeno)",
                                Counterexample(_names(ctx, after[2]), abs(after[1]), "L_X h at Delta(s-)"),
                                points, skipped, timed_out=timed_out, min_value=smallest)
         return CheckResult("zeno_reset_clear", "warn", method,
-                           f"{where}: the reset lands on the guard, so closure(Delta(S)) meets S; the guard is "
-                           f"treated as directional (impacts are crossings with h {direction}), and Delta(s-) "
-                           f"leaves S against that direction (L_X h = {after[1]:.6g}), so it is not an impact",
+                           f"{where}: the reset lands on the guard, so closure(Delta(S)) meets S; "
+                           f"{_treated(direction)}, and {_leaves(direction, after[1])}, so it is not an impact",
                            None, points, skipped, timed_out=timed_out, min_value=smallest)
     if clear_exact:
         return CheckResult("zeno_reset_clear", "pass", method,
