@@ -202,3 +202,40 @@ def test_which_steps_are_examined_inside():
     assert _may_cross(0.2, 0.3, 0.1, -4.0, 3.0)  # turns within the step, close enough to reach 0
     assert not _may_cross(5.0, 6.0, 0.1, -4.0, 3.0)  # turns, but |h| is beyond 0.1 * 4 of S
     assert _may_cross(5.0, 6.0, 0.1, None, 0.0)  # no stage information: always examined
+
+
+def test_step_budget_reports_the_time_reached(monkeypatch):
+    """t_max = 1e7 with a guard the orbit never reaches (r <= 1 < r_w = 1.2): the flow stops after
+    MAX_STEPS accepted steps (lowered here so the test is fast) with guard_not_reached, naming the time
+    reached and t_max and asking for a smaller t_max, instead of running for minutes and blaming stiffness."""
+    import hybridroute.flow as flow
+
+    monkeypatch.setattr(flow, "MAX_STEPS", 300)
+    ns = numeric(SPRING.format(r0=0.5, r_w=1.2))
+    out = first_impact(ns, ns.fixed_point, options=SimulationOptions(t_max=1e7))
+    assert isinstance(out, FlowFailure)
+    assert out.kind is FlowFailureKind.guard_not_reached
+    assert 0 < out.t < 1e7
+    assert f"by t = {out.t:.6g}" in out.message
+    assert "after 300 steps" in out.message and "t_max = 1e+07" in out.message
+    assert "smaller simulation.t_max" in out.message
+    # the state returned is the flow's at out.t: closed form r^2 = A + B cos 2wt (w = 2, b = v0/w = 1)
+    A, B = (0.25 + 1.0) / 2, (0.25 - 1.0) / 2
+    # rtol 1e-6: DOP853 at the default rtol 1e-10 over ~300 steps accumulates far less than that
+    assert_allclose(out.state[0] ** 2, A + B * math.cos(4 * out.t), rtol=1e-6)
+
+
+def test_step_budget_bounds_simulate_and_check(monkeypatch):
+    """The same bound stops simulate and check: both report guard_not_reached with the time reached."""
+    import hybridroute.flow as flow
+    from hybridroute.checks.certify import certify_spec
+    from hybridroute.simulate import simulate
+
+    monkeypatch.setattr(flow, "MAX_STEPS", 300)
+    text = SPRING.format(r0=0.5, r_w=1.2) + "simulation: {t_max: 1.0e7}\n"
+    res = simulate(reduce_spec(parse_spec(text, "far.yaml")))
+    assert res.outcome.kind is FlowFailureKind.guard_not_reached
+    assert "by t = " in res.outcome.message and "t_max = 1e+07" in res.outcome.message
+    cert = certify_spec(parse_spec(text, "far.yaml"))
+    assert not cert.ok
+    assert "by t = " in cert.check("guard_transversal").detail

@@ -51,7 +51,7 @@ def simulate(
     The symbolic stage (the Routh reduction) is cached under $XDG_CACHE_HOME/hybridroute, keyed by
     the spec's content; set HYBRIDROUTE_NO_CACHE=1 to disable the cache.
 
-    Exit codes: 0 the simulation ran; 1 it failed (guard never reached before t_max, non-finite
+    Exit codes: 0 the simulation ran; 1 it failed (guard not reached before t_max or within the step bound, non-finite
     state, grazing impact, Zeno: the message says which); 2 the spec (or an option) cannot be used.
     """
     from hybridroute.cache import reduce_file
