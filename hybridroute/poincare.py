@@ -170,7 +170,8 @@ class PoincareSpectrum:
             disagreement, clipped to [TAU_MIN, TAU_MAX]).
         Lambda0, Lambda1: #{|λ| ≤ τ} and #{||λ| − 1| ≤ τ}.
         verdict: 'unstable' if some |λ| > 1 + τ, 'asymptotically-stable' if all |λ| < 1 − τ,
-            else 'neutrally-stable'.
+            else 'neutrally-stable' (:func:`hybridroute.simulate.simulate` replaces it by
+            'not-periodic' when s⁻ is not a fixed point of P).
         return_residual: |P(s⁻) − s⁻|: 0 at a fixed point of P, to integration accuracy.
         period: the flow time T of P(s⁻).
     """

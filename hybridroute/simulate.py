@@ -27,6 +27,7 @@ from .numeric import NumericSystem, compile_system
 from .poincare import PoincareSpectrum, ResetCondition, poincare_spectrum, reset_condition, reset_rank
 from .reduction import ReducedSystem
 from .spec import SimulationOptions
+from .specformat import VERDICTS
 from .symmetry import Bounds, theorem_bounds
 
 Array = np.ndarray
@@ -34,6 +35,21 @@ Array = np.ndarray
 ZENO_SHRINK = 1e-4  #: impacts are Zeno when their spacing has shrunk below this fraction of the largest ...
 ZENO_RATIOS = 3  #: ... and the last this-many spacing ratios are all < 1 (geometric accumulation)
 SAMPLES_PER_SEGMENT = 200  #: exported points per flow segment (besides its ends)
+#: Phi reverses X numerically when max |X(Phi(s)) + DPhi(s) X(s)| / (1 + |X(s)|) <= REVERSIBILITY_TOL.
+#: The identity is pointwise in s, so integration error does not enter: for a reversible X the
+#: residual is rounding of the generated double-precision code (measured 0.0 on every shipped spec;
+#: cancellation between intermediate terms up to 1e6 times |X| would still stay below 1e-10), while
+#: the residual is relative, so an asymmetry of a part in 1e9 of X is reported. It only decides the
+#: wording of the note; ``hybridroute check`` decides reversibility (symbolically).
+REVERSIBILITY_TOL = 1e-9
+#: s⁻ is a fixed point of P when |P(s⁻) − s⁻| <= RETURN_SLACK·(rtol·(1 + |s⁻|) + atol) (and the
+#: orbit closes when |γ(2k t_i) − γ*| <= K·RETURN_SLACK·(rtol·(1 + |γ*|) + atol)). P(s⁻) is the end of
+#: a flow of a whole period: the solver holds each step's local error to rtol·|s| + atol, and the
+#: global error is that times the number of steps (hundreds) times the flow's amplification of
+#: errors (|DP|, a few to tens); the factor (1 + |s|) is the scale the relative control works at.
+#: Measured at rtol 1e-10: |P(s⁻) − s⁻| <= 1.8 of these units on the shipped specs, closure over
+#: 3 periods <= 3.8; a real miss is ~2e9 units (SLIP with a falling guard: 0.48).
+RETURN_SLACK = 1e4
 REVERSIBILITY_POINTS = 16  #: points of the first flow segment where X(Φ(s)) = −DΦ(s) X(s) is measured
 
 
@@ -110,6 +126,10 @@ class SimulationResult:
             direction (not an impact), or None. Its mirror image Φ(γ(−t)) crosses S in the impact
             direction, so the flow from Δ(s⁻) has another impact before it reaches γ*: the period
             theorem's conclusion does not follow (MATH.md §4 with a directional guard).
+        not_periodic: why the orbit from γ* is not periodic (a crossing before the impact, s⁻ not a
+            fixed point of P, the orbit not closing); empty when none of these was measured. When
+            not empty the spectrum's verdict is ``not-periodic``: its eigenvalues are those of DP at
+            s⁻, which is not a fixed point of P, and say nothing about a periodic orbit's stability.
         timings: seconds spent compiling, integrating and in the spectrum.
     """
 
@@ -139,6 +159,7 @@ class SimulationResult:
     trajectory: Trajectory
     timings: dict[str, float] = field(default_factory=dict)
     crossing_before_impact: float | None = None
+    not_periodic: tuple[str, ...] = ()
 
     @property
     def ok(self) -> bool:
@@ -196,6 +217,7 @@ class SimulationResult:
             "theta_advance": _num(self.theta_advance),
             "mu_sequence": [_num(m) for m in self.mu_sequence],
             "crossing_before_impact": _num(self.crossing_before_impact),
+            "not_periodic": list(self.not_periodic),
             "impacts": len(self.impacts),
             "impact_times": [_num(i.t) for i in self.impacts],
             "zeno": None if self.zeno is None else {
@@ -518,6 +540,9 @@ def simulate(system: ReducedSystem, periods: int | None = None, tolerance: float
         if bounds.Lambda1_min is not None:
             bounds = replace(bounds, Lambda1_min=None, Lambda1_reason="gamma crosses S before the impact: the "
                              "orbits from Fix(Phi) near gamma* are not the theorem's periodic orbits")
+    not_periodic = _not_periodic(ns, options, early, spectrum, s_minus, closure)
+    if not_periodic and spectrum is not None:
+        spectrum = replace(spectrum, verdict=VERDICTS[3])
     return SimulationResult(
         spec=spec.name, file=spec.file, periods=options.periods, options=options,
         state_names=ns.state_names, outcome=outcome, zeno=run.zeno, t_impact=t_i, impact_state=s_minus,
@@ -526,8 +551,30 @@ def simulate(system: ReducedSystem, periods: int | None = None, tolerance: float
         reset=rc, reversibility_residual=_reversibility(ns, run), theta_advance=theta_adv,
         mu_sequence=tuple(seg.mu for seg in run.segments), impacts=tuple(run.impacts), spectrum=spectrum,
         fix_dim=fix_dim, beta=beta, bounds=bounds, warnings=tuple(warnings), trajectory=_trajectory(ns, run, spec.cyclic),
-        timings=timings, crossing_before_impact=early,
+        timings=timings, crossing_before_impact=early, not_periodic=tuple(not_periodic),
     )
+
+
+def fixed_point_tolerance(options: SimulationOptions, s: Array) -> float:
+    """RETURN_SLACK·(rtol·(1 + |s|) + atol): how far a flow of one period may miss ``s`` by integration error."""
+    return RETURN_SLACK * (options.rtol * (1.0 + float(np.linalg.norm(s))) + options.atol)
+
+
+def _not_periodic(ns: NumericSystem, options: SimulationOptions, early: float | None,
+                  spectrum: PoincareSpectrum | None, s_minus: Array | None, closure: list[float]) -> list[str]:
+    """Why the orbit from γ* is measured not periodic (empty: no sign of it)."""
+    why = []
+    if early is not None:
+        why.append(f"gamma crosses S against the guard direction at t = {early:.6g}, before its impact")
+    if spectrum is not None and s_minus is not None:
+        tol = fixed_point_tolerance(options, s_minus)
+        if spectrum.return_residual > tol:
+            why.append(f"s- is not a fixed point of P (|P(s-) - s-| = {spectrum.return_residual:.3g} > {tol:.2g})")
+    if closure:
+        tol = len(closure) * fixed_point_tolerance(options, ns.fixed_point)
+        if max(closure) > tol:
+            why.append(f"the orbit does not close (closure error {max(closure):.3g} > {tol:.2g})")
+    return why
 
 
 def _certified_note(r: SimulationResult) -> str:
@@ -537,7 +584,7 @@ def _certified_note(r: SimulationResult) -> str:
     if r.reset is None:
         return head + " There is no impact from gamma*, so the period theorem says nothing here."
     rev = r.reversibility_residual
-    rev_ok = rev is not None and rev <= 1e-9
+    rev_ok = rev is not None and rev <= REVERSIBILITY_TOL
     parts = [head]
     parts.append(f"Numerically, Phi reverses X along the first flow segment to {rev:.2g} "
                  f"({REVERSIBILITY_POINTS} points)" if rev is not None and math.isfinite(rev)
@@ -558,9 +605,12 @@ def _certified_note(r: SimulationResult) -> str:
             why.append("the reset changes the momentum, so the flow after the impact is that of another Routhian")
         parts.append("; " + " and ".join(why) + ": periodicity is NOT guaranteed; the closure error and the "
                      "return time measure what happens instead.")
-    if r.spectrum is not None and r.spectrum.return_residual > 1e3 * (r.options.rtol + r.options.atol) * 10:
-        parts.append(f"s- is not a fixed point of P (|P(s-) - s-| = {r.spectrum.return_residual:.3g}): the spectrum "
-                     "is that of DP at s-, not of a periodic orbit.")
+    if r.not_periodic and r.spectrum is not None:
+        parts.append("The orbit is not periodic: " + "; ".join(r.not_periodic) + ". The verdict is therefore "
+                     "'not-periodic': the eigenvalues are those of DP at s-, which is not a fixed point of P, and "
+                     "say nothing about the stability of a periodic orbit.")
+    elif r.not_periodic:
+        parts.append("The orbit is not periodic: " + "; ".join(r.not_periodic) + ".")
     return " ".join(p for p in parts if p).replace(" ; ", "; ")
 
 

@@ -53,7 +53,9 @@ class Field:
 
 
 CHECK_STATUSES = ("pass", "fail", "warn", "undecided")
-VERDICTS = ("asymptotically-stable", "neutrally-stable", "unstable")
+#: the stability verdict of simulate: the first three read the spectrum of DP at a fixed point s⁻ of P;
+#: "not-periodic": s⁻ is not a fixed point (the orbit does not close), so no stability is claimed
+VERDICTS = ("asymptotically-stable", "neutrally-stable", "unstable", "not-periodic")
 #: how a simulation ends: "completed", or the reason it stopped (hybridroute.flow.FlowFailureKind names)
 SIMULATION_OUTCOMES = ("completed", "guard_not_reached", "non_finite", "grazing", "step_failed", "too_many_steps", "zeno")
 METHODS = ("DOP853", "RK45", "Radau", "BDF", "LSODA")

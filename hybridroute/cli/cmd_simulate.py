@@ -41,7 +41,9 @@ def simulate(
     The Poincare map P: S -> S (guard to guard) has 2n - 1 eigenvalues, computed from the
     variational equations with the saltation matrix and cross-checked by finite differences;
     Lambda0 and Lambda1 count |lambda| = 0 and |lambda| = 1 within tau, and are compared with the
-    theorem's bounds. The verdict is asymptotically-stable, neutrally-stable or unstable.
+    theorem's bounds. The verdict is asymptotically-stable, neutrally-stable or unstable, or
+    not-periodic when the orbit does not close (s- is not a fixed point of P, or gamma crosses S
+    against the guard direction before its impact): the eigenvalues are then those of DP at s-.
 
     A spec that is not certified can still be simulated: the output then says that periodicity
     is not guaranteed, and measures what happens.

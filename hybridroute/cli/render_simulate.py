@@ -60,7 +60,8 @@ def print_simulation(r: SimulationResult, written: list[Path] | None = None) -> 
 
     sp = r.spectrum
     if sp is not None:
-        table = Table(title=f"Poincare map P: S -> S, {sp.DP.shape[0]} eigenvalues (variational + saltation)",
+        at = " of DP at s-, which is NOT a fixed point of P" if r.not_periodic else ""
+        table = Table(title=f"Poincare map P: S -> S, {sp.DP.shape[0]} eigenvalues{at} (variational + saltation)",
                       show_header=True)
         table.add_column("lambda (DP)")
         table.add_column("|lambda|", justify="right")

@@ -68,7 +68,7 @@ Block = Heading | Para | Table | Code | Items | Figures
 
 _STATUS_TONE = {PASSED: OK, FAILED: BAD, ERROR: BAD, SKIPPED: WARN}
 _CHECK_TONE = {"pass": OK, "fail": BAD, "warn": WARN, "undecided": WARN}
-_VERDICT_TONE = {"asymptotically-stable": OK, "neutrally-stable": OK, "unstable": WARN}
+_VERDICT_TONE = {"asymptotically-stable": OK, "neutrally-stable": OK, "unstable": WARN, "not-periodic": WARN}
 
 
 def anchor(result: SpecResult) -> str:

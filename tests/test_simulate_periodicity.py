@@ -1,0 +1,99 @@
+"""simulate's verdict does not claim stability of a periodic orbit that does not exist ('not-periodic'),
+and its fixed-point tolerance scales with |s| (MATH.md §4-5). References: plain solve_ivp written here,
+and the closed form of the isotropic oscillator."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from conftest import ROOT
+from numpy.testing import assert_allclose
+from scipy.integrate import solve_ivp
+
+from hybridroute.reduction import reduce_spec
+from hybridroute.simulate import RETURN_SLACK, fixed_point_tolerance, simulate
+from hybridroute.spec import SimulationOptions, parse_spec
+from hybridroute.specformat import VERDICTS, json_schema
+
+SPECS = ROOT / "specs"
+
+
+def _slip_rhs(t, s, m=1.0, g=9.81, kappa=200.0, l0=1.0):
+    """MATH.md §6 SLIP stance equations, written out by hand (no hybridroute code)."""
+    xi, phi, xid, phid = s
+    return [xid, phid, xi * phid**2 - g * math.cos(phi) - kappa * (xi - l0) / m,
+            g / xi * math.sin(phi) - 2 * phid * xid / xi]
+
+
+def _falling(t, s):
+    return s[0] - 1.0
+
+
+_falling.direction = -1
+_falling.terminal = True
+
+
+def test_falling_guard_slip_verdict_is_not_periodic():
+    """SLIP with a falling guard: s- is not a fixed point of P. Reference: from gamma* the first falling
+    crossing of xi = l0 is s-; from Delta(s-) = Phi(s-) = (xi, -phi, -xi_dot, phi_dot) the next falling
+    crossing is P(s-), which the plain integration shows far from s-."""
+    text = (SPECS / "slip.yaml").read_text().replace("direction: rising", "direction: falling")
+    res = simulate(reduce_spec(parse_spec(text.split("\nexpect:")[0] + "\n", "falling.yaml")))
+    kw = {"method": "DOP853", "rtol": 1e-12, "atol": 1e-14, "events": [_falling]}
+    s_minus = solve_ivp(_slip_rhs, (0, 5), [0.9, 0, 0, 1.0], **kw).y_events[0][0]
+    s_plus = [s_minus[0], -s_minus[1], -s_minus[2], s_minus[3]]
+    p_of_s = solve_ivp(_slip_rhs, (0, 5), s_plus, **kw).y_events[0][0]
+    miss = float(np.linalg.norm(p_of_s - s_minus))
+    assert miss > 0.1
+    sp = res.spectrum
+    assert sp is not None
+    # rtol 1e-6: both integrations are far more accurate (1e-10 and 1e-12) than this
+    assert_allclose(sp.return_residual, miss, rtol=1e-6)
+    assert sp.verdict == "not-periodic"
+    d = res.to_dict()
+    assert d["poincare"]["verdict"] == "not-periodic"
+    assert len(d["poincare"]["eigenvalues"]) == 3  # the spectrum data is kept
+    assert any("not a fixed point of P" in w for w in res.not_periodic)
+    assert any("does not close" in w for w in res.not_periodic)
+    assert d["not_periodic"] == list(res.not_periodic)
+    assert "stable" not in sp.verdict
+    assert "which is not a fixed point of P" in res.certified_note
+
+
+def test_periodic_slip_keeps_its_verdict():
+    res = simulate(reduce_spec(parse_spec((SPECS / "slip.yaml").read_text(), "slip.yaml")))
+    assert res.not_periodic == ()
+    assert res.spectrum.verdict == "neutrally-stable"  # P∘P = id: eigenvalues ±1 (MATH.md §5)
+
+
+def test_not_periodic_is_an_expectable_verdict():
+    assert "not-periodic" in VERDICTS
+    schema = json_schema()
+    assert "not-periodic" in str(schema)
+    text = (SPECS / "slip.yaml").read_text().split("\nexpect:")[0] + "\nexpect:\n  verdict: not-periodic\n"
+    assert parse_spec(text, "x.yaml").expect.verdict == "not-periodic"
+
+
+def test_fixed_point_tolerance_scales_with_the_state():
+    """By hand: RETURN_SLACK (rtol (1 + |s|) + atol), |(3, 4)| = 5."""
+    opts = SimulationOptions(rtol=1e-10, atol=1e-12)
+    assert_allclose(fixed_point_tolerance(opts, np.array([3.0, 4.0])), RETURN_SLACK * (6e-10 + 1e-12), rtol=1e-15)
+
+
+def test_large_states_are_not_called_non_periodic():
+    """The spring pendulum scaled by c = 1e5 (r0, r_w times c, mu times c^2): the equations are linear,
+    so the orbit is the same up to scale and t_i is the closed form's, periodic. Its return residual is
+    about rtol |s| ~ 1e-5, which the former unscaled threshold 1e4 (rtol + atol) = 1e-6 called 'not a
+    fixed point of P'; the threshold scaled by |s| does not."""
+    c = 1e5
+    text = (SPECS / "spring_pendulum.yaml").read_text().split("\nexpect:")[0] + "\n"
+    text = text.replace("r_w: 1.2", f"r_w: {1.2 * c}").replace("momentum: 3.0", f"momentum: {3.0 * c * c}")
+    text = text.replace("  r: 1.0", f"  r: {c}")
+    res = simulate(reduce_spec(parse_spec(text, "big.yaml")))
+    t_i = math.acos((1.2**2 - 1.625) / -0.625) / 4  # specs/spring_pendulum.yaml closed form, scale-free
+    assert_allclose(res.t_impact, t_i, rtol=1e-8)  # integrator rtol 1e-10
+    assert res.spectrum.return_residual > 1e4 * (res.options.rtol + res.options.atol)  # the old test's threshold
+    assert res.not_periodic == ()
+    assert res.spectrum.verdict == "neutrally-stable"
+    assert "not a fixed point" not in res.certified_note
