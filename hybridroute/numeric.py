@@ -22,6 +22,7 @@ import sympy
 
 from .errors import SpecError, SpecProblem
 from .reduction import ReducedSystem
+from .symbolic import as_sympy
 
 Array = np.ndarray
 State = Sequence[float] | np.ndarray  #: a state s in state order (a list or a numpy array)
@@ -191,7 +192,7 @@ def compile_system(system: ReducedSystem, cse: bool = True) -> NumericSystem:
     values = {spec.symbols[name]: v for name, v in spec.parameters}
 
     def prep(e: sympy.Expr) -> sympy.Expr:
-        out = sympy.sympify(e).xreplace(values).xreplace(rename)
+        out = as_sympy(e).xreplace(values).xreplace(rename)
         stray = out.free_symbols - set(s_d) - {mu_d, theta_d}
         if stray:  # pragma: no cover - the reduction leaves only the state, parameters and mu
             raise AssertionError(f"unexpected symbols {stray} in a compiled expression")

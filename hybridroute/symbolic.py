@@ -14,6 +14,19 @@ from .timebox import timeboxed
 SIMPLIFY_SECONDS = 5.0  #: default bound for one simplification in the reduction
 
 
+def as_sympy(value: sympy.Basic | int | float) -> sympy.Basic:
+    """``value`` as a sympy object: sympy objects pass through, Python numbers become sympy numbers.
+
+    Text is refused, never parsed: spec text reaches sympy only through :mod:`hybridroute.expr`.
+    (A plain ``0`` appears where a derivative or a default component is a Python int.)
+    """
+    if isinstance(value, sympy.Basic):
+        return value
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise TypeError(f"expected a sympy expression or a number, got {type(value).__name__}")
+    return sympy.Integer(value) if isinstance(value, int) else sympy.Float(value)
+
+
 def simplify_bounded(expr: sympy.Expr, seconds: float = SIMPLIFY_SECONDS) -> tuple[sympy.Expr, bool]:
     """``sympy.simplify(expr)`` within ``seconds``.
 

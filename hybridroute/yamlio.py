@@ -160,7 +160,7 @@ def _problem(file: str, mark: Any, message: str, expected: str = "", field: str 
 class _StrictLoader(yaml.SafeLoader):
     """SafeLoader whose composer refuses aliases, anchors, explicit tags and deep nesting.
 
-    Aliases are replaced by a null placeholder (never followed), anchors and tags are dropped;
+    Aliases are replaced by a null value (never followed), anchors and tags are dropped;
     each refusal is remembered by the id of the node it concerns, for :class:`_Builder` to
     report at the node's path. Too deep nesting stops reading at once.
     """

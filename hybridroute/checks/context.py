@@ -12,6 +12,7 @@ import sympy
 
 from hybridroute.reduction import ReducedSystem
 from hybridroute.spec import CheckOptions, Spec
+from hybridroute.symbolic import as_sympy
 
 from .domain import Domain, box_points, build_domain, half_widths
 from .evidence import Evidence, Pair, Point, decide
@@ -56,7 +57,7 @@ class Context:
 
     def num(self, e: sympy.Expr) -> sympy.Expr:
         """``e`` with exact numbers for every parameter and for μ."""
-        return sympy.sympify(e).subs(self.spec.values)
+        return as_sympy(e).subs(self.spec.values)
 
     def star(self) -> dict[sympy.Symbol, sympy.Expr]:
         """γ* as a substitution of the state symbols (exact)."""

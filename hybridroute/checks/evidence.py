@@ -25,6 +25,7 @@ import mpmath
 import sympy
 
 from hybridroute.errors import SymbolicTimeout
+from hybridroute.symbolic import as_sympy
 from hybridroute.timebox import timeboxed
 
 from .result import Counterexample
@@ -141,7 +142,7 @@ def compile_mpmath(variables: Sequence[sympy.Symbol], exprs: Sequence[sympy.Expr
     """``exprs`` as one mpmath function of ``variables`` (in that order), through Dummy symbols."""
     dummies = [sympy.Dummy(f"v{i}") for i in range(len(variables))]
     sub = dict(zip(variables, dummies, strict=True))
-    rewritten = [sympy.sympify(e).xreplace(sub) for e in exprs]
+    rewritten = [as_sympy(e).xreplace(sub) for e in exprs]
     stray = set().union(*(e.free_symbols for e in rewritten)) - set(dummies) if rewritten else set()
     if stray:
         raise ValueError(f"expressions depend on {sorted(map(str, stray))}, which are not variables")

@@ -179,7 +179,7 @@ def first_crossing_is_impact(ctx: Context, impact: ImpactPoint) -> CheckResult:
         return CheckResult(cid, "pass", "numeric",
                            f"{why}h keeps one sign on (0, t_i) = (0, {impact.t:.10g}) at {points} points of the flow "
                            "from gamma*: the impact is the first crossing of S", None, points, 0)
-    assert impact.against_state is not None
+    assert impact.against_state is not None and impact.t is not None
     return CheckResult(cid, "fail", "numeric",
                        f"gamma crosses S against the '{direction}' direction at t = {impact.crossed_against:.10g}, "
                        f"before its impact at t_i = {impact.t:.10g}: that crossing is not an impact, but its mirror "
