@@ -49,7 +49,6 @@ GRAZING_TOL = 1e-7  #: |L_X h| <= GRAZING_TOL * |∇h| |X| is a grazing impact
 #: took 67 s and 122 s); a flow to a guard that is reached takes hundreds to a few thousand steps.
 MAX_STEPS = 50_000
 REACH_SAFETY = 1.0  #: a step is examined inside when its fastest dh/dt could cover |h| within this many steps
-CROSSING_SAMPLES = 401  #: points of a flow segment where h is sampled for a crossing against the guard direction
 _FRACTIONS = np.arange(1, SAMPLES_PER_STEP + 1) / (SAMPLES_PER_STEP + 1)
 _EPS = float(np.finfo(float).eps)
 
@@ -249,8 +248,7 @@ def flow_to_guard(ns: NumericSystem, s0: Array, mu: float, options: SimulationOp
 
     # A start on S counts as being on the side it moves to (MATH.md §2 caveat).
     grad0 = ns.grad_h(s0, mu)
-    eps_h = 10 * options.atol * float(np.linalg.norm(grad0, 1)) + 1e-12 * float(np.linalg.norm(grad0)) * (
-        1.0 + float(np.linalg.norm(s0)))
+    eps_h = _rounding_band(ns, s0, mu, options.atol)
     start_on_s = abs(h0) <= eps_h
     h_start = math.copysign(max(eps_h, 1e-300), lie0) if start_on_s and lie0 != 0 else h0
 
@@ -430,7 +428,7 @@ def _refine(left: tuple[float, float, float], right: tuple[float, float, float],
 
 def _scan(points: list[tuple[float, float, float]], dense: Callable[[float], Array], d: int,
           guard: Callable[[Array], tuple[float, float]], eps_h: float,
-          wanted: Callable[[float, float], bool]
+          wanted: Callable[[float, float], bool], stop_at_touch: bool = True
           ) -> tuple[tuple[tuple[float, float, float], tuple[float, float, float]] | None, float | None]:
     """The first bracket ((a, h, dh/dt), (b, h, dh/dt)) of a wanted sign change of h among ``points``.
 
@@ -438,7 +436,8 @@ def _scan(points: list[tuple[float, float, float]], dense: Callable[[float], Arr
     left end and away at the right) is resolved by evaluating the dense output at the minimum of
     the Hermite model; while the model mispredicts that value by more than 10 %, both halves are
     examined again, up to :data:`DIP_DEPTH` times. Returns (bracket, touch): touch is
-    the time of a tangential touch |h| <= eps_h without a sign change (a grazing impact).
+    the time of a tangential touch |h| <= eps_h without a sign change (a grazing impact); with
+    ``stop_at_touch`` False a touch is passed over and the scan goes on.
     """
     stack = list(reversed(list(zip(points[:-1], points[1:], [0] * (len(points) - 1), strict=True))))
     while stack:
@@ -460,7 +459,9 @@ def _scan(points: list[tuple[float, float, float]], dense: Callable[[float], Arr
             stack.append(((a, ha, da), (tm, hm, dm), depth + 1))
             continue
         if abs(hm) <= eps_h and abs(dm) * (b - a) <= 10 * eps_h:
-            return None, tm
+            if stop_at_touch:
+                return None, tm
+            continue
         # the model predicted the dip well and it stays clear of 0: resolved
         if depth < DIP_DEPTH and abs(hm - predicted) > 0.1 * sign * hm:
             stack.append(((tm, hm, dm), (b, hb, db), depth + 1))
@@ -468,48 +469,124 @@ def _scan(points: list[tuple[float, float, float]], dense: Callable[[float], Arr
     return None, None
 
 
+@dataclass(frozen=True)
+class AgainstSearch:
+    """The search for a crossing of S against the guard direction on one flow segment (MATH.md §4).
+
+    Numeric evidence, found the way the flow finds impacts, but in every step: see
+    :func:`crossing_against_direction`.
+
+    Attributes:
+        t: the first crossing against the guard direction strictly inside (t0, t1), or None.
+        state: the state there (state order; None without a crossing).
+        steps: the integrator steps of the segment that were scanned (all of them up to ``t``).
+        samples_per_step: interior points of each step where h and L_X h were sampled
+            (:data:`SAMPLES_PER_STEP`), besides its two ends.
+        evaluations: evaluations of (h, L_X h) on the dense output, those that resolve dips and
+            refine the crossing included.
+    """
+
+    t: float | None
+    state: Array | None
+    steps: int
+    samples_per_step: int
+    evaluations: int
+
+    @property
+    def how(self) -> str:
+        """How the search was done, for evidence texts."""
+        return (f"{self.steps} integrator steps scanned, h and L_X h at both ends and {self.samples_per_step} "
+                "interior points of each on the dense output, dips of |h| towards 0 between them resolved "
+                f"there ({self.evaluations} evaluations)")
+
+
+def _rounding_band(ns: NumericSystem, s0: Array, mu: float, atol: float) -> float:
+    """|h| at or below this is "on S" at the integration accuracy (the flow's start-on-S test)."""
+    grad0 = ns.grad_h(s0, mu)
+    return 10 * atol * float(np.linalg.norm(grad0, 1)) + 1e-12 * float(np.linalg.norm(grad0)) * (
+        1.0 + float(np.linalg.norm(s0)))
+
+
 def crossing_against_direction(ns: NumericSystem, solution: Callable[[float | Array], Array], t0: float,
-                               t1: float, mu: float) -> float | None:
-    """The first sign change of h on the flow segment ``solution`` strictly inside (t0, t1), or None.
+                               t1: float, mu: float, atol: float = 1e-12,
+                               direction: str | None = None) -> AgainstSearch:
+    """The first crossing of S against the guard direction strictly inside (t0, t1), if any.
 
     Used on the segment from γ* to its first impact at t1 = t_i⁻ (MATH.md §4): the flow stops only
     at crossings in the guard direction, so a sign change of h inside (0, t_i⁻) is a crossing of S
-    *against* it. The theorem's t_i⁻ is the first time γ reaches S; when γ crosses S earlier, the
-    mirror image of that crossing under Φ is an impact of the flow from Δ(s⁻) before it can reach
-    γ*, and the theorem's conclusion fails (`simulate`'s ``crossing_before_impact``, `check`'s
-    ``first_crossing_is_impact``).
+    *against* it (with direction ``either``: a crossing the flow did not stop at). The theorem's
+    t_i⁻ is the first time γ reaches S; when γ crosses S earlier, the mirror image of that crossing
+    under Φ is an impact of the flow from Δ(s⁻) before it can reach γ*, and the theorem's conclusion
+    fails (`simulate`'s ``crossing_before_impact``, `check`'s ``first_crossing_is_impact``).
+
+    The search is the flow's own step scan (:func:`_scan`), run on *every* step of the segment
+    (the flow's stage test, which lets it skip steps, needs the solver's stages, which a stored
+    solution does not keep): h and L_X h at the ends and :data:`SAMPLES_PER_STEP` interior points of
+    each step, a dip of |h| towards 0 between two samples resolved on the dense output, so a pair of
+    crossings within one step (dipping through S and back) is found as an impact would be. The
+    crossing is refined by Newton on the dense output (:func:`_refine`). A start on S moving off it
+    (a post-reset state) is not a crossing; the end t1 counts as the side the impact comes from.
 
     Args:
         ns: the numeric system.
-        solution: the dense output of the segment (rows: the state first, then any extras).
+        solution: the dense output of the segment (an ``OdeSolution`` whose steps are scanned, or
+            one dense output, scanned as one step; rows: the state first, then any extras).
         t0, t1: the segment's start and its impact time.
         mu: the momentum of the segment.
+        atol: the absolute tolerance it was integrated with (sets the rounding band of h, as in the flow).
+        direction: the guard direction (default: the system's).
 
     Returns:
-        the crossing time, refined by brentq to rounding level, or None. h is sampled at
-        :data:`CROSSING_SAMPLES` points, so this is numeric evidence: a pair of crossings closer
-        together than (t1 − t0)/(CROSSING_SAMPLES − 1) can be missed. Samples where |h| is at
-        rounding level count as no sign (a start on S, e.g. a post-reset state, is not a crossing).
+        an :class:`AgainstSearch`: the crossing (or None) and how the search was done.
     """
-    from scipy.optimize import brentq
-
     d = ns.dim
+    direction = direction or ns.direction
+    h_lie = ns._h_lie
+    count = 0
 
-    def h_at(t: float) -> float:
-        return float(ns.h(np.asarray(solution(t))[:d], mu))
+    def guard(s: Array) -> tuple[float, float]:
+        nonlocal count
+        count += 1
+        return h_lie(np.asarray(s, dtype=float).tolist(), mu)
 
-    ts = np.linspace(t0, t1, CROSSING_SAMPLES)[1:-1]
-    states = np.asarray(solution(ts)).reshape(-1, len(ts))[:d].T
-    values = np.array([float(ns.h(x, mu)) for x in states])
-    floor = 1e3 * _EPS * (1.0 + float(np.max(np.abs(values), initial=0.0)))
-    last = None
-    for k, v in enumerate(values):
-        if abs(v) <= floor:
-            continue
-        if last is not None and np.sign(v) != np.sign(values[last]):
-            return float(brentq(h_at, ts[last], ts[k], xtol=1e-15 * max(1.0, abs(ts[k])), rtol=4 * _EPS))
-        last = k
-    return None
+    def against(ha: float, hb: float) -> bool:
+        if direction == "rising":
+            return ha > 0 > hb
+        if direction == "falling":
+            return ha < 0 < hb
+        return True
+
+    ts = getattr(solution, "ts", None)
+    interps = getattr(solution, "interpolants", None)
+    if ts is None or interps is None:
+        pieces = [(t0, t1, solution)]
+    else:
+        pieces = [(max(float(a), t0), min(float(b), t1), f)
+                  for a, b, f in zip(ts[:-1], ts[1:], interps, strict=True) if b > t0 and a < t1]
+    s_start = np.asarray(solution(t0), dtype=float)[:d]
+    eps_h = _rounding_band(ns, s_start, mu, atol)
+    h0, lie0 = guard(s_start)
+    if abs(h0) <= eps_h and lie0 != 0:  # a start on S counts as the side it moves to
+        h0 = math.copysign(max(eps_h, 1e-300), lie0)
+    prev = (t0, h0, lie0)
+    for k, (a, b, dense) in enumerate(pieces):
+        t_samples = a + (b - a) * _FRACTIONS
+        y_samples = np.asarray(dense(t_samples)).reshape(-1, len(t_samples))
+        points = [prev] + [(float(tk), *guard(y_samples[:d, j])) for j, tk in enumerate(t_samples)]
+        h_end, lie_end = guard(np.asarray(dense(b))[:d])
+        if k == len(pieces) - 1 and b >= t1 and lie_end != 0:
+            h_end = math.copysign(max(eps_h, 1e-300), -lie_end)  # the impact: h just before it
+        points.append((b, h_end, lie_end))
+        bracket, _ = _scan(points, dense, d, guard, eps_h, against, stop_at_touch=False)
+        if bracket is not None:
+            def probe(t: float, interpolant: Callable[[float], Array] = dense) -> tuple[Array, float, float]:
+                y = np.asarray(interpolant(t))
+                return (y, *guard(y[:d]))
+
+            t_star, y_star, _lie = _refine(bracket[0], bracket[1], probe)
+            return AgainstSearch(float(t_star), np.array(y_star[:d]), k + 1, SAMPLES_PER_STEP, count)
+        prev = points[-1]
+    return AgainstSearch(None, None, len(pieces), SAMPLES_PER_STEP, count)
 
 
 def first_impact(ns: NumericSystem, s0: Array, mu: float | None = None,

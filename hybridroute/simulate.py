@@ -412,13 +412,13 @@ def _reversibility(ns: NumericSystem, run: _Run) -> float | None:
     return worst
 
 
-def _crossing_before_impact(ns: NumericSystem, run: _Run) -> float | None:
+def _crossing_before_impact(ns: NumericSystem, run: _Run, atol: float) -> float | None:
     """The first crossing of S against the guard direction on the first flow segment, before its
     impact (:func:`hybridroute.flow.crossing_against_direction`), or None."""
     if not run.impacts or not run.segments:
         return None
     seg = run.segments[0]
-    return crossing_against_direction(ns, seg.solution, seg.t0, seg.t1, seg.mu)
+    return crossing_against_direction(ns, seg.solution, seg.t0, seg.t1, seg.mu, atol=atol).t
 
 
 def _trajectory(ns: NumericSystem, run: _Run, cyclic: str) -> Trajectory:
@@ -532,7 +532,7 @@ def simulate(system: ReducedSystem, periods: int | None = None, tolerance: float
 
     returned = _return_time(ns, run)
     bounds = theorem_bounds(ns.n, fix_dim, beta, None if rc is None else rc.holds_near_impact)
-    early = _crossing_before_impact(ns, run)
+    early = _crossing_before_impact(ns, run, options.atol)
     if early is not None:
         warnings.append(f"gamma crosses S against the '{ns.direction}' direction at t = {early:.10g}, before the "
                         "impact: its mirror image under Phi is an impact of the flow from Delta(s-), which therefore "

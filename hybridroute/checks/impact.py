@@ -24,6 +24,7 @@ from .evidence import compile_mpmath, evaluate
 from .result import CheckResult, Counterexample
 
 if TYPE_CHECKING:
+    from hybridroute.flow import AgainstSearch
     from hybridroute.numeric import NumericSystem
 
 #: The impact point is known to about the integration error rtol·|s| + atol; quantities judged
@@ -47,7 +48,8 @@ class ImpactPoint:
         error: the size of the error of s⁻, rtol·max(1, |s⁻|) + atol.
         crossed_against: the first time in (0, t_i⁻) at which the orbit crosses S against the
             guard direction (:func:`hybridroute.flow.crossing_against_direction`), or None;
-            against_state: the state there.
+            against_state: the state there; against_search: how that search was done (steps
+            scanned, samples per step, evaluations), None without an impact.
     """
 
     t: float | None
@@ -59,6 +61,7 @@ class ImpactPoint:
     error: float
     crossed_against: float | None = None
     against_state: tuple[float, ...] | None = None
+    against_search: AgainstSearch | None = None
 
     @property
     def found(self) -> bool:
@@ -88,9 +91,10 @@ def find_impact(ctx: Context) -> ImpactPoint:
     s = tuple(float(v) for v in out.state)
     error = sim.rtol * max(1.0, float(np.linalg.norm(s))) + sim.atol
     assert out.trajectory is not None
-    early = crossing_against_direction(ns, out.trajectory, 0.0, float(out.t), ns.mu0)
-    early_state = None if early is None else tuple(float(v) for v in np.asarray(out.trajectory(early))[:ns.dim])
-    return ImpactPoint(float(out.t), s, float(out.lie_derivative), "", False, ns, error, early, early_state)
+    search = crossing_against_direction(ns, out.trajectory, 0.0, float(out.t), ns.mu0, atol=sim.atol)
+    early_state = None if search.state is None else tuple(float(v) for v in search.state)
+    return ImpactPoint(float(out.t), s, float(out.lie_derivative), "", False, ns, error, search.t, early_state,
+                       search)
 
 
 def _at(ctx: Context, exprs: list[sympy.Expr], s: tuple[float, ...]) -> list | None:
@@ -166,26 +170,26 @@ def first_crossing_is_impact(ctx: Context, impact: ImpactPoint) -> CheckResult:
     has another impact before it can reach γ*, and the orbit need not close (SLIP with a falling
     guard). With direction ``either`` every crossing is an impact, so none can come earlier.
     """
-    from hybridroute.flow import CROSSING_SAMPLES
-
     cid = "first_crossing_is_impact"
     if not impact.found:
         return CheckResult(cid, "undecided", "none", "there is no impact point, so there is no first impact to "
                            f"compare with: {impact.failure}")
-    points = CROSSING_SAMPLES - 2
+    search = impact.against_search
+    assert search is not None
+    points = search.evaluations
     direction = ctx.spec.guard_direction
     if impact.crossed_against is None:
         why = ("guard direction 'either': every crossing of S is an impact, and " if direction == "either" else "")
         return CheckResult(cid, "pass", "numeric",
-                           f"{why}h keeps one sign on (0, t_i) = (0, {impact.t:.10g}) at {points} points of the flow "
-                           "from gamma*: the impact is the first crossing of S", None, points, 0)
+                           f"{why}h keeps one sign on (0, t_i) = (0, {impact.t:.10g}) along the flow from gamma* "
+                           f"({search.how}): the impact is the first crossing of S", None, points, 0)
     assert impact.against_state is not None and impact.t is not None
     return CheckResult(cid, "fail", "numeric",
                        f"gamma crosses S against the '{direction}' direction at t = {impact.crossed_against:.10g}, "
                        f"before its impact at t_i = {impact.t:.10g}: that crossing is not an impact, but its mirror "
                        f"image under Phi is an impact of the flow from Delta(s-) after t_i - t = "
                        f"{impact.t - impact.crossed_against:.6g}, before it can reach gamma*, so the period "
-                       "theorem's conclusion does not follow",
+                       f"theorem's conclusion does not follow ({search.how})",
                        Counterexample(_names(ctx, impact.against_state), impact.crossed_against,
                                       "t of the crossing against the guard direction"), points, 0)
 
