@@ -16,6 +16,9 @@ a crossing, inside the step on its dense output and not only at the step ends:
   one large step (an even number of sign changes between step ends) is found.
 * A sign change in the stated direction is an impact; its time is refined on the dense output
   (Newton with dh/dt = L_X h, safeguarded by bisection). A crossing in the other direction is not an impact.
+* A sample where h is exactly 0.0 is a crossing there when dh/dt = L_X h carries h through S
+  (in the direction of dh/dt), and the impact time is that sample; an exact zero with dh/dt ~ 0
+  only touches S (a grazing contact, not a crossing).
 * A start on S (|h(s₀)| at rounding level, e.g. a post-reset state when Δ(S) ⊂ S, as for the
   SLIP) counts as being on the side it moves to, sign(L_X h(s₀)); it is not an impact, so a
   state that lies on S and moves away from it does not re-trigger (MATH.md §2 caveat).
@@ -51,6 +54,7 @@ MAX_STEPS = 50_000
 REACH_SAFETY = 1.0  #: a step is examined inside when its fastest dh/dt could cover |h| within this many steps
 _FRACTIONS = np.arange(1, SAMPLES_PER_STEP + 1) / (SAMPLES_PER_STEP + 1)
 _EPS = float(np.finfo(float).eps)
+_TINY = 1e-300  #: |h| standing in for an exact zero at a bracket end that is not the root (only its sign is used)
 
 
 class FlowFailureKind(enum.Enum):
@@ -394,6 +398,9 @@ def _refine(left: tuple[float, float, float], right: tuple[float, float, float],
     evaluations of the dense output where brentq would need about ten.
     """
     (a, ha, da), (b, hb, db) = left, right
+    if hb == 0.0:  # the crossing is the sample b itself (an exact zero of h)
+        y, _h, lie = probe(b)
+        return b, y, lie
     L = b - a
     c1, c2 = L * da, 3 * (hb - ha) - 2 * L * da - L * db
     c3 = 2 * (ha - hb) + L * da + L * db
@@ -432,6 +439,11 @@ def _scan(points: list[tuple[float, float, float]], dense: Callable[[float], Arr
           ) -> tuple[tuple[tuple[float, float, float], tuple[float, float, float]] | None, float | None]:
     """The first bracket ((a, h, dh/dt), (b, h, dh/dt)) of a wanted sign change of h among ``points``.
 
+    A sample where h is exactly 0 is a crossing there when dh/dt carries h through S (from the
+    side it comes from, -sign(dh/dt), to sign(dh/dt)); it is returned as a bracket ending at that
+    sample with h = 0 (:func:`_refine` then returns it). An exact zero with dh/dt ~ 0 only
+    touches S (the same side before and after): a tangential touch, not a crossing.
+
     Between two points of the same sign, a dip of |h| towards 0 (dh/dt pointing at 0 at the
     left end and away at the right) is resolved by evaluating the dense output at the minimum of
     the Hermite model; while the model mispredicts that value by more than 10 %, both halves are
@@ -442,31 +454,57 @@ def _scan(points: list[tuple[float, float, float]], dense: Callable[[float], Arr
     stack = list(reversed(list(zip(points[:-1], points[1:], [0] * (len(points) - 1), strict=True))))
     while stack:
         (a, ha, da), (b, hb, db), depth = stack.pop()
-        if ha * hb < 0 or (hb == 0 and ha != 0):
-            if wanted(ha, hb):
-                return ((a, ha, da), (b, hb, db)), None
-            continue
-        if ha == 0:
-            continue
-        sign = 1.0 if ha > 0 else -1.0
-        if not (sign * da < 0 < sign * db):
-            continue  # |h| does not dip between a and b
-        tm, predicted = _hermite_dip(a, ha, da, b, hb, db, sign)
-        hm, dm = guard(dense(tm)[:d])
-        if sign * hm <= 0:
-            # two sign changes in [a, b]: the first, then the second
-            stack.append(((tm, hm, dm), (b, hb, db), depth + 1))
-            stack.append(((a, ha, da), (tm, hm, dm), depth + 1))
-            continue
-        if abs(hm) <= eps_h and abs(dm) * (b - a) <= 10 * eps_h:
-            if stop_at_touch:
-                return None, tm
-            continue
-        # the model predicted the dip well and it stays clear of 0: resolved
-        if depth < DIP_DEPTH and abs(hm - predicted) > 0.1 * sign * hm:
-            stack.append(((tm, hm, dm), (b, hb, db), depth + 1))
-            stack.append(((a, ha, da), (tm, hm, dm), depth + 1))
+        sa = _side_after(ha, da, hb, b - a, eps_h)
+        if sa == 0:
+            continue  # h and dh/dt vanish at a and h at b: no side to start from
+        zero_b = hb == 0
+        touch_b = zero_b and abs(db) * (b - a) <= 10 * eps_h  # h = 0 and dh/dt ~ 0: only touches S
+        # the side of S just before b: its own sign, or for an exact zero the side dh/dt comes from
+        sb = math.copysign(1.0, hb) if not zero_b else (sa if touch_b else -math.copysign(1.0, db))
+        if sa != sb:  # a sign change strictly inside (a, b)
+            if wanted(sa, sb):
+                # exact zeros at the ends stand in by their side, so the refinement keeps the bracket
+                return ((a, ha or sa * _TINY, da), (b, hb or sb * _TINY, db)), None
+        else:
+            sign = sa
+            if sign * da < 0 < sign * db:  # |h| dips towards 0 between a and b
+                tm, predicted = _hermite_dip(a, ha, da, b, hb, db, sign)
+                hm, dm = guard(dense(tm)[:d])
+                if sign * hm <= 0:
+                    # two sign changes in [a, b]: the first, then the second
+                    stack.append(((tm, hm, dm), (b, hb, db), depth + 1))
+                    stack.append(((a, ha, da), (tm, hm, dm), depth + 1))
+                    continue
+                if abs(hm) <= eps_h and abs(dm) * (b - a) <= 10 * eps_h:
+                    if stop_at_touch:
+                        return None, tm
+                # the model predicted the dip well and it stays clear of 0: resolved
+                elif depth < DIP_DEPTH and abs(hm - predicted) > 0.1 * sign * hm:
+                    stack.append(((tm, hm, dm), (b, hb, db), depth + 1))
+                    stack.append(((a, ha, da), (tm, hm, dm), depth + 1))
+                    continue
+        if zero_b:  # h is exactly 0 at b: a crossing there from side sb to -sb, or a touch
+            if touch_b:
+                if stop_at_touch:
+                    return None, b
+            elif wanted(sb, -sb):
+                return ((a, ha or sa * _TINY, da), (b, 0.0, db)), None
     return None, None
+
+
+def _side_after(h: float, dh: float, h_next: float, length: float, eps_h: float) -> float:
+    """The side of S (±1) just after a sample with h and dh/dt, on an interval of ``length`` to a
+    sample with ``h_next``; 0 when it cannot be told.
+
+    A non-zero h is its own side. An exact zero moves to the side dh/dt points to, when dh/dt
+    can carry h out of the rounding band ``eps_h`` within the interval; otherwise (a touch) to
+    the side of the next sample.
+    """
+    if h != 0:
+        return math.copysign(1.0, h)
+    if abs(dh) * length > 10 * eps_h:
+        return math.copysign(1.0, dh)
+    return math.copysign(1.0, h_next) if h_next != 0 else 0.0
 
 
 @dataclass(frozen=True)
