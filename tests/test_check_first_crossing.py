@@ -4,10 +4,9 @@ not certify the spec. References are plain solve_ivp integrations written here."
 
 from __future__ import annotations
 
-import math
-
 from conftest import ROOT
 from numpy.testing import assert_allclose
+from reference_systems import leg_length_event, slip_rhs
 from scipy.integrate import solve_ivp
 
 from hybridroute.checks.certify import certify_spec
@@ -20,19 +19,8 @@ def _spec(text: str, name: str):
     return parse_spec(text.split("\nexpect:")[0] + "\n", name)
 
 
-def _slip_rhs(t, s, m=1.0, g=9.81, kappa=200.0, l0=1.0):
-    """MATH.md §6 SLIP stance equations, written out by hand (no hybridroute code)."""
-    xi, phi, xid, phid = s
-    return [xid, phid, xi * phid**2 - g * math.cos(phi) - kappa * (xi - l0) / m,
-            g / xi * math.sin(phi) - 2 * phid * xid / xi]
-
-
 def _event(direction):
-    def h(t, s):
-        return s[0] - 1.0
-    h.direction = direction
-    h.terminal = direction < 0
-    return h
+    return leg_length_event(direction, terminal=direction < 0)
 
 
 def test_slip_with_a_falling_guard_is_not_certified():
@@ -40,7 +28,7 @@ def test_slip_with_a_falling_guard_is_not_certified():
     impact at t_i where it comes back down; the reference integration finds both crossings."""
     cert = certify_spec(_spec(SLIP.replace("direction: rising", "direction: falling"), "f.yaml"))
     assert not cert.ok
-    ref = solve_ivp(_slip_rhs, (0, 5), [0.9, 0, 0, 1.0], method="DOP853", rtol=1e-12, atol=1e-14,
+    ref = solve_ivp(slip_rhs, (0, 5), [0.9, 0, 0, 1.0], method="DOP853", rtol=1e-12, atol=1e-14,
                     events=[_event(1), _event(-1)])
     t_c, t_i = ref.t_events[0][0], ref.t_events[1][0]
     check = cert.check("first_crossing_is_impact")
@@ -61,7 +49,7 @@ def test_slip_with_a_falling_guard_is_not_certified():
 def test_rising_slip_first_crossing_is_its_impact():
     """The shipped SLIP: xi < l0 on (0, t_i): in the reference the first crossing of xi = l0 is rising."""
     cert = certify_spec(_spec(SLIP, "slip.yaml"))
-    ref = solve_ivp(_slip_rhs, (0, 5), [0.9, 0, 0, 1.0], method="DOP853", rtol=1e-12, atol=1e-14,
+    ref = solve_ivp(slip_rhs, (0, 5), [0.9, 0, 0, 1.0], method="DOP853", rtol=1e-12, atol=1e-14,
                     events=[_event(1), _event(-1)])
     t_rise, t_fall = ref.t_events[0][0], ref.t_events[1][0]
     assert t_rise < t_fall  # the rising crossing (the impact) comes first

@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
+from reference_systems import slip_rhs
 from scipy.integrate import solve_ivp
 
 from hybridroute.flow import Crossing, FlowFailure, FlowFailureKind, first_impact, flow_to_guard
@@ -71,17 +72,12 @@ def test_spring_pendulum_impact_time_matches_closed_form(r0, r_w):
 
 def slip_reference(s0, rtol=1e-12):
     """Plain solve_ivp on the SLIP equations of MATH.md §6 written out by hand, with an event at xi = l0."""
-    m, g, kappa, l0 = 1.0, 9.81, 200.0, 1.0
-
-    def rhs(t, y):
-        xi, phi, xid, phid = y
-        return [xid, phid, xi * phid**2 - g * math.cos(phi) - kappa * (xi - l0) / m,
-                (g / xi) * math.sin(phi) - 2 * phid * xid / xi]
+    l0 = 1.0
 
     def event(t, y):
         return y[0] - l0
     event.terminal, event.direction = True, 1
-    sol = solve_ivp(rhs, (0, 10), s0, method="DOP853", rtol=rtol, atol=1e-14, events=event)
+    sol = solve_ivp(slip_rhs, (0, 10), s0, method="DOP853", rtol=rtol, atol=1e-14, events=event)
     return sol.t_events[0][0], sol.y_events[0][0]
 
 

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from conftest import ROOT, shipped_specs
 from numpy.testing import assert_allclose
+from reference_systems import slip_rhs
 from scipy.integrate import solve_ivp
 
 from hybridroute.numeric import compile_system
@@ -58,13 +59,7 @@ def test_spring_pendulum_period_and_theta_advance_match_the_closed_form():
 
 # -- SLIP: against plain solve_ivp, and P o P = id --------------------------------------------------
 
-M_, G_, KAPPA_, L0_ = 1.0, 9.81, 200.0, 1.0
-
-
-def slip_rhs(t, y):
-    xi, phi, xid, phid = y
-    return [xid, phid, xi * phid**2 - G_ * math.cos(phi) - KAPPA_ * (xi - L0_) / M_,
-            (G_ / xi) * math.sin(phi) - 2 * phid * xid / xi]
+L0_ = 1.0  # specs/slip.yaml: the rest length of the leg
 
 
 def lift_off(t, y):

@@ -9,6 +9,7 @@ import math
 import numpy as np
 from conftest import ROOT
 from numpy.testing import assert_allclose
+from reference_systems import slip_rhs
 from scipy.integrate import solve_ivp
 
 from hybridroute.reduction import reduce_spec
@@ -17,13 +18,6 @@ from hybridroute.spec import SimulationOptions, parse_spec
 from hybridroute.specformat import VERDICTS, json_schema
 
 SPECS = ROOT / "specs"
-
-
-def _slip_rhs(t, s, m=1.0, g=9.81, kappa=200.0, l0=1.0):
-    """MATH.md §6 SLIP stance equations, written out by hand (no hybridroute code)."""
-    xi, phi, xid, phid = s
-    return [xid, phid, xi * phid**2 - g * math.cos(phi) - kappa * (xi - l0) / m,
-            g / xi * math.sin(phi) - 2 * phid * xid / xi]
 
 
 def _falling(t, s):
@@ -41,9 +35,9 @@ def test_falling_guard_slip_verdict_is_not_periodic():
     text = (SPECS / "slip.yaml").read_text().replace("direction: rising", "direction: falling")
     res = simulate(reduce_spec(parse_spec(text.split("\nexpect:")[0] + "\n", "falling.yaml")))
     kw = {"method": "DOP853", "rtol": 1e-12, "atol": 1e-14, "events": [_falling]}
-    s_minus = solve_ivp(_slip_rhs, (0, 5), [0.9, 0, 0, 1.0], **kw).y_events[0][0]
+    s_minus = solve_ivp(slip_rhs, (0, 5), [0.9, 0, 0, 1.0], **kw).y_events[0][0]
     s_plus = [s_minus[0], -s_minus[1], -s_minus[2], s_minus[3]]
-    p_of_s = solve_ivp(_slip_rhs, (0, 5), s_plus, **kw).y_events[0][0]
+    p_of_s = solve_ivp(slip_rhs, (0, 5), s_plus, **kw).y_events[0][0]
     miss = float(np.linalg.norm(p_of_s - s_minus))
     assert miss > 0.1
     sp = res.spectrum

@@ -8,6 +8,7 @@ import math
 import numpy as np
 from conftest import ROOT
 from numpy.testing import assert_allclose
+from reference_systems import leg_length_event, slip_rhs
 from scipy.integrate import solve_ivp
 
 from hybridroute.reduction import reduce_spec
@@ -17,19 +18,8 @@ from hybridroute.spec import parse_spec
 SPECS = ROOT / "specs"
 
 
-def _slip_rhs(t, s, m=1.0, g=9.81, kappa=200.0, l0=1.0):
-    """MATH.md §6 SLIP stance equations, written out by hand (no hybridroute code)."""
-    xi, phi, xid, phid = s
-    return [xid, phid, xi * phid**2 - g * math.cos(phi) - kappa * (xi - l0) / m,
-            g / xi * math.sin(phi) - 2 * phid * xid / xi]
-
-
 def _event(direction):
-    def h(t, s):
-        return s[0] - 1.0
-    h.direction = direction
-    h.terminal = direction < 0
-    return h
+    return leg_length_event(direction, terminal=direction < 0)
 
 
 def test_slip_with_a_falling_guard_is_not_claimed_periodic():
@@ -44,11 +34,11 @@ def test_slip_with_a_falling_guard_is_not_claimed_periodic():
     res = simulate(reduce_spec(parse_spec(text, "slip_falling.yaml")))
 
     # reference: plain solve_ivp (DOP853, rtol 1e-12), events xi = l0 rising (kept) and falling (stop)
-    ref = solve_ivp(_slip_rhs, (0, 5), [0.9, 0, 0, 1.0], method="DOP853", rtol=1e-12, atol=1e-14,
+    ref = solve_ivp(slip_rhs, (0, 5), [0.9, 0, 0, 1.0], method="DOP853", rtol=1e-12, atol=1e-14,
                     events=[_event(1), _event(-1)])
     t_c, t_i = ref.t_events[0][0], ref.t_events[1][0]
     s_minus = ref.y_events[1][0]
-    back = solve_ivp(_slip_rhs, (0, t_i), [s_minus[0], -s_minus[1], -s_minus[2], s_minus[3]], method="DOP853",
+    back = solve_ivp(slip_rhs, (0, t_i), [s_minus[0], -s_minus[1], -s_minus[2], s_minus[3]], method="DOP853",
                      rtol=1e-12, atol=1e-14, events=[_event(-1)])
     assert back.t_events[0].size == 1  # the reference's extra impact, at t_i - t_c
     assert_allclose(back.t_events[0][0], t_i - t_c, rtol=1e-8)
