@@ -291,6 +291,21 @@ class _Builder:
         """Every problem found, in the order of the file."""
         return SpecError(sorted(self.problems, key=lambda p: (p.line, p.col)))
 
+    def expressions_without_names(self, data: dict[str, Any]) -> None:
+        """Report what is wrong with the expressions besides their names, when the names cannot be known."""
+        fields: list[tuple[Path, Any]] = []
+        for key in ("lagrangian", "momentum"):
+            if key in data:
+                fields.append(((key,), data[key]))
+        if isinstance(data.get("guard"), dict) and "h" in data["guard"]:
+            fields.append((("guard", "h"), data["guard"]["h"]))
+        for section in ("parameters", "reset", "involution", "fixed_point"):
+            if isinstance(data.get(section), dict):
+                fields.extend(((section, k), v) for k, v in data[section].items())
+        for path, value in fields:
+            if path not in self.structural:
+                self.expr(path, value, _AnyName())
+
     # -- the build ---------------------------------------------------------------------------------
     def build(self) -> Spec:
         data = self.doc.data
@@ -302,9 +317,13 @@ class _Builder:
         before = len(self.problems)
         symbols, coords, cyclic, shape = self.names(data)
         if not coords or len(self.problems) > before or not self.names_complete:
-            raise self.error()  # every expression would only repeat that its names are undeclared
+            # Every expression would only repeat that its names are undeclared; what else is
+            # wrong with them (a refused construct, a syntax error) is still worth saying now.
+            self.expressions_without_names(data)
+            raise self.error()
         params = self.parameters(data, symbols)
         if ("parameters",) in self.structural:
+            self.expressions_without_names(data)
             raise self.error()  # the same: no parameter is declared
         values = {symbols[n]: v for n, v in params}
         param_names = {n: symbols[n] for n, _ in params}
@@ -584,6 +603,22 @@ class _Builder:
         if "value" not in out:
             return None
         return Tolerance(**out)
+
+
+class _AnyName(Mapping[str, sympy.Symbol]):
+    """Every identifier is declared: for checking an expression's form when its names cannot be known."""
+
+    def __getitem__(self, name: str) -> sympy.Symbol:
+        return sympy.Symbol(name)
+
+    def __contains__(self, name: object) -> bool:
+        return isinstance(name, str)
+
+    def __iter__(self):  # type: ignore[no-untyped-def]
+        return iter(())
+
+    def __len__(self) -> int:
+        return 0
 
 
 def complete_fixed_point(

@@ -324,3 +324,32 @@ def test_slow_numeric_fields_are_stopped(monkeypatch: pytest.MonkeyPatch) -> Non
     assert [str(p) for p in info.value.problems] == [
         "slow.yaml:6:6: parameters.m: could not be evaluated within 0.001 s "
         "(a number or an expression of earlier parameters)"]
+
+
+def test_refused_constructs_are_reported_even_when_the_names_are_broken() -> None:
+    # With a coordinate named twice and an unknown cyclic coordinate, no expression's names can be
+    # checked (each would only say "undeclared"), but a refused construct is a problem of its own
+    # and belongs to the "every problem at once" report. Lines and columns counted by hand (8:18 is
+    # the l of lambda, just inside the quote; 4:26 the start of __import__ after "lagrangian: x_dot**2/2 + ").
+    text = (
+        "hybridroute: 1\n"
+        "coordinates: [x, theta, x]\n"
+        "cyclic: thta\n"
+        'lagrangian: x_dot**2/2 + __import__("os").system("true")\n'
+        "momentum: 1\n"
+        "guard: {h: x - 1}\n"
+        "reset: {x_dot: -x_dot}\n"
+        'involution: {x: "lambda: x"}\n'
+        "fixed_point: {x: 0}\n"
+    )
+    with pytest.raises(SpecError) as info:
+        parse_spec(text, "b.yaml")
+    lines = [str(p) for p in info.value.problems]
+    assert lines == [
+        "b.yaml:2:25: coordinates[2]: coordinate 'x' is named twice (each coordinate once; first at position 1)",
+        "b.yaml:3:9: cyclic: 'thta' is not one of the coordinates (one of: x, theta)",
+        "b.yaml:4:26: lagrangian: only the allowed functions may be called (sin, cos, tan, asin, acos, atan, "
+        "atan2, sinh, cosh, tanh, exp, log, sqrt, Abs, sign, Min, Max)",
+        "b.yaml:8:18: involution.x: lambda expressions are not allowed (numbers, declared names, pi, E, "
+        "+ - * / **, parentheses and the allowed functions)",
+    ]

@@ -14,7 +14,7 @@ from .main import app, exit_on_error
 @app.command()
 @exit_on_error
 def reduce(
-    spec: Annotated[Path, typer.Argument(help="A spec file (YAML).", show_default=False)],
+    spec: Annotated[Path, typer.Argument(help="A spec file (YAML).", metavar="SPEC", show_default=False)],
     latex: Annotated[bool, typer.Option("--latex", help="Print LaTeX to paste into a paper.")] = False,
     as_json: Annotated[bool, typer.Option("--json", help="Print JSON (sympy string forms).")] = False,
 ) -> None:

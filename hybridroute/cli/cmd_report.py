@@ -17,7 +17,7 @@ from .main import app, exit_on_error
 @exit_on_error
 def report(
     paths: Annotated[list[Path], typer.Argument(help="Spec files, or folders searched recursively for *.yaml and "
-                                                "*.yml.", show_default=False)],
+                                                "*.yml.", metavar="PATH", show_default=False)],
     out: Annotated[Path, typer.Option("--out", "-o", help="Folder for the report (created if needed).",
                                       show_default=False)],
     jobs: Annotated[int | None, typer.Option("--jobs", "-j", min=1, help="Specs run in parallel, each in its "

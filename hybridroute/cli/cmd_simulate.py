@@ -16,7 +16,7 @@ from .main import app, exit_on_error
 @app.command()
 @exit_on_error
 def simulate(
-    spec: Annotated[Path, typer.Argument(help="A spec file (YAML).", show_default=False)],
+    spec: Annotated[Path, typer.Argument(help="A spec file (YAML).", metavar="SPEC", show_default=False)],
     periods: Annotated[int | None, typer.Option(
         "--periods", "-k", min=1, help="Periods to simulate (default: the spec's simulation.periods).",
         show_default=False)] = None,
