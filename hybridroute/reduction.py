@@ -250,8 +250,7 @@ def reduce_spec(spec: Spec, seconds: float = SIMPLIFY_SECONDS) -> ReducedSystem:
             theta_reset = simp(given[spec.cyclic].subs(theta_dot, Theta))
 
     F = spec.involution
-    DF = sympy.Matrix(F).jacobian(sympy.Matrix(x))
-    phi = tuple(F) + tuple(-(DF * xdot_vec))
+    phi = spec.phi
 
     return ReducedSystem(
         spec=spec, momentum=p_theta, theta_dot=Theta, routhian=R,

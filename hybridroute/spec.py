@@ -189,6 +189,11 @@ class Spec:
         names = {k for k, _ in self.reset}
         return self.cyclic in names or self.cyclic + "_dot" in names
 
+    @property
+    def phi(self) -> tuple[sympy.Expr, ...]:
+        """Φ(s) = (F(x), −DF(x)·ẋ), with parameters as symbols."""
+        return reversing_map(self.x, self.xdot, self.involution)
+
     def where(self, field_path: str) -> Location:
         """Where a field is in the file (1, 1 when unknown)."""
         return self.locations.get(field_path, Location(1, 1))
@@ -652,6 +657,13 @@ class FixedPointCompletion:
     blame: str | None = None
 
 
+def reversing_map(x: tuple[sympy.Symbol, ...], xdot: tuple[sympy.Symbol, ...],
+                  F: tuple[sympy.Expr, ...]) -> tuple[sympy.Expr, ...]:
+    """Φ(x, ẋ) = (F(x), −DF(x)·ẋ), in state order (MATH.md §3). The one place Φ is formed."""
+    DF = sympy.Matrix(F).jacobian(sympy.Matrix(x))
+    return tuple(F) + tuple(-(DF * sympy.Matrix(xdot)))
+
+
 def fixed_point_completion(
     x: tuple[sympy.Symbol, ...], xdot: tuple[sympy.Symbol, ...], F: tuple[sympy.Expr, ...],
     given: Mapping[sympy.Symbol, sympy.Expr], seconds: float = FIX_SOLVE_SECONDS,
@@ -663,9 +675,7 @@ def fixed_point_completion(
 
     def residuals() -> list[sympy.Expr]:
         # Φ(s) − s, component by component: F(x) − x, then −DF(x)ẋ − ẋ
-        DF = sympy.Matrix(F).jacobian(sympy.Matrix(x))
-        rows = list(sympy.Matrix(F) - sympy.Matrix(x)) + list(-DF * sympy.Matrix(xdot) - sympy.Matrix(xdot))
-        return [sympy.expand(e.subs(given)) for e in rows]
+        return [sympy.expand((e - s).subs(given)) for e, s in zip(reversing_map(x, xdot, F), state, strict=True)]
 
     try:
         rows = timeboxed(residuals, seconds, "forming Phi(s) - s")

@@ -19,13 +19,6 @@ from .evidence import Evidence, Pair, Point, decide
 from .result import CheckResult
 
 
-def phi_of(spec: Spec) -> tuple[sympy.Expr, ...]:
-    """Φ(x, ẋ) = (F(x), −DF(x)·ẋ), from the spec alone (MATH.md §3)."""
-    F = sympy.Matrix(spec.involution)
-    DF = F.jacobian(sympy.Matrix(spec.x))
-    return tuple(F) + tuple(-(DF * sympy.Matrix(spec.xdot)))
-
-
 @dataclass(frozen=True)
 class Context:
     """The inputs of the checks of one spec.

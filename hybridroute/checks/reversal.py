@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import sympy
 
-from .context import Context, phi_of, result
+from .context import Context, result
 from .evidence import Pair
 from .result import CheckResult, Counterexample
 
@@ -35,7 +35,7 @@ def involution_F(ctx: Context) -> CheckResult:
 def involution_Phi(ctx: Context) -> CheckResult:
     """Φ∘Φ = id on TP (it follows from F∘F = id; checked on its own all the same)."""
     spec = ctx.spec
-    phi = tuple(ctx.num(e) for e in phi_of(spec))
+    phi = tuple(ctx.num(e) for e in spec.phi)
     pp = _compose(phi, phi, spec.state)
     ev = ctx.on_tp([Pair(f"Phi(Phi(s))[{n}]", e, s) for n, e, s in zip(spec.state_names, pp, spec.state, strict=True)])
     return result("involution_Phi", ev, "Phi(Phi(s)) = s: Phi is an involution",
@@ -78,7 +78,7 @@ def fixed_point_valid(ctx: Context) -> CheckResult:
     spec = ctx.spec
     star = ctx.star()
     names = {n: float(sympy.N(star[s])) for n, s in zip(spec.state_names, spec.state, strict=True)}
-    phi = tuple(ctx.num(e) for e in phi_of(spec))
+    phi = tuple(ctx.num(e) for e in spec.phi)
     worst, worst_name = 0.0, ""
     for n, e, s in zip(spec.state_names, phi, spec.state, strict=True):
         r = abs(complex(sympy.N(e.subs(star) - star[s], ctx.digits)))
