@@ -25,8 +25,8 @@ from scipy.integrate import solve_ivp
 from hybridroute.checks import certify
 from hybridroute.flow import first_impact
 from hybridroute.numeric import compile_system
-from hybridroute.reduction import reduce_spec
 from hybridroute.spec import load_spec
+from hybridroute.symbolic.routh import reduce_spec
 
 
 def plain_simplify_seconds(system) -> float:

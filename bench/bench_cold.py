@@ -103,7 +103,7 @@ import numpy, sympy, scipy.integrate
 from hybridroute.cache import reduce_file
 from hybridroute.numeric import compile_system
 from hybridroute.simulate import simulate
-from hybridroute.symmetry import fixed_set
+from hybridroute.symbolic.involution import fixed_set
 import hybridroute.cli.render_simulate
 t2 = clock()
 system = reduce_file(sys.argv[1])

@@ -29,9 +29,9 @@ from scipy.integrate import solve_ivp
 from hybridroute.flow import first_impact
 from hybridroute.numeric import compile_system
 from hybridroute.poincare import poincare_spectrum
-from hybridroute.reduction import reduce_spec
 from hybridroute.simulate import simulate
 from hybridroute.spec import load_spec
+from hybridroute.symbolic.routh import reduce_spec
 
 ROOT = Path(__file__).resolve().parent.parent
 RTOL, ATOL = 1e-10, 1e-12

@@ -1,4 +1,4 @@
-"""A disk cache of the symbolic stage (spec file → :class:`~hybridroute.reduction.ReducedSystem`)
+"""A disk cache of the symbolic stage (spec file → :class:`~hybridroute.symbolic.routh.ReducedSystem`)
 and of ``hybridroute check``'s certifications.
 
 The Routh reduction (time-bounded ``simplify`` calls) dominates a cold ``hybridroute simulate``;
@@ -37,8 +37,8 @@ from typing import TYPE_CHECKING, Any
 
 from . import __version__
 from .errors import SpecError
-from .reduction import ReducedSystem, reduce_spec
 from .spec import Spec, parse_spec
+from .symbolic.routh import ReducedSystem, reduce_spec
 
 if TYPE_CHECKING:
     from .checks.result import Certification
@@ -101,7 +101,7 @@ def reduce_file(path: str | os.PathLike[str]) -> ReducedSystem:
     """``reduce_spec(load_spec(path))``, from the cache when the spec has not changed.
 
     Raises:
-        SpecError: as :func:`~hybridroute.spec.load_spec` and :func:`~hybridroute.reduction.reduce_spec`.
+        SpecError: as :func:`~hybridroute.spec.load_spec` and :func:`~hybridroute.symbolic.routh.reduce_spec`.
     """
     _, system = load_reduced(path)
     if isinstance(system, SpecError):

@@ -58,7 +58,7 @@ class SpecError(HybridRouteError):
 class ExpressionError(HybridRouteError):
     """An expression string that is not allowed. ``offset`` is the 0-based column in the text.
 
-    Raised by :mod:`hybridroute.expr`; the spec loader turns it into a located
+    Raised by :mod:`hybridroute.spec.expr`; the spec loader turns it into a located
     :class:`SpecProblem`.
     """
 

@@ -37,7 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .numeric import NumericSystem
-from .spec import SimulationOptions
+from .options import SimulationOptions
 
 Array = np.ndarray
 

@@ -1,4 +1,4 @@
-"""The numeric system: a :class:`~hybridroute.reduction.ReducedSystem` compiled to fast callables.
+"""The numeric system: a :class:`~hybridroute.symbolic.routh.ReducedSystem` compiled to fast callables.
 
 Parameters are replaced by their values; the momentum μ stays an *argument*, because a
 full-space reset changes it (μ⁺ = p_θ(Δ(s⁻))) and the flow after the impact uses R^{μ⁺}
@@ -21,8 +21,8 @@ import numpy as np
 import sympy
 
 from .errors import SpecError, SpecProblem
-from .reduction import ReducedSystem
-from .symbolic import as_sympy
+from .symbolic.routh import ReducedSystem
+from .symbolic.tools import as_sympy
 
 Array = np.ndarray
 State = Sequence[float] | np.ndarray  #: a state s in state order (a list or a numpy array)

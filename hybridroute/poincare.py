@@ -22,8 +22,8 @@ import numpy as np
 
 from .flow import Crossing, Extra, FlowFailure, flow_to_guard
 from .numeric import NumericSystem
-from .spec import SimulationOptions
-from .specformat import VERDICTS
+from .options import SimulationOptions
+from .spec.format import VERDICTS
 
 Array = np.ndarray
 

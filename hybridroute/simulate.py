@@ -24,11 +24,11 @@ import numpy as np
 
 from .flow import Extra, FlowFailure, FlowFailureKind, crossing_against_direction, flow_to_guard
 from .numeric import NumericSystem, compile_system
+from .options import SimulationOptions
 from .poincare import PoincareSpectrum, ResetCondition, poincare_spectrum, reset_condition, reset_rank
-from .reduction import ReducedSystem
-from .spec import SimulationOptions
-from .specformat import VERDICTS
-from .symmetry import Bounds, theorem_bounds
+from .spec.format import VERDICTS
+from .symbolic.routh import ReducedSystem
+from .symbolic.theorem import Bounds, theorem_bounds
 
 Array = np.ndarray
 
@@ -469,7 +469,7 @@ def simulate(system: ReducedSystem, periods: int | None = None, tolerance: float
         ThetaDependenceError: when the guard or reset depends on θ (no reduced system).
         ValueError: when ``periods`` < 1.
     """
-    from .symmetry import fixed_set
+    from .symbolic.involution import fixed_set
 
     spec = system.spec
     if periods is not None and int(periods) < 1:

@@ -1,11 +1,11 @@
-"""as_sympy: the one conversion to sympy outside hybridroute.expr; it must never parse text."""
+"""as_sympy: the one conversion to sympy outside hybridroute.spec.expr; it must never parse text."""
 
 from __future__ import annotations
 
 import pytest
 import sympy
 
-from hybridroute.symbolic import as_sympy
+from hybridroute.symbolic.tools import as_sympy
 
 
 def test_sympy_objects_pass_through_and_numbers_convert_exactly() -> None:

@@ -9,8 +9,8 @@ from conftest import ROOT
 
 from hybridroute import cache
 from hybridroute.errors import SpecError
-from hybridroute.reduction import reduce_spec
 from hybridroute.spec import load_spec
+from hybridroute.symbolic.routh import reduce_spec
 
 
 @pytest.fixture

@@ -14,8 +14,9 @@ from numpy.testing import assert_allclose
 from hybridroute.checks import certify
 from hybridroute.checks.domain import box_points, find_chart, project_onto_surface
 from hybridroute.checks.evidence import Pair, compile_mpmath, decide, evaluate, simplify_to_zero
-from hybridroute.reduction import reduce_spec
-from hybridroute.spec import CheckOptions, parse_spec
+from hybridroute.options import CheckOptions
+from hybridroute.spec import parse_spec
+from hybridroute.symbolic.routh import reduce_spec
 
 x, y = sympy.symbols("x y", real=True)
 

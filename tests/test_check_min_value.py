@@ -12,8 +12,8 @@ from numpy.testing import assert_allclose
 
 from hybridroute.checks.certify import certify
 from hybridroute.checks.context import build_context
-from hybridroute.reduction import reduce_spec
 from hybridroute.spec import load_spec
+from hybridroute.symbolic.routh import reduce_spec
 
 
 def test_non_vanishing_checks_report_a_minimum_not_a_residual():

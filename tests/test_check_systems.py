@@ -15,8 +15,8 @@ from numpy.testing import assert_allclose
 from scipy.integrate import solve_ivp
 
 from hybridroute.checks import CHECK_IDS, Certification, certify, certify_spec
-from hybridroute.reduction import reduce_spec
 from hybridroute.spec import load_spec, parse_spec
+from hybridroute.symbolic.routh import reduce_spec
 
 SLIP = """\
 hybridroute: 1

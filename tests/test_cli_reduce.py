@@ -15,9 +15,9 @@ from typer.testing import CliRunner
 
 import hybridroute
 from hybridroute.cli.main import app
-from hybridroute.expr import parse_expression
-from hybridroute.reduction import ReducedSystem, reduce_spec
 from hybridroute.spec import MU, load_spec
+from hybridroute.spec.expr import parse_expression
+from hybridroute.symbolic.routh import ReducedSystem, reduce_spec
 
 SPECS = Path(__file__).resolve().parent.parent / "specs"
 PAPER_SPECS = ["slip", "spring_pendulum", "flywheel_cart"]

@@ -8,7 +8,8 @@ import pytest
 import sympy
 
 from hybridroute.errors import ExpressionError
-from hybridroute.expr import (
+from hybridroute.spec import parse_spec
+from hybridroute.spec.expr import (
     MAX_DEPTH,
     MAX_LENGTH,
     RESERVED,
@@ -16,8 +17,7 @@ from hybridroute.expr import (
     number,
     parse_expression,
 )
-from hybridroute.spec import parse_spec
-from hybridroute.yamlio import SourceFloat
+from hybridroute.spec.yamlio import SourceFloat
 
 x, y, a = sympy.symbols("x y a", real=True)
 NAMES = {"x": x, "y": y, "a": a}
@@ -216,7 +216,7 @@ def test_name_problem(name: object, why: str | None) -> None:
 
 
 def test_reserved_covers_every_allowed_function_and_constant() -> None:
-    from hybridroute.expr import CONSTANTS, FUNCTIONS
+    from hybridroute.spec.expr import CONSTANTS, FUNCTIONS
 
     assert set(FUNCTIONS) | set(CONSTANTS) <= RESERVED
 

@@ -12,8 +12,9 @@ from scipy.integrate import solve_ivp
 
 from hybridroute.flow import Crossing, FlowFailure, FlowFailureKind, first_impact, flow_to_guard
 from hybridroute.numeric import compile_system
-from hybridroute.reduction import reduce_spec
-from hybridroute.spec import SimulationOptions, load_spec, parse_spec
+from hybridroute.options import SimulationOptions
+from hybridroute.spec import load_spec, parse_spec
+from hybridroute.symbolic.routh import reduce_spec
 
 # The spring pendulum inside a wall, started at its smallest radius r0 with r_dot = 0.
 SPRING = """

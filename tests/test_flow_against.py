@@ -14,9 +14,10 @@ from test_flow import FREE, numeric
 
 from hybridroute.checks.certify import certify_spec
 from hybridroute.flow import SAMPLES_PER_STEP, Crossing, crossing_against_direction, flow_to_guard
-from hybridroute.reduction import reduce_spec
+from hybridroute.options import SimulationOptions
 from hybridroute.simulate import simulate
-from hybridroute.spec import SimulationOptions, parse_spec
+from hybridroute.spec import parse_spec
+from hybridroute.symbolic.routh import reduce_spec
 
 C = 1e-4
 BUMP = FREE.format(h="(x - 1)**2 - 1/100000000", direction="rising", t_max=10)  # c² = 1e-8 exactly

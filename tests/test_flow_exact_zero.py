@@ -25,7 +25,7 @@ from hybridroute.flow import (
     crossing_against_direction,
     flow_to_guard,
 )
-from hybridroute.spec import SimulationOptions
+from hybridroute.options import SimulationOptions
 
 OPTIONS = SimulationOptions(t_max=4.0, max_step=0.25, method="RK23")
 

@@ -9,8 +9,8 @@ from conftest import shipped_specs
 from numpy.testing import assert_allclose
 
 from hybridroute.numeric import ThetaDependenceError, compile_system
-from hybridroute.reduction import reduce_spec
 from hybridroute.spec import load_spec, parse_spec
+from hybridroute.symbolic.routh import reduce_spec
 
 FREE = """
 hybridroute: 1

@@ -19,8 +19,8 @@ from hybridroute.poincare import (
     saltation_matrix,
     tangent_basis,
 )
-from hybridroute.reduction import reduce_spec
 from hybridroute.spec import load_spec
+from hybridroute.symbolic.routh import reduce_spec
 
 SPECS = ROOT / "specs"
 

@@ -9,9 +9,9 @@ from conftest import ROOT  # noqa: F401  (puts the package's tests on the path l
 from numpy.testing import assert_allclose
 
 from hybridroute.poincare import aligned_basis, tangent_basis
-from hybridroute.reduction import reduce_spec
 from hybridroute.simulate import simulate
 from hybridroute.spec import parse_spec
+from hybridroute.symbolic.routh import reduce_spec
 
 
 def test_aligned_basis_is_continuous_where_tangent_basis_flips():

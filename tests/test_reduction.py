@@ -17,9 +17,9 @@ import sympy
 from numpy.testing import assert_allclose
 
 from hybridroute.errors import SpecError
-from hybridroute.reduction import ReducedSystem, reduce_spec
 from hybridroute.spec import MU, Spec, load_spec, parse_spec
-from hybridroute.symbolic import sample_point
+from hybridroute.symbolic.routh import ReducedSystem, reduce_spec
+from hybridroute.symbolic.tools import sample_point
 
 SPECS = Path(__file__).resolve().parent.parent / "specs"
 DIGITS = 30

@@ -272,6 +272,6 @@ def test_expected_simulation_stop_is_the_result():
 
 def test_simulation_outcomes_of_the_format_are_the_flow_failures():
     from hybridroute.flow import FlowFailureKind
-    from hybridroute.specformat import SIMULATION_OUTCOMES
+    from hybridroute.spec.format import SIMULATION_OUTCOMES
 
     assert set(SIMULATION_OUTCOMES) == {"completed"} | {k.name for k in FlowFailureKind}

@@ -20,7 +20,7 @@ from typer.testing import CliRunner
 from hybridroute.cli.main import app
 from hybridroute.errors import SpecError
 from hybridroute.spec import parse_spec
-from hybridroute.specformat import json_schema
+from hybridroute.spec.format import json_schema
 
 SPECS = Path(__file__).resolve().parent.parent / "specs"
 SHAPE, MEANING = "shape", "meaning"

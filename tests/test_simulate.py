@@ -15,9 +15,9 @@ from scipy.integrate import solve_ivp
 
 from hybridroute.numeric import compile_system
 from hybridroute.poincare import poincare_map, tangent_basis
-from hybridroute.reduction import reduce_spec
 from hybridroute.simulate import simulate
 from hybridroute.spec import load_spec, parse_spec
+from hybridroute.symbolic.routh import reduce_spec
 
 SPECS = ROOT / "specs"
 

@@ -12,10 +12,11 @@ from numpy.testing import assert_allclose
 from reference_systems import slip_rhs
 from scipy.integrate import solve_ivp
 
-from hybridroute.reduction import reduce_spec
+from hybridroute.options import SimulationOptions
 from hybridroute.simulate import RETURN_SLACK, fixed_point_tolerance, simulate
-from hybridroute.spec import SimulationOptions, parse_spec
-from hybridroute.specformat import VERDICTS, json_schema
+from hybridroute.spec import parse_spec
+from hybridroute.spec.format import VERDICTS, json_schema
+from hybridroute.symbolic.routh import reduce_spec
 
 SPECS = ROOT / "specs"
 

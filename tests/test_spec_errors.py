@@ -315,7 +315,7 @@ def test_payloads_execute_nothing_in_a_real_process(tmp_path: Path, payload: dic
 def test_slow_numeric_fields_are_stopped(monkeypatch: pytest.MonkeyPatch) -> None:
     """The time bound on evaluating a numeric field, made small enough for a legal but slow-ish
     value (199 sines of numbers near 1e304 take tens of milliseconds, the bound is 1 ms)."""
-    import hybridroute.spec as spec_module
+    import hybridroute.spec.build as spec_module
 
     monkeypatch.setattr(spec_module, "EVALUATE_SECONDS", 0.001)
     slow = "+".join(f"sin(exp(700)*{k})" for k in range(1, 200))

@@ -5,8 +5,9 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from hybridroute import errors, expr, yamlio
-from hybridroute.specformat import field_paths, fields_markdown
+from hybridroute import errors
+from hybridroute.spec import expr, yamlio
+from hybridroute.spec.format import field_paths, fields_markdown
 
 DOC = (Path(__file__).resolve().parent.parent / "docs" / "spec-format.md").read_text()
 
@@ -16,7 +17,7 @@ def test_generated_field_table_is_current() -> None:
     assert block is not None
     assert block.group(1) == fields_markdown(), (
         "docs/spec-format.md is out of date: paste the output of "
-        "python -c \"from hybridroute.specformat import fields_markdown; print(fields_markdown())\"")
+        "python -c \"from hybridroute.spec.format import fields_markdown; print(fields_markdown())\"")
 
 
 def test_every_field_is_mentioned() -> None:

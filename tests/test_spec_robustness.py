@@ -15,7 +15,7 @@ from test_spec_errors import BASE
 
 from hybridroute.errors import SpecError
 from hybridroute.spec import Spec, parse_spec
-from hybridroute.specformat import field_paths
+from hybridroute.spec.format import field_paths
 
 VALUES: list[Any] = [None, 0, -3, 1.5, True, "", "x", "r_dot", "__import__('os')", "1/0", [], [1], ["r"],
                      {}, {"a": 1}, {"value": "x"}]
@@ -56,7 +56,7 @@ def test_wrong_values_never_crash(path: str) -> None:
 ])
 def test_odd_lagrangians_reduce_or_give_a_spec_error(lagrangian: str) -> None:
     """Degenerate Lagrangians end in a located SpecError from the reduction, never a crash."""
-    from hybridroute.reduction import ReducedSystem, reduce_spec
+    from hybridroute.symbolic.routh import ReducedSystem, reduce_spec
 
     spec = parse_spec(BASE.replace("lagrangian: m/2*(r_dot**2 + r**2*theta_dot**2) - k/2*r**2",
                                    f"lagrangian: {lagrangian}"), "odd.yaml")

@@ -6,8 +6,9 @@ import pytest
 import sympy
 
 from hybridroute.errors import SpecError
-from hybridroute.spec import complete_fixed_point, parse_spec
-from hybridroute.yamlio import Location, SourceFloat, read_yaml
+from hybridroute.spec import parse_spec
+from hybridroute.spec.yamlio import Location, SourceFloat, read_yaml
+from hybridroute.symbolic.involution import complete_fixed_point
 
 TEXT = (
     "a: >\n"             # line 1: folded block scalar

@@ -9,9 +9,11 @@ import time
 from collections.abc import Callable
 
 from hybridroute.errors import SpecError
-from hybridroute.reduction import ReducedSystem, reduce_spec
-from hybridroute.spec import CheckOptions, Spec
-from hybridroute.symmetry import Bounds, fixed_set, theorem_bounds
+from hybridroute.options import CheckOptions
+from hybridroute.spec import Spec
+from hybridroute.symbolic.involution import fixed_set
+from hybridroute.symbolic.routh import ReducedSystem, reduce_spec
+from hybridroute.symbolic.theorem import Bounds, theorem_bounds
 
 from . import hybrid, impact, lagrangian, reversal
 from .context import Context, build_context, not_checked

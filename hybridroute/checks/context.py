@@ -10,9 +10,10 @@ from dataclasses import dataclass
 import mpmath
 import sympy
 
-from hybridroute.reduction import ReducedSystem
-from hybridroute.spec import CheckOptions, Spec
-from hybridroute.symbolic import as_sympy
+from hybridroute.options import CheckOptions
+from hybridroute.spec import Spec
+from hybridroute.symbolic.routh import ReducedSystem
+from hybridroute.symbolic.tools import as_sympy
 
 from .domain import Domain, box_points, build_domain, half_widths
 from .evidence import Evidence, Pair, Point, decide

@@ -19,7 +19,7 @@ import mpmath
 import sympy
 
 from hybridroute.errors import SymbolicTimeout
-from hybridroute.spec import CheckOptions
+from hybridroute.options import CheckOptions
 from hybridroute.timebox import timeboxed
 
 from .evidence import Point, compile_mpmath, evaluate

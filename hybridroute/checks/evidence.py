@@ -25,7 +25,7 @@ import mpmath
 import sympy
 
 from hybridroute.errors import SymbolicTimeout
-from hybridroute.symbolic import as_sympy
+from hybridroute.symbolic.tools import as_sympy
 from hybridroute.timebox import timeboxed
 
 from .result import Counterexample

@@ -1,7 +1,7 @@
 """Checks on the Lagrangian and the guard as written (MATH.md §1–2), which need no reduction:
 ``lagrangian_regular``, ``cyclic_coordinate``, ``g_regular``, ``guard_cyclic``.
 
-They run even when :func:`~hybridroute.reduction.reduce_spec` refuses the spec, so that a spec
+They run even when :func:`~hybridroute.symbolic.routh.reduce_spec` refuses the spec, so that a spec
 with a non-cyclic θ or a singular L still gets a table saying which hypothesis fails and where.
 """
 

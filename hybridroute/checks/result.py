@@ -11,7 +11,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from hybridroute.specformat import CHECK_STATUSES
+from hybridroute.spec.format import CHECK_STATUSES
 
 #: Every check, in the order the table shows them. The ids are stable: users filter on them in CI.
 CHECK_IDS = (

@@ -15,8 +15,8 @@ from .main import app, exit_on_error, print_errors
 
 if TYPE_CHECKING:
     from hybridroute.checks.result import Certification
-    from hybridroute.reduction import ReducedSystem
     from hybridroute.spec import Spec
+    from hybridroute.symbolic.routh import ReducedSystem
 
 
 @app.command()

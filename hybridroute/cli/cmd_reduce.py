@@ -34,8 +34,8 @@ def reduce(
     """
     if latex and as_json:
         raise typer.BadParameter("choose one of --latex and --json")
-    from hybridroute.reduction import reduce_spec
     from hybridroute.spec import load_spec
+    from hybridroute.symbolic.routh import reduce_spec
 
     from . import render
 

@@ -21,6 +21,6 @@ def schema() -> None:
     hybridroute reduce or check also checks its meaning (declared names, Fix(Phi), ...).
     Exit codes: 0 printed; 3 an internal error (a bug).
     """
-    from hybridroute.specformat import json_schema
+    from hybridroute.spec.format import json_schema
 
     print(json.dumps(json_schema(), indent=2))

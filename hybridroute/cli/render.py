@@ -12,8 +12,8 @@ from rich.panel import Panel
 from rich.table import Table
 from rich.text import Text
 
-from hybridroute.reduction import ReducedSystem
 from hybridroute.spec import MU, Spec
+from hybridroute.symbolic.routh import ReducedSystem
 
 #: Width when output goes to a file or a CI log: rich would assume 80 columns, which folds the
 #: evidence of ``check`` into a narrow column; logs do not wrap, so use more.

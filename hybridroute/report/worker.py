@@ -115,8 +115,8 @@ def evaluate_spec(path: str, timeout: float | None = None, plots: bool = True) -
 def _run(path: str, facts: dict[str, Any], want_plots: bool) -> None:
     """Fill ``facts`` stage by stage; an exception leaves what was done so far."""
     from hybridroute.errors import SpecError
-    from hybridroute.reduction import reduce_spec
     from hybridroute.spec import load_spec
+    from hybridroute.symbolic.routh import reduce_spec
 
     try:
         spec = load_spec(path)

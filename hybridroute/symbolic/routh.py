@@ -14,10 +14,10 @@ from dataclasses import dataclass
 
 import sympy
 
-from .errors import SpecError, SpecProblem, SymbolicTimeout
-from .spec import MU, Spec
-from .symbolic import SIMPLIFY_SECONDS, ZeroTest, sample_point, simplify_bounded, zero_test
-from .timebox import timeboxed
+from ..errors import SpecError, SpecProblem, SymbolicTimeout
+from ..spec.model import MU, Spec
+from ..timebox import timeboxed
+from .tools import SIMPLIFY_SECONDS, ZeroTest, sample_point, simplify_bounded, zero_test
 
 
 @dataclass(frozen=True)

@@ -23,7 +23,7 @@ from yaml.composer import Composer
 from yaml.events import AliasEvent, CollectionStartEvent
 from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 
-from .errors import SpecError, SpecProblem
+from ..errors import SpecError, SpecProblem
 
 MAX_BYTES = 1 << 20  #: 1 MiB: a spec is a page of text, never megabytes
 MAX_DEPTH = 32  #: nesting depth of mappings and sequences
@@ -41,7 +41,7 @@ class Location:
 
 class SourceFloat(float):
     """A float read from YAML that remembers its text, so that ``0.1`` can become exactly 1/10
-    (and ``3.14159265358979323846`` keep its digits) in :func:`hybridroute.expr.number`."""
+    (and ``3.14159265358979323846`` keep its digits) in :func:`hybridroute.spec.expr.number`."""
 
     source: str
 

@@ -8,8 +8,8 @@ from dataclasses import dataclass
 
 import sympy
 
-from .errors import SymbolicTimeout
-from .timebox import timeboxed
+from ..errors import SymbolicTimeout
+from ..timebox import timeboxed
 
 SIMPLIFY_SECONDS = 5.0  #: default bound for one simplification in the reduction
 
@@ -17,7 +17,7 @@ SIMPLIFY_SECONDS = 5.0  #: default bound for one simplification in the reduction
 def as_sympy(value: sympy.Basic | int | float) -> sympy.Basic:
     """``value`` as a sympy object: sympy objects pass through, Python numbers become sympy numbers.
 
-    Text is refused, never parsed: spec text reaches sympy only through :mod:`hybridroute.expr`.
+    Text is refused, never parsed: spec text reaches sympy only through :mod:`hybridroute.spec.expr`.
     (A plain ``0`` appears where a derivative or a default component is a Python int.)
     """
     if isinstance(value, sympy.Basic):

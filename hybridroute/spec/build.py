@@ -1,205 +1,34 @@
-"""Reading a spec: YAML text → a validated, immutable :class:`Spec`.
+"""Reading a spec: YAML text → a validated, immutable :class:`~hybridroute.spec.model.Spec`.
 
-Stages: strict YAML (:mod:`hybridroute.yamlio`) → structure against the format table
-(:mod:`hybridroute.specformat`) → meaning: names, expressions (:mod:`hybridroute.expr`),
-parameter values, and the completion of γ* from Φ(s) = s. Every problem of a spec is collected
-and raised at once as a :class:`~hybridroute.errors.SpecError`.
-
-Symbols: each coordinate ``q`` gives the symbols ``q``, ``q_dot`` and ``q_ddot``; parameters
-keep their names; the momentum value is the symbol ``mu``. Numbers are exact sympy numbers
-(``0.1`` is ``1/10``), so the symbolic stage never sees floats.
+Stages: strict YAML (:mod:`hybridroute.spec.yamlio`) → structure against the format table
+(:mod:`hybridroute.spec.format`) → meaning: names, expressions (:mod:`hybridroute.spec.expr`),
+parameter values, and the completion of γ* from Φ(s) = s
+(:func:`hybridroute.symbolic.involution.fixed_point_completion`). Every problem of a spec is
+collected and raised at once as a :class:`~hybridroute.errors.SpecError`.
 """
 
 from __future__ import annotations
 
 import os
 from collections.abc import Mapping
-from dataclasses import dataclass, field
 from pathlib import Path as FsPath
 from types import MappingProxyType
 from typing import Any
 
 import sympy
 
-from . import specformat as fmt
-from .errors import ExpressionError, SpecError, SpecProblem, SymbolicTimeout
-from .expr import name_problem, number, parse_expression
-from .timebox import timeboxed
+from ..errors import ExpressionError, SpecError, SpecProblem, SymbolicTimeout
+from ..options import CheckOptions, SimulationOptions
+from ..symbolic.involution import fixed_point_completion
+from ..timebox import timeboxed
+from . import format as fmt
+from .expr import name_problem, parse_expression
+from .model import MU, Expectations, Spec, Tolerance
 from .yamlio import MAX_BYTES, Document, Location, Path, dotted, read_yaml
 
-MU = sympy.Symbol("mu")  #: the momentum value μ of p_θ, kept symbolic in the reduction
-
-FIX_SOLVE_SECONDS = 5.0  #: time bound for completing γ* from Φ(s) = s
 MAX_COORDINATES = 20  #: the symbolic stage is polynomial in n (a Hessian, a determinant): keep n small
 MAX_PARAMETERS = 500
 EVALUATE_SECONDS = 2.0  #: time bound for evaluating one numeric field (sin(exp(exp(9))) would take hours)
-
-
-@dataclass(frozen=True)
-class Tolerance:
-    """An expected number with its tolerance: ``|got - value| <= atol + rtol*|value|``."""
-
-    value: float
-    rtol: float = 1e-6
-    atol: float = 0.0
-
-    def accepts(self, got: float) -> bool:
-        return abs(got - self.value) <= self.atol + self.rtol * abs(self.value)
-
-
-@dataclass(frozen=True)
-class Expectations:
-    """The ``expect:`` section: results a user has established (all optional)."""
-
-    period: Tolerance | None = None
-    t_impact: Tolerance | None = None
-    theta_advance: Tolerance | None = None
-    Lambda0: int | None = None
-    Lambda1: int | None = None
-    fix_dim: int | None = None
-    reset_rank: int | None = None
-    certified: bool | None = None
-    verdict: str | None = None
-    checks: Mapping[str, str] = field(default_factory=lambda: MappingProxyType({}))
-    simulation: str | None = None
-
-
-@dataclass(frozen=True)
-class SimulationOptions:
-    """The ``simulation:`` section, with defaults filled in (see the format table for each)."""
-
-    periods: int = 3
-    rtol: float = 1e-10
-    atol: float = 1e-12
-    t_max: float = 100.0
-    method: str = "DOP853"
-    max_step: float | None = None
-    max_impacts: int = 1000
-    tolerance: float | None = None
-    fd_step: float | None = None
-
-
-@dataclass(frozen=True)
-class CheckOptions:
-    """The ``check:`` section, with defaults filled in."""
-
-    timeout: float = 10.0
-    samples: int = 64
-    seed: int = 0
-    digits: int = 50
-
-
-@dataclass(frozen=True)
-class Spec:
-    """A validated spec. Expressions are sympy; numbers are exact.
-
-    Attributes:
-        file: the path it was read from (or ``<string>``).
-        name, description: as given (name defaults to the file's stem).
-        coordinates: q, in the order given; ``cyclic`` is θ; ``shape`` is x (the rest, in order).
-        symbols: every declared name → its sympy Symbol (coordinates, ``*_dot``, ``*_ddot``,
-            parameters, and ``mu``).
-        parameters: (name, exact value) in declaration order.
-        lagrangian: L(q, q̇), with parameters as symbols.
-        momentum: μ, the exact value of p_θ.
-        guard, guard_direction: h and which crossings count ('rising', 'falling', 'either').
-        reset: (component, post-impact expression) for every component the spec names; the
-            components are coordinate or velocity names, θ and θ̇ included.
-        involution: F(x), one expression per shape coordinate (identity where not given).
-        fixed_point: γ* = (x*, ẋ*) in state order, exact; ``fixed_point_given`` says which
-            components the user gave (the rest were completed from Φ(s) = s).
-        locations: field path (e.g. ``"guard.h"``) → where it is in the file.
-    """
-
-    file: str
-    name: str
-    description: str
-    coordinates: tuple[str, ...]
-    cyclic: str
-    shape: tuple[str, ...]
-    symbols: Mapping[str, sympy.Symbol]
-    parameters: tuple[tuple[str, sympy.Expr], ...]
-    lagrangian: sympy.Expr
-    momentum: sympy.Expr
-    guard: sympy.Expr
-    guard_direction: str
-    reset: tuple[tuple[str, sympy.Expr], ...]
-    involution: tuple[sympy.Expr, ...]
-    fixed_point: tuple[sympy.Expr, ...]
-    fixed_point_given: frozenset[str]
-    simulation: SimulationOptions
-    check: CheckOptions
-    expect: Expectations | None
-    locations: Mapping[str, Location]
-
-    # -- views in the notation of MATH.md ----------------------------------------------------
-    @property
-    def x(self) -> tuple[sympy.Symbol, ...]:
-        """Shape coordinates x."""
-        return tuple(self.symbols[c] for c in self.shape)
-
-    @property
-    def xdot(self) -> tuple[sympy.Symbol, ...]:
-        """Shape velocities ẋ."""
-        return tuple(self.symbols[c + "_dot"] for c in self.shape)
-
-    @property
-    def xddot(self) -> tuple[sympy.Symbol, ...]:
-        return tuple(self.symbols[c + "_ddot"] for c in self.shape)
-
-    @property
-    def state(self) -> tuple[sympy.Symbol, ...]:
-        """The reduced state s = (x, ẋ): all shape coordinates, then their velocities."""
-        return self.x + self.xdot
-
-    @property
-    def state_names(self) -> tuple[str, ...]:
-        return tuple(str(s) for s in self.state)
-
-    @property
-    def theta(self) -> sympy.Symbol:
-        return self.symbols[self.cyclic]
-
-    @property
-    def theta_dot(self) -> sympy.Symbol:
-        return self.symbols[self.cyclic + "_dot"]
-
-    @property
-    def q(self) -> tuple[sympy.Symbol, ...]:
-        return tuple(self.symbols[c] for c in self.coordinates)
-
-    @property
-    def qdot(self) -> tuple[sympy.Symbol, ...]:
-        return tuple(self.symbols[c + "_dot"] for c in self.coordinates)
-
-    @property
-    def parameter_symbols(self) -> tuple[sympy.Symbol, ...]:
-        return tuple(self.symbols[n] for n, _ in self.parameters)
-
-    @property
-    def values(self) -> dict[sympy.Symbol, sympy.Expr]:
-        """Exact values of every parameter and of ``mu``: substitute these for numbers."""
-        out: dict[sympy.Symbol, sympy.Expr] = {self.symbols[n]: v for n, v in self.parameters}
-        out[MU] = self.momentum
-        return out
-
-    @property
-    def full_space_reset(self) -> bool:
-        """Whether Δ names θ or θ̇ (MATH.md §2): then the hybrid-action conditions apply."""
-        names = {k for k, _ in self.reset}
-        return self.cyclic in names or self.cyclic + "_dot" in names
-
-    @property
-    def phi(self) -> tuple[sympy.Expr, ...]:
-        """Φ(s) = (F(x), −DF(x)·ẋ), with parameters as symbols."""
-        return reversing_map(self.x, self.xdot, self.involution)
-
-    def where(self, field_path: str) -> Location:
-        """Where a field is in the file (1, 1 when unknown)."""
-        return self.locations.get(field_path, Location(1, 1))
-
-
-# ------------------------------------------------------------------------------------------------
 
 
 def load_spec(path: str | os.PathLike[str]) -> Spec:
@@ -624,106 +453,6 @@ class _AnyName(Mapping[str, sympy.Symbol]):
 
     def __len__(self) -> int:
         return 0
-
-
-def complete_fixed_point(
-    x: tuple[sympy.Symbol, ...], xdot: tuple[sympy.Symbol, ...], F: tuple[sympy.Expr, ...],
-    given: Mapping[sympy.Symbol, sympy.Expr], seconds: float = FIX_SOLVE_SECONDS,
-) -> tuple[sympy.Expr, ...] | str:
-    """Complete γ* from Φ(s) = s, i.e. ``F(x) = x`` and ``DF(x)·ẋ = −ẋ`` (MATH.md §3).
-
-    Args:
-        x, xdot: the shape coordinates and velocities.
-        F: F(x) with numbers for parameters.
-        given: the components the user gave, with exact values.
-        seconds: time bound of the symbolic work.
-
-    Returns:
-        the point in state order (x, ẋ), or a message saying why there is none: the given
-        components are not in Fix(Φ), a missing component is not determined, or the equations
-        could not be solved in time.
-    """
-    result = fixed_point_completion(x, xdot, F, given, seconds)
-    return result.point if result.point is not None else result.message
-
-
-@dataclass(frozen=True)
-class FixedPointCompletion:
-    """The outcome of :func:`fixed_point_completion`: ``point`` (state order) or ``message``;
-    ``blame`` names the given component that is not in Fix(Φ), when one is to blame."""
-
-    point: tuple[sympy.Expr, ...] | None
-    message: str = ""
-    blame: str | None = None
-
-
-def reversing_map(x: tuple[sympy.Symbol, ...], xdot: tuple[sympy.Symbol, ...],
-                  F: tuple[sympy.Expr, ...]) -> tuple[sympy.Expr, ...]:
-    """Φ(x, ẋ) = (F(x), −DF(x)·ẋ), in state order (MATH.md §3). The one place Φ is formed."""
-    DF = sympy.Matrix(F).jacobian(sympy.Matrix(x))
-    return tuple(F) + tuple(-(DF * sympy.Matrix(xdot)))
-
-
-def fixed_point_completion(
-    x: tuple[sympy.Symbol, ...], xdot: tuple[sympy.Symbol, ...], F: tuple[sympy.Expr, ...],
-    given: Mapping[sympy.Symbol, sympy.Expr], seconds: float = FIX_SOLVE_SECONDS,
-) -> FixedPointCompletion:
-    """:func:`complete_fixed_point`, saying also which given component is to blame."""
-    given = {k: v if isinstance(v, sympy.Basic) else number(v) for k, v in given.items()}  # Python numbers, exactly
-    state = x + xdot
-    unknowns = [s for s in state if s not in given]
-
-    def residuals() -> list[sympy.Expr]:
-        # Φ(s) − s, component by component: F(x) − x, then −DF(x)ẋ − ẋ
-        return [sympy.expand((e - s).subs(given)) for e, s in zip(reversing_map(x, xdot, F), state, strict=True)]
-
-    try:
-        rows = timeboxed(residuals, seconds, "forming Phi(s) - s")
-    except SymbolicTimeout:
-        return FixedPointCompletion(None, "could not form Phi(s) - s in time; simplify the involution")
-
-    def off(e: sympy.Expr) -> bool:
-        """Whether a number is not 0 (up to the rounding of a decimal the user typed)."""
-        if e.is_Rational:
-            return e != 0
-        try:
-            return abs(complex(timeboxed(lambda: sympy.N(e, 30), seconds, "evaluating Phi(s) - s"))) > 1e-12
-        except (SymbolicTimeout, TypeError, ValueError):
-            return True
-
-    wrong = [(i, e) for i, e in enumerate(rows) if not (e.free_symbols & set(unknowns)) and off(e)]
-    if wrong:
-        parts = ", ".join(f"{e} in {state[i]}" for i, e in wrong)
-        blame = next((str(state[i]) for i, _ in wrong if state[i] in given), None)
-        return FixedPointCompletion(None, f"the given point is not in Fix(Phi): Phi(s) - s is {parts}", blame)
-    if not unknowns:
-        return FixedPointCompletion(tuple(given[s] for s in state))
-    equations = [e for e in rows if e.free_symbols & set(unknowns)]
-    solutions: list[dict[sympy.Symbol, sympy.Expr]] = [{}]
-    if equations:
-        try:
-            solutions = timeboxed(lambda: sympy.solve(equations, unknowns, dict=True), seconds, "solving Phi(s) = s")
-        except SymbolicTimeout:
-            return FixedPointCompletion(None, "could not complete the point from Phi(s) = s in time; give every component")
-        except Exception:  # sympy's solvers raise many types for what they cannot do
-            return FixedPointCompletion(None, "could not complete the point from Phi(s) = s; give every component")
-    real = [sol for sol in solutions if all(v.is_real is not False for v in sol.values())]
-    if not real:
-        return FixedPointCompletion(None, "the given components are not in Fix(Phi): Phi(s) = s has no (real) "
-                                          "solution with them")
-    if len(real) > 1:
-        names = sorted({str(k) for sol in real for k in sol})
-        return FixedPointCompletion(None, f"Phi(s) = s has {len(real)} solutions for {', '.join(names)}; "
-                                          "give them to choose one")
-    sol = real[0]
-    undetermined = [str(u) for u in unknowns if u not in sol or sol[u].free_symbols]
-    if undetermined:
-        return FixedPointCompletion(None, f"{', '.join(undetermined)} not determined by Phi(s) = s; give a value")
-    point = dict(given)
-    point.update(sol)
-    if any(off(sympy.expand(e.subs(sol))) for e in equations):  # pragma: no cover - solve returned a non-solution
-        return FixedPointCompletion(None, "the completed point is not in Fix(Phi)")
-    return FixedPointCompletion(tuple(sympy.nsimplify(point[s]) if point[s].is_Float else point[s] for s in state))
 
 
 def _closest(name: str, candidates: list[str]) -> str | None:

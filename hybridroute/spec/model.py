@@ -1,0 +1,159 @@
+"""The validated spec: an immutable :class:`Spec` and its ``expect:`` section.
+
+Symbols: each coordinate ``q`` gives the symbols ``q``, ``q_dot`` and ``q_ddot``; parameters
+keep their names; the momentum value is the symbol ``mu`` (:data:`MU`). Numbers are exact sympy
+numbers (``0.1`` is ``1/10``), so the symbolic stage never sees floats.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
+
+import sympy
+
+from ..options import CheckOptions, SimulationOptions
+from ..symbolic.involution import reversing_map
+from .yamlio import Location
+
+MU = sympy.Symbol("mu")  #: the momentum value μ of p_θ, kept symbolic in the reduction
+
+
+@dataclass(frozen=True)
+class Tolerance:
+    """An expected number with its tolerance: ``|got - value| <= atol + rtol*|value|``."""
+
+    value: float
+    rtol: float = 1e-6
+    atol: float = 0.0
+
+    def accepts(self, got: float) -> bool:
+        return abs(got - self.value) <= self.atol + self.rtol * abs(self.value)
+
+
+@dataclass(frozen=True)
+class Expectations:
+    """The ``expect:`` section: results a user has established (all optional)."""
+
+    period: Tolerance | None = None
+    t_impact: Tolerance | None = None
+    theta_advance: Tolerance | None = None
+    Lambda0: int | None = None
+    Lambda1: int | None = None
+    fix_dim: int | None = None
+    reset_rank: int | None = None
+    certified: bool | None = None
+    verdict: str | None = None
+    checks: Mapping[str, str] = field(default_factory=lambda: MappingProxyType({}))
+    simulation: str | None = None
+
+
+@dataclass(frozen=True)
+class Spec:
+    """A validated spec. Expressions are sympy; numbers are exact.
+
+    Attributes:
+        file: the path it was read from (or ``<string>``).
+        name, description: as given (name defaults to the file's stem).
+        coordinates: q, in the order given; ``cyclic`` is θ; ``shape`` is x (the rest, in order).
+        symbols: every declared name → its sympy Symbol (coordinates, ``*_dot``, ``*_ddot``,
+            parameters, and ``mu``).
+        parameters: (name, exact value) in declaration order.
+        lagrangian: L(q, q̇), with parameters as symbols.
+        momentum: μ, the exact value of p_θ.
+        guard, guard_direction: h and which crossings count ('rising', 'falling', 'either').
+        reset: (component, post-impact expression) for every component the spec names; the
+            components are coordinate or velocity names, θ and θ̇ included.
+        involution: F(x), one expression per shape coordinate (identity where not given).
+        fixed_point: γ* = (x*, ẋ*) in state order, exact; ``fixed_point_given`` says which
+            components the user gave (the rest were completed from Φ(s) = s).
+        locations: field path (e.g. ``"guard.h"``) → where it is in the file.
+    """
+
+    file: str
+    name: str
+    description: str
+    coordinates: tuple[str, ...]
+    cyclic: str
+    shape: tuple[str, ...]
+    symbols: Mapping[str, sympy.Symbol]
+    parameters: tuple[tuple[str, sympy.Expr], ...]
+    lagrangian: sympy.Expr
+    momentum: sympy.Expr
+    guard: sympy.Expr
+    guard_direction: str
+    reset: tuple[tuple[str, sympy.Expr], ...]
+    involution: tuple[sympy.Expr, ...]
+    fixed_point: tuple[sympy.Expr, ...]
+    fixed_point_given: frozenset[str]
+    simulation: SimulationOptions
+    check: CheckOptions
+    expect: Expectations | None
+    locations: Mapping[str, Location]
+
+    # -- views in the notation of MATH.md ----------------------------------------------------
+    @property
+    def x(self) -> tuple[sympy.Symbol, ...]:
+        """Shape coordinates x."""
+        return tuple(self.symbols[c] for c in self.shape)
+
+    @property
+    def xdot(self) -> tuple[sympy.Symbol, ...]:
+        """Shape velocities ẋ."""
+        return tuple(self.symbols[c + "_dot"] for c in self.shape)
+
+    @property
+    def xddot(self) -> tuple[sympy.Symbol, ...]:
+        return tuple(self.symbols[c + "_ddot"] for c in self.shape)
+
+    @property
+    def state(self) -> tuple[sympy.Symbol, ...]:
+        """The reduced state s = (x, ẋ): all shape coordinates, then their velocities."""
+        return self.x + self.xdot
+
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        return tuple(str(s) for s in self.state)
+
+    @property
+    def theta(self) -> sympy.Symbol:
+        return self.symbols[self.cyclic]
+
+    @property
+    def theta_dot(self) -> sympy.Symbol:
+        return self.symbols[self.cyclic + "_dot"]
+
+    @property
+    def q(self) -> tuple[sympy.Symbol, ...]:
+        return tuple(self.symbols[c] for c in self.coordinates)
+
+    @property
+    def qdot(self) -> tuple[sympy.Symbol, ...]:
+        return tuple(self.symbols[c + "_dot"] for c in self.coordinates)
+
+    @property
+    def parameter_symbols(self) -> tuple[sympy.Symbol, ...]:
+        return tuple(self.symbols[n] for n, _ in self.parameters)
+
+    @property
+    def values(self) -> dict[sympy.Symbol, sympy.Expr]:
+        """Exact values of every parameter and of ``mu``: substitute these for numbers."""
+        out: dict[sympy.Symbol, sympy.Expr] = {self.symbols[n]: v for n, v in self.parameters}
+        out[MU] = self.momentum
+        return out
+
+    @property
+    def full_space_reset(self) -> bool:
+        """Whether Δ names θ or θ̇ (MATH.md §2): then the hybrid-action conditions apply."""
+        names = {k for k, _ in self.reset}
+        return self.cyclic in names or self.cyclic + "_dot" in names
+
+    @property
+    def phi(self) -> tuple[sympy.Expr, ...]:
+        """Φ(s) = (F(x), −DF(x)·ẋ), with parameters as symbols."""
+        return reversing_map(self.x, self.xdot, self.involution)
+
+    def where(self, field_path: str) -> Location:
+        """Where a field is in the file (1, 1 when unknown)."""
+        return self.locations.get(field_path, Location(1, 1))
