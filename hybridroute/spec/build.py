@@ -17,10 +17,11 @@ from typing import Any
 
 import sympy
 
-from ..errors import ExpressionError, SpecError, SpecProblem, SymbolicTimeout
-from ..options import CheckOptions, SimulationOptions
-from ..symbolic.involution import fixed_point_completion
-from ..timebox import timeboxed
+from hybridroute.errors import ExpressionError, SpecError, SpecProblem, SymbolicTimeout
+from hybridroute.options import CheckOptions, SimulationOptions
+from hybridroute.symbolic.involution import fixed_point_completion
+from hybridroute.timebox import timeboxed
+
 from . import format as fmt
 from .expr import name_problem, parse_expression
 from .model import MU, Expectations, Spec, Tolerance

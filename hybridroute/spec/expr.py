@@ -33,7 +33,7 @@ from typing import Any, NoReturn
 
 import sympy
 
-from ..errors import ExpressionError
+from hybridroute.errors import ExpressionError
 
 MAX_LENGTH = 8000  #: characters in one expression
 MAX_NODES = 4000  #: ast nodes in one expression

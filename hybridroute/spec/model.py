@@ -13,8 +13,9 @@ from types import MappingProxyType
 
 import sympy
 
-from ..options import CheckOptions, SimulationOptions
-from ..symbolic.involution import reversing_map
+from hybridroute.options import CheckOptions, SimulationOptions
+from hybridroute.symbolic.involution import reversing_map
+
 from .yamlio import Location
 
 MU = sympy.Symbol("mu")  #: the momentum value μ of p_θ, kept symbolic in the reduction

@@ -23,7 +23,7 @@ from yaml.composer import Composer
 from yaml.events import AliasEvent, CollectionStartEvent
 from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 
-from ..errors import SpecError, SpecProblem
+from hybridroute.errors import SpecError, SpecProblem
 
 MAX_BYTES = 1 << 20  #: 1 MiB: a spec is a page of text, never megabytes
 MAX_DEPTH = 32  #: nesting depth of mappings and sequences

@@ -13,9 +13,9 @@ from typing import TYPE_CHECKING
 
 import sympy
 
-from ..errors import SymbolicTimeout
-from ..spec.expr import number
-from ..timebox import timeboxed
+from hybridroute.errors import SymbolicTimeout
+from hybridroute.spec.expr import number
+from hybridroute.timebox import timeboxed
 
 if TYPE_CHECKING:
     from .routh import ReducedSystem

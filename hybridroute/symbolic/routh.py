@@ -14,9 +14,10 @@ from dataclasses import dataclass
 
 import sympy
 
-from ..errors import SpecError, SpecProblem, SymbolicTimeout
-from ..spec.model import MU, Spec
-from ..timebox import timeboxed
+from hybridroute.errors import SpecError, SpecProblem, SymbolicTimeout
+from hybridroute.spec.model import MU, Spec
+from hybridroute.timebox import timeboxed
+
 from .tools import SIMPLIFY_SECONDS, ZeroTest, sample_point, simplify_bounded, zero_test
 
 

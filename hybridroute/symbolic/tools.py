@@ -8,8 +8,8 @@ from dataclasses import dataclass
 
 import sympy
 
-from ..errors import SymbolicTimeout
-from ..timebox import timeboxed
+from hybridroute.errors import SymbolicTimeout
+from hybridroute.timebox import timeboxed
 
 SIMPLIFY_SECONDS = 5.0  #: default bound for one simplification in the reduction
 
