@@ -23,7 +23,7 @@ import numpy as np
 from .flow import Crossing, Extra, FlowFailure, flow_to_guard
 from .numeric import NumericSystem
 from .options import SimulationOptions
-from .spec.format import VERDICTS
+from .vocab import Verdict
 
 Array = np.ndarray
 
@@ -204,11 +204,11 @@ def count_eigenvalues(eigenvalues: Array, tau: float) -> tuple[int, int, str]:
     l0 = int(np.sum(mod <= tau))
     l1 = int(np.sum(np.abs(mod - 1.0) <= tau))
     if np.any(mod > 1.0 + tau):
-        verdict = VERDICTS[2]
+        verdict = Verdict.unstable
     elif np.all(mod < 1.0 - tau):
-        verdict = VERDICTS[0]
+        verdict = Verdict.asymptotically_stable
     else:
-        verdict = VERDICTS[1]
+        verdict = Verdict.neutrally_stable
     return l0, l1, verdict
 
 

@@ -26,7 +26,7 @@ from .flow import Extra, FlowFailure, FlowFailureKind, crossing_against_directio
 from .numeric import NumericSystem, compile_system
 from .options import SimulationOptions
 from .poincare import PoincareSpectrum, ResetCondition, poincare_spectrum, reset_condition, reset_rank
-from .spec.format import VERDICTS
+from .vocab import Verdict
 from .symbolic.routh import ReducedSystem
 from .symbolic.theorem import Bounds, theorem_bounds
 
@@ -542,7 +542,7 @@ def simulate(system: ReducedSystem, periods: int | None = None, tolerance: float
                              "orbits from Fix(Phi) near gamma* are not the theorem's periodic orbits")
     not_periodic = _not_periodic(ns, options, early, spectrum, s_minus, closure)
     if not_periodic and spectrum is not None:
-        spectrum = replace(spectrum, verdict=VERDICTS[3])
+        spectrum = replace(spectrum, verdict=Verdict.not_periodic)
     return SimulationResult(
         spec=spec.name, file=spec.file, periods=options.periods, options=options,
         state_names=ns.state_names, outcome=outcome, zeno=run.zeno, t_impact=t_i, impact_state=s_minus,

@@ -13,6 +13,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
+from hybridroute.vocab import CheckStatus, Direction, Integrator, Verdict, values
+
 FORMAT_VERSION = 1
 
 # kinds of field
@@ -52,13 +54,11 @@ class Field:
         return None
 
 
-CHECK_STATUSES = ("pass", "fail", "warn", "undecided")
-#: the stability verdict of simulate: the first three read the spectrum of DP at a fixed point s⁻ of P;
-#: "not-periodic": s⁻ is not a fixed point (the orbit does not close), so no stability is claimed
-VERDICTS = ("asymptotically-stable", "neutrally-stable", "unstable", "not-periodic")
+CHECK_STATUSES = values(CheckStatus)
+VERDICTS = values(Verdict)  #: see :class:`hybridroute.vocab.Verdict`
 #: how a simulation ends: "completed", or the reason it stopped (hybridroute.flow.FlowFailureKind names)
 SIMULATION_OUTCOMES = ("completed", "guard_not_reached", "non_finite", "grazing", "step_failed", "too_many_steps", "zeno")
-METHODS = ("DOP853", "RK45", "Radau", "BDF", "LSODA")
+METHODS = values(Integrator)
 
 _TOL_DOC = "An expected value: a number (compared with rtol 1e-6), or {value, rtol, atol}"
 
@@ -77,7 +77,7 @@ SPEC = Field(
         Field("guard", SECTION, "The switching surface S = {h = 0}.", required=True, children=(
             Field("h", EXPR, "The guard function h of the shape coordinates and velocities.", required=True),
             Field("direction", ENUM, "Which crossings of h = 0 are impacts: rising (h goes from < 0 to > 0), "
-                  "falling, or either.", default="rising", choices=("rising", "falling", "either")),
+                  "falling, or either.", default="rising", choices=values(Direction)),
         )),
         Field("reset", EXPR_MAP, "The impact map Delta: the post-impact value of each shape coordinate and velocity, "
               "as expressions of the pre-impact state. Components left out are unchanged. Naming the cyclic "
