@@ -26,9 +26,9 @@ from .flow import Extra, FlowFailure, FlowFailureKind, crossing_against_directio
 from .numeric import NumericSystem, compile_system
 from .options import SimulationOptions
 from .poincare import PoincareSpectrum, ResetCondition, poincare_spectrum, reset_condition, reset_rank
-from .vocab import Verdict
 from .symbolic.routh import ReducedSystem
 from .symbolic.theorem import Bounds, theorem_bounds
+from .vocab import Verdict
 
 Array = np.ndarray
 
