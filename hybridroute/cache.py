@@ -37,11 +37,11 @@ from typing import TYPE_CHECKING, Any
 
 from . import __version__
 from .errors import SpecError
-from .spec import Spec, parse_spec
-from .symbolic.routh import ReducedSystem, reduce_spec
 
 if TYPE_CHECKING:
     from .checks.result import Certification
+    from .spec import Spec
+    from .symbolic.routh import ReducedSystem
 
 
 def _mappingproxy(d: dict[object, object]) -> types.MappingProxyType[object, object]:
@@ -73,11 +73,17 @@ def code_digest() -> str:
     return h.hexdigest()
 
 
-def _key(path: Path, raw: bytes, *extra: str) -> str:
-    import sympy
+@functools.cache
+def library_version(name: str) -> str:
+    """The installed version of a library, read from its metadata (without importing it)."""
+    from importlib.metadata import version
 
+    return version(name)
+
+
+def _key(path: Path, raw: bytes, *extra: str) -> str:
     h = hashlib.sha256()
-    for part in (__version__, code_digest(), sympy.__version__, sys.version, str(path), *extra):
+    for part in (__version__, code_digest(), library_version("sympy"), sys.version, str(path), *extra):
         h.update(part.encode() + b"\0")
     h.update(raw)
     return h.hexdigest()
@@ -120,7 +126,8 @@ def load_reduced(path: str | os.PathLike[str],
     Raises:
         SpecError: the spec cannot be read, as :func:`~hybridroute.spec.load_spec`.
     """
-    from .spec import load_spec
+    from .spec import load_spec, parse_spec
+    from .symbolic.routh import ReducedSystem, reduce_spec
 
     p = Path(path)
     raw = read_spec_bytes(p) if raw is None else raw
@@ -128,7 +135,7 @@ def load_reduced(path: str | os.PathLike[str],
     if entry is None or raw is None:
         spec = load_spec(p)
     else:
-        cached = _load(entry)
+        cached = _load(entry, ReducedSystem)
         if cached is not None:
             return cached.spec, cached
         spec = parse_spec(raw, str(p), default_name=p.stem)
@@ -141,7 +148,7 @@ def load_reduced(path: str | os.PathLike[str],
     return spec, system
 
 
-def _load(entry: Path, kind: type = ReducedSystem) -> Any:
+def _load(entry: Path, kind: type) -> Any:
     try:
         with open(entry, "rb") as fh:
             obj = pickle.load(fh)
@@ -152,10 +159,10 @@ def _load(entry: Path, kind: type = ReducedSystem) -> Any:
 
 def _certification_entry(path: Path, raw: bytes, overrides: tuple[object, ...]) -> Path | None:
     """Its file, or None when a library's version cannot be read (nothing is then stored)."""
-    from importlib.metadata import PackageNotFoundError, version
+    from importlib.metadata import PackageNotFoundError
 
     try:
-        libraries = [f"{name} {version(name)}" for name in ("mpmath", "numpy", "scipy")]
+        libraries = [f"{name} {library_version(name)}" for name in ("mpmath", "numpy", "scipy")]
     except PackageNotFoundError:
         return None
     return cache_dir() / f"{_key(path, raw, 'certification', *libraries, repr(overrides))}.check.pickle"
@@ -178,7 +185,7 @@ def store_certification(path: str | os.PathLike[str], raw: bytes | None, overrid
                         cert: Certification, system: ReducedSystem | SpecError, timeout: float) -> bool:
     """Store ``cert`` when it cannot depend on the machine's speed (see the module docstring);
     ``timeout`` is the ``check.timeout`` it ran with. Returns whether it was stored."""
-    if raw is None or not enabled() or not isinstance(system, ReducedSystem):
+    if raw is None or not enabled() or isinstance(system, SpecError):
         return False
     if not (cert.ok and system.complete and not any(c.timed_out for c in cert.checks)
             and cert.seconds < timeout / 2):
