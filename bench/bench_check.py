@@ -24,7 +24,7 @@ from scipy.integrate import solve_ivp
 
 from hybridroute.checks import certify
 from hybridroute.flow import first_impact
-from hybridroute.numeric import compile_system
+from hybridroute.numeric.compile import compile_system
 from hybridroute.spec import load_spec
 from hybridroute.symbolic.routh import reduce_spec
 
@@ -49,11 +49,11 @@ def plain_flow_seconds(system) -> float | None:
     sign = {"rising": 1, "falling": -1, "either": 0}[ns.direction]
 
     def event(t: float, s: np.ndarray) -> float:
-        return ns.h(s, ns.mu0)
+        return ns.h(s, ns.model.mu0)
 
     event.terminal, event.direction = True, sign  # type: ignore[attr-defined]
     started = time.perf_counter()
-    sol = solve_ivp(lambda t, s: ns.f(s, ns.mu0), (0, sim.t_max), ns.fixed_point, method=sim.method,
+    sol = solve_ivp(lambda t, s: ns.f(s, ns.model.mu0), (0, sim.t_max), np.array(ns.model.fixed_point), method=sim.method,
                     rtol=sim.rtol, atol=sim.atol, events=event)
     elapsed = time.perf_counter() - started
     return elapsed if sol.t_events[0].size else None
@@ -79,7 +79,7 @@ def main(paths: list[str]) -> None:
         plain = plain_simplify_seconds(system)
         ns = compile_system(system)
         flow_t0 = time.perf_counter()
-        first_impact(ns, ns.fixed_point, None, spec.simulation)
+        first_impact(ns, np.array(ns.model.fixed_point), ns.model.mu0, spec.simulation)
         flow = time.perf_counter() - flow_t0
         base = plain_flow_seconds(system)
         base_text = f"{base:9.3f} {flow / base:6.1f}" if base else f"{'no event':>9s} {'':6s}"

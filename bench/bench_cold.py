@@ -101,8 +101,8 @@ t0 = clock()
 import typer, hybridroute.cli.main
 import numpy, sympy, scipy.integrate
 from hybridroute.cache import reduce_file
-from hybridroute.numeric import compile_system
-from hybridroute.simulate import simulate
+from hybridroute.numeric.compile import compile_system
+from hybridroute.analysis.simulate import simulate
 from hybridroute.symbolic.involution import fixed_set
 import hybridroute.cli.render_simulate
 t2 = clock()

@@ -26,10 +26,10 @@ from pathlib import Path
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from hybridroute.analysis.simulate import simulate
 from hybridroute.flow import first_impact
-from hybridroute.numeric import compile_system
+from hybridroute.numeric.compile import compile_system
 from hybridroute.poincare import poincare_spectrum
-from hybridroute.simulate import simulate
 from hybridroute.spec import load_spec
 from hybridroute.symbolic.routh import reduce_spec
 
@@ -121,9 +121,9 @@ def baseline_same_work():
 
 
 def ours(ns, options):
-    c = first_impact(ns, ns.fixed_point, options=options)
+    c = first_impact(ns, np.array(ns.model.fixed_point), ns.model.mu0, options=options)
     # the variational flow of the spectrum is the flow of the period, from Delta(s-) back to S
-    sp = poincare_spectrum(ns, c.state, ns.mu0, options)
+    sp = poincare_spectrum(ns, c.state, ns.model.mu0, options)
     return sp.period, sp.eigenvalues
 
 

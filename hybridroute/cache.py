@@ -40,6 +40,7 @@ from .errors import SpecError
 
 if TYPE_CHECKING:
     from .checks.result import Certification
+    from .numeric.model import NumericModel
     from .spec import Spec
     from .symbolic.routh import ReducedSystem
 
@@ -148,6 +149,45 @@ def load_reduced(path: str | os.PathLike[str],
     return spec, system
 
 
+def load_model(path: str | os.PathLike[str]) -> NumericModel:
+    """The compiled :class:`~hybridroute.numeric.model.NumericModel` of the spec at ``path``.
+
+    From the cache when the spec has not changed: the entry is plain JSON (the generated source
+    and the spec's defaults), so a warm ``hybridroute simulate`` imports neither sympy nor the
+    spec reader; its source is checked against the generator's allow-list before it is compiled
+    (:func:`hybridroute.numeric.model.load_source`), and an entry that fails the check, or any
+    corrupt entry, is a miss. On a miss: read, reduce (through :func:`load_reduced`, so the
+    reduction is cached too), compile, and store.
+
+    Raises:
+        SpecError: the spec cannot be read, reduced or compiled.
+    """
+    import json
+
+    from .numeric.model import FORMAT, GeneratedCodeError, NumericModel
+
+    p = Path(path)
+    raw = read_spec_bytes(p)
+    entry = None if raw is None else cache_dir() / f"{_key(p, raw, 'numeric-model', str(FORMAT))}.model.json"
+    if entry is not None:
+        try:
+            with open(entry, encoding="utf-8") as fh:
+                model = NumericModel.from_data(json.load(fh))
+            model.functions  # noqa: B018 - compile (and check) now, so a bad entry is a miss here
+            return model
+        except (OSError, ValueError, GeneratedCodeError):
+            pass  # missing, corrupt or stale: recompute
+    from .numeric.compile import compile_model
+
+    _, system = load_reduced(p, raw)
+    if isinstance(system, SpecError):
+        raise system
+    model = compile_model(system)
+    if entry is not None:
+        _write(entry, json.dumps(model.to_data(), allow_nan=False).encode())
+    return model
+
+
 def _load(entry: Path, kind: type) -> Any:
     try:
         with open(entry, "rb") as fh:
@@ -198,14 +238,23 @@ def store_certification(path: str | os.PathLike[str], raw: bytes | None, overrid
 
 def _store(entry: Path, obj: object) -> None:
     try:
+        data = pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL)
+    except (pickle.PicklingError, TypeError, AttributeError, RecursionError):
+        return  # an object that cannot be pickled is not cached: only slower
+    _write(entry, data)
+
+
+def _write(entry: Path, data: bytes) -> None:
+    """Write ``data`` to ``entry`` atomically (a cache that cannot be written is only slower)."""
+    try:
         entry.parent.mkdir(mode=0o700, parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(dir=entry.parent, suffix=".tmp")
         try:
             with os.fdopen(fd, "wb") as fh:
-                pickle.dump(obj, fh, protocol=pickle.HIGHEST_PROTOCOL)
+                fh.write(data)
             os.replace(tmp, entry)
         finally:
             if os.path.exists(tmp):
                 os.unlink(tmp)
-    except (OSError, pickle.PicklingError, TypeError, AttributeError, RecursionError):
-        pass  # a cache that cannot be written is only slower
+    except OSError:
+        pass

@@ -13,8 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .analysis.result import SimulationResult
 from .errors import HybridRouteError
-from .simulate import SimulationResult
 
 
 class ExportError(HybridRouteError):

@@ -15,8 +15,8 @@ from typing import Any
 
 import numpy as np
 
+from .analysis.result import SimulationResult
 from .errors import HybridRouteError
-from .simulate import SimulationResult
 
 
 class PlotError(HybridRouteError):

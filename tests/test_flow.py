@@ -11,7 +11,7 @@ from reference_systems import slip_rhs
 from scipy.integrate import solve_ivp
 
 from hybridroute.flow import Crossing, FlowFailure, FlowFailureKind, first_impact, flow_to_guard
-from hybridroute.numeric import compile_system
+from hybridroute.numeric.compile import compile_system
 from hybridroute.options import SimulationOptions
 from hybridroute.spec import load_spec, parse_spec
 from hybridroute.symbolic.routh import reduce_spec
@@ -62,7 +62,7 @@ def spring_impact_time(r0, r_w, m=1.0, k=4.0, mu=1.0):
 @pytest.mark.parametrize("r0,r_w", [(0.5, 0.9), (0.6, 0.7), (0.5, 0.99)])
 def test_spring_pendulum_impact_time_matches_closed_form(r0, r_w):
     ns = numeric(SPRING.format(r0=r0, r_w=r_w))
-    c = first_impact(ns, ns.fixed_point)
+    c = first_impact(ns, np.array(ns.model.fixed_point), ns.model.mu0)
     assert isinstance(c, Crossing)
     # rtol 1e-10 per step over ~10 steps: the impact time is good to ~1e-9 relative
     assert_allclose(c.t, spring_impact_time(r0, r_w), rtol=1e-8)
@@ -84,8 +84,8 @@ def slip_reference(s0, rtol=1e-12):
 
 def test_slip_first_impact_matches_plain_scipy():
     ns = compile_system(reduce_spec(load_spec("specs/slip.yaml")))
-    c = first_impact(ns, ns.fixed_point)
-    t_ref, s_ref = slip_reference(ns.fixed_point)
+    c = first_impact(ns, np.array(ns.model.fixed_point), ns.model.mu0)
+    t_ref, s_ref = slip_reference(np.array(ns.model.fixed_point))
     # ours at rtol 1e-10, the reference at 1e-12: they differ by the coarser one's error
     assert_allclose(c.t, t_ref, rtol=1e-8)
     assert_allclose(c.state, s_ref, rtol=1e-8, atol=1e-9)
@@ -97,10 +97,10 @@ def test_post_reset_state_on_the_guard_moving_away_does_not_retrigger(direction)
     inwards (xi_dot < 0); its next impact is the lift-off after the whole stance, at 2 t_i."""
     system = reduce_spec(load_spec("specs/slip.yaml"))
     ns = compile_system(system)
-    c = first_impact(ns, ns.fixed_point)
-    s_plus = ns.reset(c.state, ns.mu0)
-    assert abs(ns.h(s_plus, ns.mu0)) < 1e-12  # on S
-    d = flow_to_guard(ns, s_plus, ns.mu0, SimulationOptions(), direction=direction)
+    c = first_impact(ns, np.array(ns.model.fixed_point), ns.model.mu0)
+    s_plus = ns.reset(c.state, ns.model.mu0)
+    assert abs(ns.h(s_plus, ns.model.mu0)) < 1e-12  # on S
+    d = flow_to_guard(ns, s_plus, ns.model.mu0, SimulationOptions(), direction=direction)
     assert isinstance(d, Crossing)
     # by reversibility the stance from gamma(-t_i) to gamma(t_i) lasts 2 t_i (to integration accuracy)
     assert_allclose(d.t, 2 * c.t, rtol=1e-8)
@@ -108,7 +108,7 @@ def test_post_reset_state_on_the_guard_moving_away_does_not_retrigger(direction)
 
 def test_guard_never_reached_is_an_outcome():
     ns = numeric(SPRING.format(r0=0.5, r_w=1.2))  # the orbit stays within r <= 1 < r_w
-    out = first_impact(ns, ns.fixed_point, options=SimulationOptions(t_max=20.0))
+    out = first_impact(ns, np.array(ns.model.fixed_point), ns.model.mu0, options=SimulationOptions(t_max=20.0))
     assert isinstance(out, FlowFailure)
     assert out.kind is FlowFailureKind.guard_not_reached
     assert "t_max = 20" in out.message
@@ -137,7 +137,7 @@ def test_crossing_within_one_large_step_is_found(h, direction, t_impact):
     signs = np.sign([hv(v) for v in x])
     assert np.all(signs == signs[0]), "precondition: h has the same sign at every step end"
     ns = numeric(FREE.format(h=h, direction=direction, t_max=t_max))
-    c = first_impact(ns, ns.fixed_point)
+    c = first_impact(ns, np.array(ns.model.fixed_point), ns.model.mu0)
     assert isinstance(c, Crossing), c
     assert_allclose(c.t, t_impact, rtol=1e-12)  # x(t) = t exactly, root by brentq to ~1e-15
 
@@ -145,7 +145,7 @@ def test_crossing_within_one_large_step_is_found(h, direction, t_impact):
 def test_grazing_touch_is_reported():
     """h = -(x - 50)^2 touches 0 at x = 50 without crossing: the impact is not transversal."""
     ns = numeric(FREE.format(h="-(x - 50)**2", direction="either", t_max=100))
-    out = first_impact(ns, ns.fixed_point)
+    out = first_impact(ns, np.array(ns.model.fixed_point), ns.model.mu0)
     assert isinstance(out, FlowFailure)
     assert out.kind is FlowFailureKind.grazing
     assert_allclose(out.t, 50.0, rtol=1e-4)
@@ -164,7 +164,7 @@ def test_leaving_the_domain_is_an_outcome(potential, kind):
                         f"lagrangian: x_dot**2/2 + theta_dot**2/2 {potential}").format(
         h="x + 1", direction="falling", t_max=100)
     ns = numeric(text)
-    out = first_impact(ns, ns.fixed_point)
+    out = first_impact(ns, np.array(ns.model.fixed_point), ns.model.mu0)
     assert isinstance(out, FlowFailure)
     if kind is not None:
         assert out.kind is kind, out.message
@@ -182,16 +182,16 @@ def test_every_spec_method_finds_the_slip_impact(method):
     system = reduce_spec(load_spec("specs/slip.yaml"))
     ns = compile_system(system)
     options = dataclasses.replace(system.spec.simulation, method=method)
-    c = first_impact(ns, ns.fixed_point, options=options)
+    c = first_impact(ns, np.array(ns.model.fixed_point), ns.model.mu0, options=options)
     assert isinstance(c, Crossing)
-    t_ref, s_ref = slip_reference(ns.fixed_point)
+    t_ref, s_ref = slip_reference(np.array(ns.model.fixed_point))
     assert_allclose(c.t, t_ref, rtol=1e-7)
     assert_allclose(c.state, s_ref, rtol=1e-6, atol=1e-7)
 
 
 def test_which_steps_are_examined_inside():
     """_may_cross(ha, hb, length, low, high): low/high bound dh/dt over the step (RK stages and ends)."""
-    from hybridroute.flow import _may_cross
+    from hybridroute.flow.events import may_cross as _may_cross
 
     assert _may_cross(-1.0, 2.0, 0.1, 5.0, 40.0)  # a sign change at the ends
     assert not _may_cross(-1.0, -0.5, 1.0, 0.1, 5.0)  # h rises monotonically towards S: no crossing inside
@@ -205,11 +205,11 @@ def test_step_budget_reports_the_time_reached(monkeypatch):
     """t_max = 1e7 with a guard the orbit never reaches (r <= 1 < r_w = 1.2): the flow stops after
     MAX_STEPS accepted steps (lowered here so the test is fast) with guard_not_reached, naming the time
     reached and t_max and asking for a smaller t_max, instead of running for minutes and blaming stiffness."""
-    import hybridroute.flow as flow
+    import hybridroute.flow.integrate as flow
 
     monkeypatch.setattr(flow, "MAX_STEPS", 300)
     ns = numeric(SPRING.format(r0=0.5, r_w=1.2))
-    out = first_impact(ns, ns.fixed_point, options=SimulationOptions(t_max=1e7))
+    out = first_impact(ns, np.array(ns.model.fixed_point), ns.model.mu0, options=SimulationOptions(t_max=1e7))
     assert isinstance(out, FlowFailure)
     assert out.kind is FlowFailureKind.guard_not_reached
     assert 0 < out.t < 1e7
@@ -224,9 +224,9 @@ def test_step_budget_reports_the_time_reached(monkeypatch):
 
 def test_step_budget_bounds_simulate_and_check(monkeypatch):
     """The same bound stops simulate and check: both report guard_not_reached with the time reached."""
-    import hybridroute.flow as flow
+    import hybridroute.flow.integrate as flow
+    from hybridroute.analysis.simulate import simulate
     from hybridroute.checks.certify import certify_spec
-    from hybridroute.simulate import simulate
 
     monkeypatch.setattr(flow, "MAX_STEPS", 300)
     text = SPRING.format(r0=0.5, r_w=1.2) + "simulation: {t_max: 1.0e7}\n"

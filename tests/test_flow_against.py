@@ -12,10 +12,10 @@ import numpy as np
 from numpy.testing import assert_allclose
 from test_flow import FREE, numeric
 
+from hybridroute.analysis.simulate import simulate
 from hybridroute.checks.certify import certify_spec
 from hybridroute.flow import SAMPLES_PER_STEP, Crossing, crossing_against_direction, flow_to_guard
 from hybridroute.options import SimulationOptions
-from hybridroute.simulate import simulate
 from hybridroute.spec import parse_spec
 from hybridroute.symbolic.routh import reduce_spec
 
@@ -27,7 +27,7 @@ T_C, T_I = 1 - C, 1 + C  # closed form: x(t) = t
 def test_double_crossing_within_one_step_is_found():
     ns = numeric(BUMP)
     options = SimulationOptions(t_max=10)
-    c = flow_to_guard(ns, ns.fixed_point, ns.mu0, options, keep_trajectory=True)
+    c = flow_to_guard(ns, np.array(ns.model.fixed_point), ns.model.mu0, options, keep_trajectory=True)
     assert isinstance(c, Crossing)
     # DOP853 integrates x = t exactly, so both are at rounding level of t ~ 1
     assert_allclose(c.t, T_I, rtol=0, atol=1e-13)
@@ -40,7 +40,7 @@ def test_double_crossing_within_one_step_is_found():
     k = int(np.searchsorted(steps, T_C)) - 1
     assert steps[k] < T_C and steps[k + 1] >= T_I - 1e-13
     assert (steps[k + 1] - steps[k]) / (SAMPLES_PER_STEP + 1) > 2 * C
-    search = crossing_against_direction(ns, c.trajectory, 0.0, c.t, ns.mu0, atol=options.atol)
+    search = crossing_against_direction(ns, c.trajectory, 0.0, c.t, ns.model.mu0, atol=options.atol)
     assert search.t is not None and search.state is not None
     assert_allclose(search.t, T_C, rtol=0, atol=1e-13)  # Newton on an exact dense output: rounding level
     assert_allclose(search.state[0], T_C, rtol=0, atol=1e-13)  # on S: x = 1 - c
@@ -55,11 +55,11 @@ def test_no_crossing_against_a_falling_guard_when_the_first_crossing_is_falling(
     """The same bump with a falling guard: its first crossing (t_c, falling) is the impact itself, and
     nothing crosses against it before."""
     ns = numeric(BUMP.replace("direction: rising", "direction: falling"))
-    c = flow_to_guard(ns, ns.fixed_point, ns.mu0, SimulationOptions(t_max=10), keep_trajectory=True)
+    c = flow_to_guard(ns, np.array(ns.model.fixed_point), ns.model.mu0, SimulationOptions(t_max=10), keep_trajectory=True)
     assert isinstance(c, Crossing)
     assert_allclose(c.t, T_C, rtol=0, atol=1e-13)
     assert c.trajectory is not None
-    search = crossing_against_direction(ns, c.trajectory, 0.0, c.t, ns.mu0)
+    search = crossing_against_direction(ns, c.trajectory, 0.0, c.t, ns.model.mu0)
     assert search.t is None
     assert search.steps == len(c.trajectory.ts) - 1  # all steps were scanned
 

@@ -21,10 +21,10 @@ from hybridroute.flow import (
     Crossing,
     FlowFailure,
     FlowFailureKind,
-    _scan,
     crossing_against_direction,
     flow_to_guard,
 )
+from hybridroute.flow.events import scan as _scan
 from hybridroute.options import SimulationOptions
 
 OPTIONS = SimulationOptions(t_max=4.0, max_step=0.25, method="RK23")
@@ -32,7 +32,7 @@ OPTIONS = SimulationOptions(t_max=4.0, max_step=0.25, method="RK23")
 
 def _flow(h, direction, s0=(0.0, 1.0)):
     ns = numeric(FREE.format(h=h, direction=direction, t_max=4))
-    return ns, flow_to_guard(ns, np.array(s0), ns.mu0, OPTIONS, keep_trajectory=True, first_step=0.25)
+    return ns, flow_to_guard(ns, np.array(s0), ns.model.mu0, OPTIONS, keep_trajectory=True, first_step=0.25)
 
 
 def test_premise_rk23_step_ends_are_exact():
@@ -60,7 +60,7 @@ def test_exact_zero_against_the_direction_is_not_an_impact():
     assert isinstance(c, Crossing), c
     assert c.t == 1.5
     assert c.trajectory is not None
-    search = crossing_against_direction(ns, c.trajectory, 0.0, c.t, ns.mu0, atol=OPTIONS.atol)
+    search = crossing_against_direction(ns, c.trajectory, 0.0, c.t, ns.model.mu0, atol=OPTIONS.atol)
     assert search.t == 0.5
 
 

@@ -8,7 +8,7 @@ import sympy
 from conftest import shipped_specs
 from numpy.testing import assert_allclose
 
-from hybridroute.numeric import ThetaDependenceError, compile_system
+from hybridroute.numeric.compile import ThetaDependenceError, compile_system
 from hybridroute.spec import load_spec, parse_spec
 from hybridroute.symbolic.routh import reduce_spec
 
@@ -28,7 +28,7 @@ fixed_point: {{x: 0, x_dot: 1}}
 def _points(ns, count=8, seed=1):
     rng = np.random.default_rng(seed)
     # near gamma*, away from singular sets (xi = 0 for the SLIP, r = 0 for the pendulum)
-    return [ns.fixed_point + rng.uniform(-0.2, 0.2, ns.dim) for _ in range(count)]
+    return [np.array(ns.model.fixed_point) + rng.uniform(-0.2, 0.2, ns.dim) for _ in range(count)]
 
 
 @pytest.mark.parametrize("path", shipped_specs(), ids=lambda p: p.stem)
@@ -36,7 +36,7 @@ def test_cse_and_plain_lambdify_agree(path):
     system = reduce_spec(load_spec(path))
     a, b = compile_system(system, cse=True), compile_system(system, cse=False)
     for s in _points(a):
-        for mu in (a.mu0, 0.7 * a.mu0 + 0.1):
+        for mu in (a.model.mu0, 0.7 * a.model.mu0 + 0.1):
             # the same expression evaluated in a different order: agreement to rounding
             for name in ("f", "jac", "grad_h", "reset", "reset_jac", "h", "theta_dot"):
                 assert_allclose(getattr(a, name)(s, mu), getattr(b, name)(s, mu), rtol=1e-12, atol=1e-12)
@@ -51,7 +51,7 @@ def test_compiled_functions_match_the_symbolic_model(path):
     ns = compile_system(system)
     for s in _points(ns, 4):
         at = dict(zip(system.state, [sympy.Float(v, 30) for v in s], strict=True))
-        mu = ns.mu0
+        mu = ns.model.mu0
 
         def val(e, at=at):
             return float(system.numeric(e).subs(at).evalf(20))
@@ -71,7 +71,7 @@ def test_compiled_functions_match_the_symbolic_model(path):
 def test_slip_values_by_hand():
     """The SLIP of MATH.md §6 at gamma* = (0.9, 0, 0, 1): xi_ddot = xi phi_dot^2 - g cos phi - kappa (xi - l0)/m."""
     ns = compile_system(reduce_spec(load_spec("specs/slip.yaml")))
-    s = ns.fixed_point
+    s = np.array(ns.model.fixed_point)
     assert_allclose(s, [0.9, 0.0, 0.0, 1.0], rtol=0, atol=0)
     assert_allclose(ns.f(s, 0.5), [0.0, 1.0, 0.9 - 9.81 + 200 * 0.1, 0.0], rtol=1e-14, atol=1e-14)
     assert_allclose(ns.theta_dot(s, 0.5), 0.5 / 0.1, rtol=1e-14)  # Theta = mu / I

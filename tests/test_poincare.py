@@ -9,7 +9,7 @@ import pytest
 from conftest import ROOT
 from numpy.testing import assert_allclose
 
-from hybridroute.numeric import compile_system
+from hybridroute.numeric.compile import compile_system
 from hybridroute.poincare import (
     count_eigenvalues,
     eigen_distance,
@@ -35,7 +35,7 @@ def test_bouncing_ball_saltation_matrix_by_hand():
     Xi = DDelta + (f+ - DDelta f-) e_1^T / v = [[-e, 0], [-(1 + e) g / v, -e]]."""
     ns, _ = numeric("bouncing_ball")
     e, g, v = 0.5, 9.81, -math.sqrt(2 * 9.81)  # falling from y = 1
-    Xi = saltation_matrix(ns, np.array([0.0, v]), ns.mu0)
+    Xi = saltation_matrix(ns, np.array([0.0, v]), ns.model.mu0)
     assert_allclose(Xi, [[-e, 0.0], [-(1 + e) * g / v, -e]], rtol=1e-14)
     # it maps the pre-impact flow direction to the post-impact one: Xi f- = f+
     assert_allclose(Xi @ np.array([v, -g]), [-e * v, -g], rtol=1e-14)
@@ -44,11 +44,11 @@ def test_bouncing_ball_saltation_matrix_by_hand():
 def test_saltation_maps_f_minus_to_f_plus_on_the_slip():
     ns, _ = numeric("slip")
     s = np.array([1.0, 0.17, 0.47, 0.95])
-    Xi = saltation_matrix(ns, s, ns.mu0)
-    assert_allclose(Xi @ ns.f(s, ns.mu0), ns.f(ns.reset(s, ns.mu0), ns.mu0), rtol=1e-13)
+    Xi = saltation_matrix(ns, s, ns.model.mu0)
+    assert_allclose(Xi @ ns.f(s, ns.model.mu0), ns.f(ns.reset(s, ns.model.mu0), ns.model.mu0), rtol=1e-13)
     # on TS it is DDelta
-    U = tangent_basis(ns.grad_h(s, ns.mu0))
-    assert_allclose(Xi @ U, ns.reset_jac(s, ns.mu0) @ U, rtol=1e-13, atol=1e-15)
+    U = tangent_basis(ns.grad_h(s, ns.model.mu0))
+    assert_allclose(Xi @ U, ns.reset_jac(s, ns.model.mu0) @ U, rtol=1e-13, atol=1e-15)
 
 
 @pytest.mark.parametrize("name,beta", [("slip", 3), ("slip_touchdown", 2), ("bouncing_ball", 1), ("spring_pendulum", 1)])
@@ -59,7 +59,7 @@ def test_reset_rank_on_the_tangent_space(name, beta):
     ns, _ = numeric(name)
     s = {"slip": [1.0, 0.1, 0.4, 0.9], "slip_touchdown": [1.0, 0.1, 0.4, 0.9],
          "bouncing_ball": [0.0, -3.0], "spring_pendulum": [1.2, 0.5]}[name]
-    assert reset_rank(ns, np.array(s), ns.mu0) == beta
+    assert reset_rank(ns, np.array(s), ns.model.mu0) == beta
 
 
 def test_tangent_basis_and_projection():
@@ -78,15 +78,15 @@ def test_tangent_basis_and_projection():
 def test_reset_condition_distinguishes_identity_from_a_locus():
     ns, opts = numeric("slip_touchdown")
     phi0 = 0.17079382759323089
-    on_locus = reset_condition(ns, np.array([1.0, phi0, 0.47, 0.95]), ns.mu0, opts)
+    on_locus = reset_condition(ns, np.array([1.0, phi0, 0.47, 0.95]), ns.model.mu0, opts)
     assert on_locus.holds_at_impact and not on_locus.holds_near_impact
     # Delta - Phi = (0, phi - phi0, 0, 0) on S: at radius rho the residual is ~rho in the phi direction
     assert on_locus.near_residual > 1e-4
-    off = reset_condition(ns, np.array([1.0, phi0 + 0.01, 0.47, 0.95]), ns.mu0, opts)
+    off = reset_condition(ns, np.array([1.0, phi0 + 0.01, 0.47, 0.95]), ns.model.mu0, opts)
     assert not off.holds_at_impact
     assert_allclose(off.residual, 0.01, rtol=1e-12)
     ns2, opts2 = numeric("slip")
-    full = reset_condition(ns2, np.array([1.0, 0.3, 0.47, 0.95]), ns2.mu0, opts2)
+    full = reset_condition(ns2, np.array([1.0, 0.3, 0.47, 0.95]), ns2.model.mu0, opts2)
     assert full.holds_near_impact and full.residual == 0.0
 
 

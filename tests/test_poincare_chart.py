@@ -8,8 +8,8 @@ import numpy as np
 from conftest import ROOT  # noqa: F401  (puts the package's tests on the path like the other modules)
 from numpy.testing import assert_allclose
 
+from hybridroute.analysis.simulate import simulate
 from hybridroute.poincare import aligned_basis, tangent_basis
-from hybridroute.simulate import simulate
 from hybridroute.spec import parse_spec
 from hybridroute.symbolic.routh import reduce_spec
 

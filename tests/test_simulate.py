@@ -13,9 +13,9 @@ from numpy.testing import assert_allclose
 from reference_systems import slip_rhs
 from scipy.integrate import solve_ivp
 
-from hybridroute.numeric import compile_system
+from hybridroute.analysis.simulate import simulate
+from hybridroute.numeric.compile import compile_system
 from hybridroute.poincare import poincare_map, tangent_basis
-from hybridroute.simulate import simulate
 from hybridroute.spec import load_spec, parse_spec
 from hybridroute.symbolic.routh import reduce_spec
 
@@ -102,14 +102,14 @@ def test_slip_poincare_map_is_an_involution_so_every_eigenvalue_is_plus_or_minus
     res = simulate(system)
     opts = system.spec.simulation
     s_minus = res.impact_state
-    U = tangent_basis(ns.grad_h(s_minus, ns.mu0))
+    U = tangent_basis(ns.grad_h(s_minus, ns.model.mu0))
     rng = np.random.default_rng(3)
     for radius in (1e-3, 5e-2):
         for _ in range(3):
             p = s_minus + radius * U @ rng.standard_normal(3)  # S = {xi = 1} is flat: p is on S
-            assert abs(ns.h(p, ns.mu0)) < 1e-15
-            q = poincare_map(ns, p, ns.mu0, opts)
-            back = poincare_map(ns, q.state, ns.mu0, opts)
+            assert abs(ns.h(p, ns.model.mu0)) < 1e-15
+            q = poincare_map(ns, p, ns.model.mu0, opts)
+            back = poincare_map(ns, q.state, ns.model.mu0, opts)
             # two flows of ~2 t_i at rtol 1e-10 with O(1) sensitivity
             assert_allclose(back.state, p, rtol=0, atol=1e-8)
     sp = res.spectrum

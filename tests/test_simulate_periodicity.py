@@ -12,8 +12,9 @@ from numpy.testing import assert_allclose
 from reference_systems import slip_rhs
 from scipy.integrate import solve_ivp
 
+from hybridroute.analysis.simulate import simulate
+from hybridroute.analysis.verdict import RETURN_SLACK, fixed_point_tolerance
 from hybridroute.options import SimulationOptions
-from hybridroute.simulate import RETURN_SLACK, fixed_point_tolerance, simulate
 from hybridroute.spec import parse_spec
 from hybridroute.spec.format import VERDICTS, json_schema
 from hybridroute.symbolic.routh import reduce_spec

@@ -11,7 +11,7 @@ from numpy.testing import assert_allclose
 from reference_systems import leg_length_event, slip_rhs
 from scipy.integrate import solve_ivp
 
-from hybridroute.simulate import simulate
+from hybridroute.analysis.simulate import simulate
 from hybridroute.spec import parse_spec
 from hybridroute.symbolic.routh import reduce_spec
 

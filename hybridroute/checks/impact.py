@@ -25,7 +25,7 @@ from .result import CheckResult, Counterexample
 
 if TYPE_CHECKING:
     from hybridroute.flow import AgainstSearch
-    from hybridroute.numeric import NumericSystem
+    from hybridroute.numeric.model import CompiledSystem
 
 #: The impact point is known to about the integration error rtol·|s| + atol; quantities judged
 #: "zero at s⁻" are compared with IMPACT_SLACK times that (global error exceeds the local one).
@@ -57,7 +57,7 @@ class ImpactPoint:
     lie_derivative: float | None
     failure: str
     grazing: bool
-    ns: NumericSystem | None
+    ns: CompiledSystem | None
     error: float
     crossed_against: float | None = None
     against_state: tuple[float, ...] | None = None
@@ -72,7 +72,7 @@ def find_impact(ctx: Context) -> ImpactPoint:
     """Integrate from γ* to the first impact with the spec's simulation settings, and look for a
     crossing of S against the guard direction before it."""
     from hybridroute.flow import FlowFailure, FlowFailureKind, crossing_against_direction, flow_to_guard
-    from hybridroute.numeric import compile_system
+    from hybridroute.numeric.compile import compile_system
 
     system = ctx.system
     assert system is not None
@@ -84,14 +84,14 @@ def find_impact(ctx: Context) -> ImpactPoint:
     # a γ* at a singularity makes numpy warn on 0/0 before the flow reports the non-finite state
     # as an outcome; the outcome is what the check reports
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        out = flow_to_guard(ns, ns.fixed_point, ns.mu0, sim, keep_trajectory=True)
+        out = flow_to_guard(ns, np.array(ns.model.fixed_point), ns.model.mu0, sim, keep_trajectory=True)
     if isinstance(out, FlowFailure):
         grazing = out.kind is FlowFailureKind.grazing
         return ImpactPoint(None, None, None, out.message, grazing, ns, 0.0)
     s = tuple(float(v) for v in out.state)
     error = sim.rtol * max(1.0, float(np.linalg.norm(s))) + sim.atol
     assert out.trajectory is not None
-    search = crossing_against_direction(ns, out.trajectory, 0.0, float(out.t), ns.mu0, atol=sim.atol)
+    search = crossing_against_direction(ns, out.trajectory, 0.0, float(out.t), ns.model.mu0, atol=sim.atol)
     early_state = None if search.state is None else tuple(float(v) for v in search.state)
     return ImpactPoint(float(out.t), s, float(out.lie_derivative), "", False, ns, error, search.t, early_state,
                        search)
@@ -313,4 +313,4 @@ def reset_rank(ctx: Context, impact: ImpactPoint) -> int | None:
         return None
     from hybridroute.poincare import reset_rank as rank
 
-    return int(rank(impact.ns, np.asarray(impact.state), impact.ns.mu0))
+    return int(rank(impact.ns, np.asarray(impact.state), impact.ns.model.mu0))

@@ -50,16 +50,17 @@ def simulate(
 
     Example:  hybridroute simulate specs/slip.yaml --periods 5 --out results --plot
 
-    The symbolic stage (the Routh reduction) is cached under $XDG_CACHE_HOME/hybridroute, keyed by
-    the spec's content; set HYBRIDROUTE_NO_CACHE=1 to disable the cache.
+    The symbolic stage (the Routh reduction) and the generated numeric code are cached under
+    $XDG_CACHE_HOME/hybridroute, keyed by the spec's content; set HYBRIDROUTE_NO_CACHE=1 to
+    disable the cache.
 
     Exit codes: 0 the simulation ran; 1 it failed (guard not reached before t_max or within the step bound, non-finite
     state, grazing impact, Zeno: the message says which); 2 the spec (or an option) cannot be used.
     """
-    from hybridroute.cache import reduce_file
-    from hybridroute.simulate import simulate as run
+    from hybridroute.analysis.simulate import simulate as run
+    from hybridroute.cache import load_model
 
-    result = run(reduce_file(spec), periods=periods, tolerance=tolerance)
+    result = run(load_model(spec), periods=periods, tolerance=tolerance)
     written: list[Path] = []
     if out is not None or plot:
         from hybridroute.export import write_trajectory

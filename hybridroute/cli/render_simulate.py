@@ -12,7 +12,7 @@ from rich.text import Text
 from .render import console
 
 if TYPE_CHECKING:
-    from hybridroute.simulate import SimulationResult
+    from hybridroute.analysis.result import SimulationResult
 
 
 def _g(v: float | None, digits: int = 12) -> str:

@@ -31,7 +31,7 @@ def matplotlib_available() -> bool:
 
 
 def draw(result: Any) -> tuple[tuple[Plot, ...], str]:
-    """The figures of a :class:`~hybridroute.simulate.SimulationResult`.
+    """The figures of a :class:`~hybridroute.analysis.result.SimulationResult`.
 
     Returns:
         (plots, note): the note says why there are no plots when there are none.

@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import importlib
 
+import hybridroute.analysis.simulate  # noqa: F401
 import hybridroute.checks  # noqa: F401
 import hybridroute.report.worker  # noqa: F401
-import hybridroute.simulate  # noqa: F401
 
 try:  # the optional plot extra; without it the report says so (hybridroute.report.figures)
     matplotlib = importlib.import_module("matplotlib")

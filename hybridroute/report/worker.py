@@ -125,9 +125,9 @@ def _run(path: str, facts: dict[str, Any], want_plots: bool) -> None:
         return
     facts.update(name=spec.name, description=spec.description, expect=spec.expect, stage="reduce")
 
+    from hybridroute.analysis.simulate import simulate
     from hybridroute.checks import certify
     from hybridroute.checks.certify import certify_spec
-    from hybridroute.simulate import simulate
 
     try:
         system = reduce_spec(spec)

@@ -56,7 +56,7 @@ class Field:
 
 CHECK_STATUSES = values(CheckStatus)
 VERDICTS = values(Verdict)  #: see :class:`hybridroute.vocab.Verdict`
-#: how a simulation ends: "completed", or the reason it stopped (hybridroute.flow.FlowFailureKind names)
+#: how a simulation ends: "completed", or the reason it stopped (hybridroute.flow.outcomes.FlowFailureKind names)
 SIMULATION_OUTCOMES = ("completed", "guard_not_reached", "non_finite", "grazing", "step_failed", "too_many_steps", "zeno")
 METHODS = values(Integrator)
 

@@ -1,0 +1,296 @@
+"""The hybrid flow from γ*, the period 2t_i⁻ it should have, and the Poincaré spectrum (docs/math.md §4–5).
+
+``simulate`` runs the hybrid flow from γ* for the requested number of periods (in time: until
+2K·t_i⁻, :func:`hybridroute.flow.hybrid.run_hybrid`), and measures what the period theorem
+predicts: the return to γ* after 2t_i⁻ and the closure error |γ(2k·t_i⁻) − γ*|. It then computes
+DP at s⁻ (:mod:`hybridroute.poincare`) and compares Λ₀, Λ₁ with the theorem's bounds.
+
+γ*, μ and the parameters belong to the run: they default to the spec's, and a caller may give
+others, which reuses the compiled model (one compilation serves a whole family).
+
+Nothing here certifies the symmetry (that is ``hybridroute check``); the numbers are measured,
+whether or not the spec is certified, and the note says what they do and do not show.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import replace
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from hybridroute.errors import HybridRouteError
+from hybridroute.flow.hybrid import HybridRun, run_hybrid, sample_trajectory
+from hybridroute.flow.outcomes import FlowFailure
+from hybridroute.flow.search import crossing_against_direction
+from hybridroute.numeric.model import CompiledSystem, NumericModel
+from hybridroute.numeric.system import Array, HybridSystem
+from hybridroute.options import SimulationOptions
+from hybridroute.poincare.impact import reset_condition, reset_rank
+from hybridroute.poincare.spectrum import poincare_spectrum
+from hybridroute.symbolic.theorem import theorem_bounds
+from hybridroute.vocab import Direction, Verdict
+
+from .notes import REVERSIBILITY_POINTS
+from .result import SimulationResult
+from .verdict import fixed_point_tolerance, not_periodic
+
+if TYPE_CHECKING:
+    from hybridroute.symbolic.routh import ReducedSystem
+
+FIX_RANK_RTOL = 1e-8  #: singular values of I + DΦ(γ*) below this (relative to max(1, σ_max)) count as 0 in r
+FIX_TOL = 1e-9  #: γ* is in Fix(Φ) when |Φ(γ*) − γ*| <= FIX_TOL·(1 + |γ*|) (Φ is evaluated exactly up to rounding)
+
+
+def simulate(system: ReducedSystem | NumericModel, periods: int | None = None, tolerance: float | None = None, *,
+             fixed_point: Mapping[str, float] | Sequence[float] | None = None, mu: float | None = None,
+             parameters: Mapping[str, float] | None = None,
+             options: SimulationOptions | None = None) -> SimulationResult:
+    """Simulate from γ* and compute the Poincaré spectrum at the first impact.
+
+    Args:
+        system: the reduced system, or its compiled :class:`NumericModel`. A reduced system is
+            compiled once (:func:`hybridroute.numeric.compile.compiled_model`) and the model is
+            reused by later calls with the same object.
+        periods: how many periods to simulate (default: the options').
+        tolerance: τ for counting eigenvalues (default: the options' ``tolerance``, else chosen
+            from the achieved accuracy).
+        fixed_point: γ* of this run (default: the spec's): a full state in state order, or a
+            mapping from state names to values whose missing components are completed from
+            Φ(s) = s (as the spec's ``fixed_point`` is); it must lie in Fix(Φ).
+        mu: μ₀ of this run (default: the spec's ``momentum``).
+        parameters: parameter values overriding the spec's, by name.
+        options: the integration settings (default: the spec's ``simulation:`` section).
+
+    Returns:
+        the :class:`SimulationResult`; failures (guard not reached, non-finite state, grazing,
+        Zeno) are its ``outcome``, not exceptions.
+
+    Raises:
+        ThetaDependenceError: when the guard or reset depends on θ (no reduced system).
+        HybridRouteError: for an unknown parameter or state name, a non-finite value, or a γ* that
+            is not in Fix(Φ).
+        ValueError: when ``periods`` < 1.
+    """
+    timings: dict[str, float] = {}
+    clock = time.perf_counter()
+    model = system if isinstance(system, NumericModel) else _model_of(system)
+    options = options or model.options
+    if periods is not None:
+        if int(periods) < 1:
+            raise ValueError(f"periods must be at least 1, got {periods}")
+        options = replace(options, periods=int(periods))
+    hs = model.bind(parameters)
+    mu0 = model.mu0 if mu is None else _finite(mu, "mu")
+    start = start_state(hs, model, fixed_point)
+    fix_dim = fix_dimension(hs, start)
+    timings["compile"] = time.perf_counter() - clock
+
+    clock = time.perf_counter()
+    run = run_hybrid(hs, start, mu0, options, options.periods)
+    timings["integration"] = time.perf_counter() - clock
+
+    first = run.segments[0] if run.segments else None
+    warnings: list[str] = []
+    t_i = s_minus = rc = beta = None
+    closure: list[float] = []
+    theta_adv = None
+    if first is not None:
+        t_i = first.t1
+        s_minus = run.impacts[0].s_minus if run.impacts else np.array(first.solution(t_i)[: hs.dim])
+        try:
+            rc = reset_condition(hs, s_minus, mu0, options)
+            beta = reset_rank(hs, s_minus, mu0)
+            s_plus = hs.reset(s_minus, mu0)
+            lands_on_s = abs(hs.h(s_plus, mu0)) <= 1e3 * (
+                options.atol + options.rtol * (1 + float(np.linalg.norm(s_plus))))
+        except (ArithmeticError, ValueError):  # the reset cannot be evaluated at s-: the outcome says so
+            lands_on_s = False
+        if lands_on_s:
+            which = ("every crossing of S is an impact, but the post-reset state on S itself is not"
+                     if hs.direction is Direction.either else
+                     f"only crossings in the '{hs.direction}' direction are impacts; a post-reset state on S "
+                     "moving away is not")
+            warnings.append(f"The reset lands on the guard (Delta(S) is in S, MATH.md §2): {which}.")
+        for k in range(1, options.periods + 1):
+            seg = run.segment_at(2 * k * t_i)
+            if seg is None:
+                break
+            closure.append(float(np.linalg.norm(seg.solution(2 * k * t_i)[: hs.dim] - start)))
+        seg = run.segment_at(2 * t_i)
+        if seg is not None:
+            theta_adv = float(seg.solution(2 * t_i)[hs.dim])
+        if hs.full_space_reset and run.impacts and abs(run.impacts[0].mu_after - mu0) > 1e-12 * (1 + abs(mu0)):
+            warnings.append("The reset changes the momentum (mu+ != mu): the flow after each impact uses R^{mu+}; "
+                            "the Poincare map is computed on TP with mu+ frozen at its value at s-.")
+
+    spectrum = None
+    clock = time.perf_counter()
+    outcome = run.outcome
+    if outcome is None and s_minus is not None:
+        sp = poincare_spectrum(hs, s_minus, mu0, options, tolerance)
+        if isinstance(sp, FlowFailure):
+            outcome = sp
+        else:
+            spectrum = sp
+    timings["spectrum"] = time.perf_counter() - clock
+
+    returned = _return_time(hs, run, start, mu0)
+    bounds = theorem_bounds(hs.n, fix_dim, beta, None if rc is None else rc.holds_near_impact)
+    early = _crossing_before_impact(hs, run, options.atol)
+    if early is not None:
+        warnings.append(f"gamma crosses S against the '{hs.direction}' direction at t = {early:.10g}, before the "
+                        "impact: its mirror image under Phi is an impact of the flow from Delta(s-), which therefore "
+                        "does not return to gamma* as the period theorem needs (MATH.md §4).")
+        if bounds.Lambda1_min is not None:
+            bounds = replace(bounds, Lambda1_min=None, Lambda1_reason="gamma crosses S before the impact: the "
+                             "orbits from Fix(Phi) near gamma* are not the theorem's periodic orbits")
+    why = not_periodic(options, start, early, None if spectrum is None else spectrum.return_residual, s_minus,
+                       closure)
+    if why and spectrum is not None:
+        spectrum = replace(spectrum, verdict=Verdict.not_periodic)
+    return SimulationResult(
+        spec=model.name, file=model.file, periods=options.periods, options=options,
+        state_names=hs.state_names, outcome=outcome, zeno=run.zeno, t_impact=t_i, impact_state=s_minus,
+        period=None if t_i is None else 2 * t_i, return_time=None if returned is None else returned[0],
+        return_distance=None if returned is None else returned[1], closure_errors=tuple(closure),
+        reset=rc, reversibility_residual=_reversibility(hs, run), theta_advance=theta_adv,
+        mu_sequence=tuple(seg.mu for seg in run.segments), impacts=tuple(run.impacts), spectrum=spectrum,
+        fix_dim=fix_dim, beta=beta, bounds=bounds, warnings=tuple(warnings),
+        trajectory=sample_trajectory(hs, run, model.cyclic), timings=timings, crossing_before_impact=early,
+        not_periodic=tuple(why), start=tuple(float(v) for v in start), mu=mu0,
+        parameters=(hs.parameters if isinstance(hs, CompiledSystem) else {}),
+    )
+
+
+def _model_of(system: ReducedSystem) -> NumericModel:
+    from hybridroute.numeric.compile import compiled_model
+
+    return compiled_model(system)
+
+
+def _finite(value: object, what: str) -> float:
+    try:
+        v = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise HybridRouteError(f"{what} must be a number, got {value!r}") from None
+    if not math.isfinite(v):
+        raise HybridRouteError(f"{what} must be finite, got {v}")
+    return v
+
+
+def start_state(system: HybridSystem, model: NumericModel,
+                fixed_point: Mapping[str, float] | Sequence[float] | None) -> Array:
+    """γ* of a run: the spec's, a full state, or the given components completed in Fix(Φ).
+
+    Missing components are completed from Φ(s) = s by Gauss–Newton on the missing components
+    (exact in one step when Fix(Φ) is linear in them, as for every linear involution), starting
+    from the spec's γ*; the result must satisfy |Φ(s) − s| <= FIX_TOL·(1 + |s|).
+
+    Raises:
+        HybridRouteError: an unknown name, a state of the wrong length, a non-finite value, or a
+            point that is not (and cannot be completed to a point) in Fix(Φ).
+    """
+    names = system.state_names
+    if fixed_point is None:
+        return np.array(model.fixed_point, dtype=float)
+    if isinstance(fixed_point, Mapping):
+        unknown = [k for k in fixed_point if k not in names]
+        if unknown:
+            raise HybridRouteError(f"fixed_point: {', '.join(map(str, unknown))} not in the state ({', '.join(names)})")
+        s = np.array(model.fixed_point, dtype=float)
+        given = [names.index(k) for k in fixed_point]
+        for k, v in fixed_point.items():
+            s[names.index(k)] = _finite(v, f"fixed_point.{k}")
+        free = [i for i in range(len(names)) if i not in given]
+        for _ in range(20):
+            residual = system.phi(s) - s
+            if not free or float(np.linalg.norm(residual)) <= FIX_TOL * (1 + float(np.linalg.norm(s))):
+                break
+            J = (system.phi_jac(s) - np.eye(len(s)))[:, free]
+            step, *_ = np.linalg.lstsq(J, -residual, rcond=None)
+            s[free] += step
+    else:
+        s = np.array([_finite(v, "fixed_point") for v in fixed_point], dtype=float)
+        if s.shape != (len(names),):
+            raise HybridRouteError(f"fixed_point: {len(s)} values for a state of dimension {len(names)} "
+                                   f"({', '.join(names)})")
+    miss = float(np.linalg.norm(system.phi(s) - s))
+    if miss > FIX_TOL * (1 + float(np.linalg.norm(s))):
+        raise HybridRouteError(f"fixed_point: the point is not in Fix(Phi) (|Phi(s) - s| = {miss:.3g}); give "
+                               "components that determine a point of Fix(Phi), see docs/math.md §3")
+    return s
+
+
+def fix_dimension(system: HybridSystem, start: Array) -> int:
+    """r = dim Fix(Φ) at γ* = rank(I + DΦ(γ*)) (docs/math.md §3), by SVD.
+
+    DΦ is an involution at a fixed point of Φ, so its +1 eigenspace, the tangent space of
+    Fix(Φ), is the range of I + DΦ. DΦ is evaluated from its exact derivative, so a structural
+    zero singular value is at rounding level, far below :data:`FIX_RANK_RTOL`.
+    """
+    sv = np.linalg.svd(np.eye(system.dim) + system.phi_jac(start), compute_uv=False)
+    return int(np.sum(sv > FIX_RANK_RTOL * max(1.0, float(sv[0]))))
+
+
+def _return_time(system: HybridSystem, run: HybridRun, star: Array, mu: float) -> tuple[float, float] | None:
+    """The first return to the section {(s − γ*)·X(γ*) = 0} through γ*, in the direction of X(γ*).
+
+    Searched on the flow after the first impact; among several crossings, the one nearest γ*.
+    Returns (time, |γ(time) − γ*|), or None when the section is not crossed there.
+    """
+    from scipy.optimize import brentq
+
+    if len(run.segments) < 2:
+        return None
+    normal = system.f(star, mu)
+    if not np.any(normal):
+        return None
+    d = system.dim
+    seg = run.segments[1]
+
+    def sigma(t: float) -> float:
+        return float((seg.solution(t)[:d] - star) @ normal)
+
+    ts = np.linspace(seg.t0, seg.t1, 401)
+    values = (seg.solution(ts)[:d].T - star) @ normal
+    best: tuple[float, float] | None = None
+    for k in range(len(ts) - 1):
+        if values[k] < 0 <= values[k + 1]:
+            tr = brentq(sigma, ts[k], ts[k + 1], xtol=1e-15 * max(1.0, ts[k + 1]), rtol=4 * np.finfo(float).eps)
+            dist = float(np.linalg.norm(seg.solution(tr)[:d] - star))
+            if best is None or dist < best[1]:
+                best = (tr, dist)
+    return best
+
+
+def _reversibility(system: HybridSystem, run: HybridRun) -> float | None:
+    """max |X(Φ(s)) + DΦ(s) X(s)| / (1 + |X(s)|) over points of the first flow segment."""
+    if not run.segments:
+        return None
+    seg = run.segments[0]
+    worst = 0.0
+    for t in np.linspace(seg.t0, seg.t1, REVERSIBILITY_POINTS):
+        s = seg.solution(t)[: system.dim]
+        try:
+            Xs = system.f(s, seg.mu)
+            r = system.f(system.phi(s), seg.mu) + system.phi_jac(s) @ Xs
+        except (ArithmeticError, ValueError):
+            return math.inf
+        worst = max(worst, float(np.linalg.norm(r)) / (1.0 + float(np.linalg.norm(Xs))))
+    return worst
+
+
+def _crossing_before_impact(system: HybridSystem, run: HybridRun, atol: float) -> float | None:
+    """The first crossing of S against the guard direction on the first flow segment, before its
+    impact (:func:`hybridroute.flow.search.crossing_against_direction`), or None."""
+    if not run.impacts or not run.segments:
+        return None
+    seg = run.segments[0]
+    return crossing_against_direction(system, seg.solution, seg.t0, seg.t1, seg.mu, atol=atol).t
+
+
+__all__ = ["fixed_point_tolerance", "simulate", "start_state"]

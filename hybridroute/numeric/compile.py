@@ -1,0 +1,171 @@
+"""Compilation: a :class:`~hybridroute.symbolic.routh.ReducedSystem` → a :class:`NumericModel`.
+
+The state, the parameters, μ and θ are replaced (``xreplace``) by generated :class:`sympy.Dummy`
+symbols, so code generation never sees the user's names; parameters and μ stay arguments, so one
+compilation serves every parameter value, μ and γ* (docs/math.md §2). The source is generated
+by :mod:`hybridroute.numeric.codegen` in the fixed argument order of
+:mod:`hybridroute.numeric.model`, with common subexpressions eliminated.
+
+:func:`compiled_model` compiles a reduced system once per object (a family through the API
+compiles nothing after its first member); :data:`COMPILATIONS` counts real compilations.
+"""
+
+from __future__ import annotations
+
+import weakref
+from typing import Any
+
+import sympy
+
+from hybridroute.errors import SpecError, SpecProblem
+from hybridroute.symbolic.routh import ReducedSystem
+from hybridroute.symbolic.tools import as_sympy
+from hybridroute.vocab import Direction
+
+from .codegen import Function, generate
+from .model import CompiledSystem, NumericModel
+
+#: how many times :func:`compile_model` has generated code in this process (a test reads it)
+COMPILATIONS = 0
+_MEMO: dict[int, tuple[weakref.ref[ReducedSystem], NumericModel]] = {}
+
+
+class ThetaDependenceError(SpecError):
+    """The guard or the reset depends on the cyclic coordinate θ.
+
+    A simple hybrid Routhian system needs a cyclic guard and a reset that commutes with shifts
+    of θ (docs/math.md §2); otherwise the reduced system on TP does not exist.
+    """
+
+
+def _refuse(system: ReducedSystem, field: str, what: str) -> ThetaDependenceError:
+    spec = system.spec
+    loc = spec.where(field)
+    return ThetaDependenceError([SpecProblem(
+        spec.file, loc.line, loc.col, field,
+        f"{what} depends on the cyclic coordinate '{spec.cyclic}', so it does not reduce to TP",
+        f"an expression free of {spec.cyclic} (only {spec.cyclic}_dot may appear, through p_{spec.cyclic})")])
+
+
+def compile_model(system: ReducedSystem, cse: bool = True) -> NumericModel:
+    """Generate the code of ``system`` (always; see :func:`compiled_model` for the memoized form).
+
+    Args:
+        system: the reduced system.
+        cse: eliminate common subexpressions (the default; ``False`` exists so a test can check
+            that both give the same numbers).
+
+    Raises:
+        ThetaDependenceError: when the guard or the reduced reset depends on θ.
+    """
+    global COMPILATIONS
+    spec = system.spec
+    if system.guard_depends_on_theta:
+        raise _refuse(system, "guard.h", "the guard")
+    if system.reset_depends_on_theta:
+        bad = next((name for name, e in spec.reset if spec.theta in e.free_symbols), None)
+        raise _refuse(system, f"reset.{bad}" if bad else "reset", "the reset")
+
+    dim = 2 * system.n
+    s = tuple(sympy.Dummy(f"s{i}") for i in range(dim))
+    p = tuple(sympy.Dummy(f"p{i}") for i in range(len(spec.parameters)))
+    mu, theta, t = sympy.Dummy("mu"), sympy.Dummy("th"), sympy.Dummy("t")
+    w = tuple(sympy.Dummy(f"w{i}") for i in range(dim * (dim - 1)))
+    rename: dict[sympy.Basic, sympy.Basic] = dict(zip(system.state, s, strict=True))
+    rename.update(zip(spec.parameter_symbols, p, strict=True))
+    rename[system.mu] = mu
+    rename[spec.theta] = theta
+    ours = set(s) | set(p) | {mu, theta}
+
+    def prep(e: sympy.Expr) -> sympy.Expr:
+        out = as_sympy(e).xreplace(rename)
+        stray = out.free_symbols - ours
+        if stray:  # pragma: no cover - the reduction leaves only the state, parameters, mu and theta
+            raise AssertionError(f"unexpected symbols {stray} in a compiled expression")
+        return out
+
+    S = sympy.Matrix(s)
+    X = sympy.Matrix([prep(e) for e in system.vector_field])
+    DX = X.jacobian(S)
+    h = prep(system.guard)
+    grad = sympy.Matrix([sympy.diff(h, v) for v in s])
+    lie = (grad.T * X)[0, 0]
+    D = sympy.Matrix([prep(e) for e in system.reset])
+    Phi = sympy.Matrix([prep(e) for e in system.phi])
+    XW = DX * sympy.Matrix(dim, dim - 1, w)
+
+    def flat(M: sympy.Matrix) -> tuple[sympy.Expr, ...]:
+        return tuple(M[i, j] for i in range(M.rows) for j in range(M.cols))
+
+    std = (("s", s), ("mu", mu), ("p", p))
+    ode = (("mu", mu), ("p", p), ("t", t), ("y", s))
+    functions = [
+        Function("f", std, tuple(X)),
+        Function("f_ode", ode, tuple(X)),
+        Function("var_ode", (("mu", mu), ("p", p), ("t", t), ("y", s + w)), tuple(X) + tuple(XW)),
+        Function("jac", std, flat(DX)),
+        Function("h", std, (h,), "scalar"),
+        Function("grad_h", std, tuple(grad)),
+        Function("h_lie", std, (h, lie), "tuple"),
+        Function("reset", std, tuple(D)),
+        Function("reset_jac", std, flat(D.jacobian(S))),
+        Function("phi", (("s", s), ("p", p)), tuple(Phi)),
+        Function("phi_jac", (("s", s), ("p", p)), flat(Phi.jacobian(S))),
+        Function("theta_dot", std, (prep(system.theta_dot),), "scalar"),
+    ]
+    if system.mu_plus is not None:
+        functions.append(Function("mu_plus", std, (prep(system.mu_plus),), "scalar"))
+    if system.theta_reset is not None:
+        functions.append(Function("theta_plus", (("s", s), ("th", theta), ("mu", mu), ("p", p)),
+                                  (prep(system.theta_reset),), "scalar"))
+    source = generate(functions, cse=cse, header=f"generated by hybridroute from spec {spec.name!r}; do not edit")
+    COMPILATIONS += 1
+    return NumericModel(
+        name=spec.name, file=spec.file, cyclic=spec.cyclic, n=system.n, state_names=tuple(system.state_names),
+        parameter_names=tuple(name for name, _ in spec.parameters),
+        parameter_values=tuple(float(v) for _, v in spec.parameters),
+        mu0=float(spec.momentum), fixed_point=tuple(float(v) for v in system.fixed_point),
+        direction=Direction(spec.guard_direction), full_space_reset=spec.full_space_reset,
+        guard_gradient_constant=all(e.free_symbols.isdisjoint(set(s) | {mu}) for e in grad),
+        options=spec.simulation, source=source, latex_names=_latex_names(spec),
+    )
+
+
+def _latex_names(spec: Any) -> dict[str, str]:
+    """LaTeX of each state name and of θ, as ``reduce --latex`` prints them."""
+    names = {name: sympy.latex(spec.symbols[name]) for name in spec.state_names}
+    names[spec.cyclic] = sympy.latex(spec.theta)
+    return names
+
+
+def compiled_model(system: ReducedSystem) -> NumericModel:
+    """:func:`compile_model` of ``system``, compiled once per object and then reused.
+
+    The memo holds a weak reference: a reduced system that is garbage collected frees its entry.
+    ``dataclasses.replace(system, ...)`` makes a new object, hence a new compilation.
+    """
+    key = id(system)
+    hit = _MEMO.get(key)
+    if hit is not None and hit[0]() is system:
+        return hit[1]
+    model = compile_model(system)
+
+    def forget(_ref: weakref.ref[ReducedSystem], key: int = key) -> None:
+        _MEMO.pop(key, None)
+
+    _MEMO[key] = (weakref.ref(system, forget), model)
+    return model
+
+
+def compile_system(system: ReducedSystem, cse: bool = True) -> CompiledSystem:
+    """The hybrid system of ``system`` at the spec's parameter values.
+
+    Args:
+        system: the reduced system.
+        cse: as :func:`compile_model` (``False`` always compiles anew).
+
+    Raises:
+        ThetaDependenceError: when the guard or the reduced reset depends on θ.
+    """
+    model = compiled_model(system) if cse else compile_model(system, cse=False)
+    return model.bind()
