@@ -2,48 +2,22 @@
 
 from __future__ import annotations
 
-import os
-import sys
 from typing import Any
 
 import sympy
-from rich.console import Console
 from rich.panel import Panel
 from rich.table import Table
 from rich.text import Text
 
-from hybridroute.spec import MU, Spec
+from hybridroute.spec import Spec
+from hybridroute.spec.model import latex_names
 from hybridroute.symbolic.routh import ReducedSystem
 
-#: Width when output goes to a file or a CI log: rich would assume 80 columns, which folds the
-#: evidence of ``check`` into a narrow column; logs do not wrap, so use more.
-LOG_WIDTH = 120
+from .console import LOG_WIDTH, console
 
-
-def console(stderr: bool = False) -> Console:
-    """A console whose width is ``COLUMNS`` when set (tests), the terminal's on a terminal, and
-    :data:`LOG_WIDTH` otherwise."""
-    width: int | None = int(os.environ["COLUMNS"]) if os.environ.get("COLUMNS", "").isdigit() else None
-    stream = sys.stderr if stderr else sys.stdout
-    if width is None and not stream.isatty():
-        width = LOG_WIDTH
-    return Console(stderr=stderr, width=width, highlight=False)
-
+__all__ = ["LOG_WIDTH", "console", "latex_names"]
 
 # -- names ---------------------------------------------------------------------------------------
-
-def latex_names(spec: Spec) -> dict[sympy.Symbol, str]:
-    """LaTeX for every symbol: ``xi_dot`` → ``\\dot{\\xi}``, ``mu`` → ``\\mu``."""
-    out: dict[sympy.Symbol, str] = {MU: r"\mu"}
-    for c in spec.coordinates:
-        base = sympy.latex(sympy.Symbol(c))
-        out[spec.symbols[c]] = base
-        out[spec.symbols[c + "_dot"]] = rf"\dot{{{base}}}"
-        out[spec.symbols[c + "_ddot"]] = rf"\ddot{{{base}}}"
-    for name, _ in spec.parameters:
-        out[spec.symbols[name]] = sympy.latex(sympy.Symbol(name))
-    return out
-
 
 def display_names(spec: Spec) -> dict[sympy.Symbol, sympy.Symbol]:
     """Symbols for the terminal: ``xi_dot`` is shown as ξ̇ (sympy's pretty printer reads the

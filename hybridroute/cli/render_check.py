@@ -7,7 +7,7 @@ from rich.text import Text
 
 from hybridroute.checks import Certification, CheckResult
 
-from .render import console
+from .console import console
 
 STYLES = {"pass": "green", "fail": "bold red", "warn": "yellow", "undecided": "magenta"}
 

@@ -17,7 +17,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from hybridroute.report import OUTPUTS, Report, SpecResult
 from hybridroute.report.runner import OnResult
 
-from .render import console
+from .console import console
 
 
 def interactive() -> bool:

@@ -9,7 +9,7 @@ from rich.panel import Panel
 from rich.table import Table
 from rich.text import Text
 
-from .render import console
+from .console import console
 
 if TYPE_CHECKING:
     from hybridroute.analysis.result import SimulationResult

@@ -132,10 +132,11 @@ def compile_model(system: ReducedSystem, cse: bool = True) -> NumericModel:
 
 
 def _latex_names(spec: Any) -> dict[str, str]:
-    """LaTeX of each state name and of θ, as ``reduce --latex`` prints them."""
-    names = {name: sympy.latex(spec.symbols[name]) for name in spec.state_names}
-    names[spec.cyclic] = sympy.latex(spec.theta)
-    return names
+    """LaTeX of each state name and of θ, as ``reduce --latex`` prints them (ξ̇ as \\dot{\\xi})."""
+    from hybridroute.spec.model import latex_names
+
+    names = latex_names(spec)
+    return {name: names[spec.symbols[name]] for name in (*spec.state_names, spec.cyclic)}
 
 
 def compiled_model(system: ReducedSystem) -> NumericModel:

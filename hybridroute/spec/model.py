@@ -158,3 +158,16 @@ class Spec:
     def where(self, field_path: str) -> Location:
         """Where a field is in the file (1, 1 when unknown)."""
         return self.locations.get(field_path, Location(1, 1))
+
+
+def latex_names(spec: Spec) -> dict[sympy.Symbol, str]:
+    """LaTeX for every symbol: ``xi_dot`` → ``\\dot{\\xi}``, ``mu`` → ``\\mu``."""
+    out: dict[sympy.Symbol, str] = {MU: r"\mu"}
+    for c in spec.coordinates:
+        base = sympy.latex(sympy.Symbol(c))
+        out[spec.symbols[c]] = base
+        out[spec.symbols[c + "_dot"]] = rf"\dot{{{base}}}"
+        out[spec.symbols[c + "_ddot"]] = rf"\ddot{{{base}}}"
+    for name, _ in spec.parameters:
+        out[spec.symbols[name]] = sympy.latex(sympy.Symbol(name))
+    return out
