@@ -295,7 +295,11 @@ simulation: {periods: 3}
     # theta = 1 * 1 (mu = 1 until t = 1) + 0.5 * 1 (until 2 t_i = 2)
     assert_allclose(res.theta_advance, 1.5, rtol=1e-10)
     assert any("mu+" in w for w in res.warnings)
-    assert res.spectrum.fd_disagreement < 1e-6  # both methods differentiate P with mu+ frozen
+    # mu halves at every impact, so (x, x_dot, mu) never returns: no period, and no spectrum of P on
+    # TP with mu frozen (it would describe another system); the Lambda1 >= r bound needs p_theta conserved
+    assert res.period is None and res.period_multiple is None and res.predicted_period == 2.0
+    assert res.not_periodic and res.spectrum is None and res.spectrum_withheld
+    assert res.bounds.Lambda1_min is None
 
 
 def test_reset_outside_its_domain_is_an_outcome():

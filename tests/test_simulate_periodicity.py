@@ -93,3 +93,44 @@ def test_large_states_are_not_called_non_periodic():
     assert res.not_periodic == ()
     assert res.spectrum.verdict == "neutrally-stable"
     assert "not a fixed point" not in res.certified_note
+
+
+RETRO = """
+hybridroute: 1
+name: retro
+coordinates: [r, theta]
+cyclic: theta
+parameters: {m: 1.0, k: 4.0, r_w: 1.2}
+lagrangian: m/2*(r_dot**2 + r**2*theta_dot**2) - k/2*r**2
+momentum: 3.0
+guard: {h: r - r_w, direction: rising}
+reset: {r_dot: -r_dot, theta_dot: -theta_dot}
+involution: {r: r}
+fixed_point: {r: 1.0}
+simulation: {periods: 3}
+"""
+
+
+def test_a_reset_that_flips_mu_closes_after_two_impacts() -> None:
+    """Retro-reflection off the wall: r_dot -> -r_dot, theta_dot -> -theta_dot, so mu+ = -mu (docs/math.md §8).
+
+    Reference (closed form, as specs/spring_pendulum.yaml): R depends on mu^2, so (r, r_dot) is the
+    isotropic oscillator's r(t) whatever the sign of mu: r^2 = A + B cos(2wt), w = 2, A = 1.625,
+    B = -0.625, and r(t_i) = r_w gives t_i = acos((r_w^2 - A)/B)/(2w). At 2 t_i the state on TP is back
+    at gamma* but mu = -3: the full state returns at 4 t_i. theta advances by +a over the first 2 t_i
+    and, with theta_dot = mu/(m r^2) of the opposite sign on the same r(t), by -a over the next: 0.
+    """
+    res = simulate(reduce_spec(parse_spec(RETRO, "retro.yaml")))
+    t_i = math.acos((1.2**2 - 1.625) / -0.625) / 4.0
+    assert res.ok and res.outcome is None
+    assert_allclose(res.t_impact, t_i, rtol=1e-8)  # the integrator's rtol is 1e-10
+    assert res.period_multiple == 2 and not res.not_periodic
+    assert_allclose(res.period, 4 * t_i, rtol=1e-8)
+    assert_allclose(res.mu_sequence, [3, -3, 3, -3], rtol=1e-14)  # 3 impacts up to 2K t_i = 6 t_i
+    # closure at 2 t_i is the mu gap |(-3) - 3| = 6; at 4 t_i (k = 2) it closes
+    assert_allclose(res.closure_errors[0], 6.0, rtol=1e-8)
+    assert res.closure_errors[1] < 1e-6
+    assert_allclose(res.theta_advance, 0.0, atol=1e-8)
+    assert res.spectrum is None and "mu" in res.spectrum_withheld
+    assert res.bounds.Lambda1_min is None and "p_theta" in res.bounds.Lambda1_reason
+    assert res.to_dict()["period_multiple"] == 2

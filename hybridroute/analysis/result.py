@@ -28,17 +28,25 @@ class SimulationResult:
         spec, file: the spec's name and file.
         outcome: None, or the :class:`FlowFailure` that stopped the simulation (Zeno included).
         t_impact, impact_state: t_i⁻ and s⁻ of the first impact from γ*.
-        period: 2 t_i⁻ (what the period theorem predicts); return_time: the measured time of
-            the first return to the section through γ* transverse to X(γ*), after the first
-            impact; return_distance: |γ(return_time) − γ*| (small when the orbit closes).
-        closure_errors: |γ(2k t_i⁻) − γ*| for k = 1..K; closure_error is their maximum.
+        period: the measured period, 2k·t_i⁻ with k = ``period_multiple`` (1 when the orbit closes
+            at 2 t_i⁻, as the period theorem predicts); None when the orbit is not periodic or the
+            run failed. predicted_period: 2 t_i⁻ whenever there is an impact.
+        period_multiple: the smallest k for which (γ, μ) returns to (γ*, μ₀) at 2k·t_i⁻ (and at
+            every simulated multiple of it), or None. k > 1 e.g. when a reset flips μ: the state
+            on TP closes at 2 t_i⁻ but the full state only after k impacts (docs/math.md §8).
+        return_time: the measured time of the first return to the section through γ* transverse
+            to X(γ*), after the first impact; return_distance: |γ(return_time) − γ*|.
+        closure_errors: |(γ, μ)(2k t_i⁻) − (γ*, μ₀)| for k = 1..K (μ is part of the reduced state
+            when a reset changes it); closure_error is their maximum.
         reset: the reset condition Δ = Φ at s⁻ and near it on S.
         reversibility_residual: max over points s of the first flow segment of
             |X(Φ(s)) + DΦ(s) X(s)| / (1 + |X(s)|) (Φ reversing, numerically).
-        theta_advance: θ(2 t_i⁻) − θ(0).
+        theta_advance: θ(T) − θ(0) over one period T (``period``, or 2 t_i⁻ when there is none).
         mu_sequence: μ of each flow segment (μ₀, μ₁, ...).
         impacts: the impacts simulated.
         spectrum: DP at s⁻ and its counts, or None.
+        spectrum_withheld: why the spectrum was not computed although the run completed (a reset
+            that changes μ: the return map acts on (x, ẋ, μ)), or None.
         fix_dim, beta, bounds: r, β = rank(DΔ|TS) and the theorem's bounds.
         warnings: things the user should know (e.g. Δ(S) ⊂ S).
         crossing_before_impact: the first time in (0, t_i⁻) at which γ crosses S against the guard
@@ -81,18 +89,28 @@ class SimulationResult:
     timings: dict[str, float] = field(default_factory=dict)
     crossing_before_impact: float | None = None
     not_periodic: tuple[str, ...] = ()
+    predicted_period: float | None = None
+    period_multiple: int | None = None
+    spectrum_withheld: str | None = None
     start: tuple[float, ...] = ()
     mu: float | None = None
     parameters: Mapping[str, float] = field(default_factory=dict)
 
     @property
     def ok(self) -> bool:
-        """The simulation ran to its end (no failure outcome) and the spectrum was computed."""
-        return self.outcome is None and self.spectrum is not None
+        """The simulation ran to its end (no failure outcome) and the spectrum was computed, or
+        withheld for a stated reason (``spectrum_withheld``)."""
+        return self.outcome is None and (self.spectrum is not None or self.spectrum_withheld is not None)
 
     @property
     def closure_error(self) -> float | None:
-        return max(self.closure_errors) if self.closure_errors else None
+        """The largest closure error at the periods: at the multiples of ``period_multiple`` when
+        the orbit returns (after k > 1 impacts the intermediate gaps are not closure errors),
+        else over every 2k·t_i⁻ simulated."""
+        if not self.closure_errors:
+            return None
+        k = self.period_multiple or 1
+        return max(self.closure_errors[k - 1::k])
 
     @property
     def certified_note(self) -> str:
@@ -132,6 +150,9 @@ class SimulationResult:
             "t_impact": _num(self.t_impact),
             "impact_state": None if self.impact_state is None else [_num(v) for v in self.impact_state],
             "period": _num(self.period),
+            "predicted_period": _num(self.predicted_period),
+            "period_multiple": self.period_multiple,
+            "spectrum_withheld": self.spectrum_withheld,
             "return_time": _num(self.return_time),
             "return_distance": _num(self.return_distance),
             "closure_error": _num(self.closure_error),

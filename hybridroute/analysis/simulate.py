@@ -36,12 +36,13 @@ from hybridroute.vocab import Direction, Verdict
 
 from .notes import REVERSIBILITY_POINTS
 from .result import SimulationResult
-from .verdict import fixed_point_tolerance, not_periodic
+from .verdict import first_return, fixed_point_tolerance, not_periodic
 
 if TYPE_CHECKING:
     from hybridroute.symbolic.routh import ReducedSystem
 
 FIX_RANK_RTOL = 1e-8  #: singular values of I + DΦ(γ*) below this (relative to max(1, σ_max)) count as 0 in r
+MU_TOL = 1e-12  #: a reset changes μ when |μ⁺ − μ| > MU_TOL·(1 + |μ|) (μ⁺ is evaluated from exact formulas)
 FIX_TOL = 1e-9  #: γ* is in Fix(Φ) when |Φ(γ*) − γ*| <= FIX_TOL·(1 + |γ*|) (Φ is evaluated exactly up to rounding)
 
 
@@ -94,6 +95,7 @@ def simulate(system: ReducedSystem | NumericModel, periods: int | None = None, t
     timings["integration"] = time.perf_counter() - clock
 
     first = run.segments[0] if run.segments else None
+    mu_changes = any(abs(i.mu_after - i.mu_before) > MU_TOL * (1 + abs(i.mu_before)) for i in run.impacts)
     warnings: list[str] = []
     t_i = s_minus = rc = beta = None
     closure: list[float] = []
@@ -119,18 +121,33 @@ def simulate(system: ReducedSystem | NumericModel, periods: int | None = None, t
             seg = run.segment_at(2 * k * t_i)
             if seg is None:
                 break
-            closure.append(float(np.linalg.norm(seg.solution(2 * k * t_i)[: hs.dim] - start)))
-        seg = run.segment_at(2 * t_i)
+            # the whole reduced state returns, μ included (a reset may change p_θ: docs/math.md §8)
+            gap = np.append(seg.solution(2 * k * t_i)[: hs.dim] - start, seg.mu - mu0)
+            closure.append(float(np.linalg.norm(gap)))
+        if mu_changes:
+            warnings.append("The reset changes the momentum (mu+ != mu): the flow after each impact uses R^{mu+}, "
+                            "and the orbit is periodic only when (x, x_dot, mu) returns; the Poincare spectrum is "
+                            "withheld (see spectrum_withheld).")
+
+    multiple = first_return(options, start, closure)
+    t_period = None if t_i is None else 2 * (multiple or 1) * t_i
+    if t_period is not None:
+        seg = run.segment_at(t_period)
         if seg is not None:
-            theta_adv = float(seg.solution(2 * t_i)[hs.dim])
-        if hs.full_space_reset and run.impacts and abs(run.impacts[0].mu_after - mu0) > 1e-12 * (1 + abs(mu0)):
-            warnings.append("The reset changes the momentum (mu+ != mu): the flow after each impact uses R^{mu+}; "
-                            "the Poincare map is computed on TP with mu+ frozen at its value at s-.")
+            theta_adv = float(seg.solution(t_period)[hs.dim])
+    if multiple is not None and multiple > 1:
+        warnings.append(f"The orbit closes only after {multiple} impacts (at {multiple} x 2 t_i = {t_period:.10g}), "
+                        "not at 2 t_i: its period is that time.")
 
     spectrum = None
+    withheld = None
     clock = time.perf_counter()
     outcome = run.outcome
-    if outcome is None and s_minus is not None:
+    if outcome is None and s_minus is not None and mu_changes:
+        withheld = ("the reset changes p_theta (mu+ != mu), so the return map acts on (x, x_dot, mu); the spectrum "
+                    "of P on TP with mu frozen says nothing about the orbit's stability, and the map with mu is "
+                    "not computed")
+    elif outcome is None and s_minus is not None:
         sp = poincare_spectrum(hs, s_minus, mu0, options, tolerance)
         if isinstance(sp, FlowFailure):
             outcome = sp
@@ -148,14 +165,19 @@ def simulate(system: ReducedSystem | NumericModel, periods: int | None = None, t
         if bounds.Lambda1_min is not None:
             bounds = replace(bounds, Lambda1_min=None, Lambda1_reason="gamma crosses S before the impact: the "
                              "orbits from Fix(Phi) near gamma* are not the theorem's periodic orbits")
+    if mu_changes and bounds.Lambda1_min is not None:
+        bounds = replace(bounds, Lambda1_min=None, Lambda1_reason="the reset changes p_theta (mu+ != mu): the "
+                         "period theorem and its bound assume p_theta conserved")
     why = not_periodic(options, start, early, None if spectrum is None else spectrum.return_residual, s_minus,
-                       closure)
+                       closure, multiple)
     if why and spectrum is not None:
         spectrum = replace(spectrum, verdict=Verdict.not_periodic)
     return SimulationResult(
         spec=model.name, file=model.file, periods=options.periods, options=options,
         state_names=hs.state_names, outcome=outcome, zeno=run.zeno, t_impact=t_i, impact_state=s_minus,
-        period=None if t_i is None else 2 * t_i, return_time=None if returned is None else returned[0],
+        period=None if why or outcome is not None or multiple is None else t_period,
+        predicted_period=None if t_i is None else 2 * t_i, period_multiple=multiple, spectrum_withheld=withheld,
+        return_time=None if returned is None else returned[0],
         return_distance=None if returned is None else returned[1], closure_errors=tuple(closure),
         reset=rc, reversibility_residual=_reversibility(hs, run), theta_advance=theta_adv,
         mu_sequence=tuple(seg.mu for seg in run.segments), impacts=tuple(run.impacts), spectrum=spectrum,

@@ -53,8 +53,21 @@ def fixed_point_tolerance(options: SimulationOptions, s: Array) -> float:
     return RETURN_SLACK * (options.rtol * (1.0 + float(np.linalg.norm(s))) + options.atol)
 
 
+def first_return(options: SimulationOptions, start: Array, closure: list[float]) -> int | None:
+    """The number k of 2t_i⁻ intervals after which the orbit returns: the smallest k with
+    |(γ, μ)(2k t_i) − (γ*, μ₀)| within k·:func:`fixed_point_tolerance`, provided the orbit also
+    returns at every multiple of k that was simulated; None when it does not return."""
+    tol = fixed_point_tolerance(options, start)
+    for k in range(1, len(closure) + 1):
+        if closure[k - 1] <= k * tol:
+            if all(closure[j - 1] <= j * tol for j in range(k, len(closure) + 1, k)):
+                return k
+            return None
+    return None
+
+
 def not_periodic(options: SimulationOptions, start: Array, early: float | None, return_residual: float | None,
-                 s_minus: Array | None, closure: list[float]) -> list[str]:
+                 s_minus: Array | None, closure: list[float], multiple: int | None = 1) -> list[str]:
     """Why the orbit from γ* = ``start`` is measured not periodic (empty: no sign of it).
 
     Args:
@@ -63,17 +76,18 @@ def not_periodic(options: SimulationOptions, start: Array, early: float | None, 
         early: the time γ crosses S against the guard direction before its impact, or None.
         return_residual: |P(s⁻) − s⁻| when the spectrum was computed, else None.
         s_minus: s⁻.
-        closure: |γ(2k t_i) − γ*| for k = 1..K.
+        closure: |(γ, μ)(2k t_i) − (γ*, μ₀)| for k = 1..K.
+        multiple: :func:`first_return` of ``closure``.
     """
     why = []
     if early is not None:
         why.append(f"gamma crosses S against the guard direction at t = {early:.6g}, before its impact")
-    if return_residual is not None and s_minus is not None:
+    if return_residual is not None and s_minus is not None and (multiple or 1) == 1:
         tol = fixed_point_tolerance(options, s_minus)
         if return_residual > tol:
             why.append(f"s- is not a fixed point of P (|P(s-) - s-| = {return_residual:.3g} > {tol:.2g})")
-    if closure:
+    if closure and multiple is None:
         tol = len(closure) * fixed_point_tolerance(options, start)
-        if max(closure) > tol:
-            why.append(f"the orbit does not close (closure error {max(closure):.3g} > {tol:.2g})")
+        why.append(f"the orbit does not close within {len(closure)} x 2 t_i (smallest closure error "
+                   f"{min(closure):.3g} > {tol:.2g})")
     return why
