@@ -1,7 +1,7 @@
 """Independent reference values for the ``expect:`` sections of the shipped specs.
 
 Nothing here imports hybridroute: the equations of motion are written out by hand from the
-Lagrangians in MATH.md §6 and integrated with plain ``scipy.integrate.solve_ivp``, or solved in
+Lagrangians in docs/math.md §6 and integrated with plain ``scipy.integrate.solve_ivp``, or solved in
 closed form. The numbers printed are what specs/*.yaml expect; each spec's comment says which
 function of this script gives it.
 
@@ -20,7 +20,7 @@ def slip_period(m: float = 1.0, g: float = 9.81, kappa: float = 200.0, l0: float
                 mu: float = 0.5, xi0: float = 0.9, phidot0: float = 1.0) -> dict[str, float]:
     """SLIP stance from mid-stance (xi0, phi=0, xi_dot=0, phidot0) to lift-off at xi = l0 (rising).
 
-    Equations (MATH.md §6, from R = ½m(ξ̇² + ξ²φ̇²) − μ²/(2I) − mgξcosφ − ½κ(ξ − l0)²):
+    Equations (docs/math.md §6, from R = ½m(ξ̇² + ξ²φ̇²) − μ²/(2I) − mgξcosφ − ½κ(ξ − l0)²):
       ξ̈ = ξφ̇² − g cos φ − κ(ξ − l0)/m,   φ̈ = (g/ξ) sin φ − 2φ̇ξ̇/ξ.
     Time reversal (ξ, φ, ξ̇, φ̇) → (ξ, −φ, −ξ̇, φ̇) and Δ = Φ give period 2 t_i (the period theorem;
     the return to the start after 2 t_i is checked here as well). θ̇ = μ/I is constant, so θ

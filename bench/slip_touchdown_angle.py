@@ -1,6 +1,6 @@
 """The touchdown angle phi0 of specs/slip_touchdown.yaml, by an independent plain-scipy computation.
 
-The SLIP of MATH.md §6 (m = 1, g = 9.81, kappa = 200, l0 = 1, I = 0.1, mu = 0.5: mu does not enter
+The SLIP of docs/math.md §6 (m = 1, g = 9.81, kappa = 200, l0 = 1, I = 0.1, mu = 0.5: mu does not enter
 the shape dynamics) is integrated from gamma* = (xi, phi, xi_dot, phi_dot) = (0.9, 0, 0, 1) with
 solve_ivp (DOP853, rtol 1e-13, atol 1e-15) and a terminal event at xi = l0 (rising). The leg angle
 at that lift-off is phi0: with Delta(xi, phi, xi_dot, phi_dot) = (l0, -phi0, -xi_dot, phi_dot), the

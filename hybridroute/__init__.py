@@ -1,6 +1,6 @@
 """hybridroute: periodic orbits of simple hybrid Routhian systems, computed, not assumed.
 
-The pipeline (one frozen dataclass to the next; see MATH.md for the notation)::
+The pipeline (one frozen dataclass to the next; see docs/math.md for the notation)::
 
     spec = hybridroute.load_spec("specs/slip.yaml")      # YAML -> Spec
     system = hybridroute.reduce_spec(spec)               # Routh reduction -> ReducedSystem

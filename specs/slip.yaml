@@ -38,7 +38,7 @@ simulation:
 # t_i, 2 t_i and the advance of theta (theta_dot = mu/I = 5 is constant, so 5 * period) from the plain
 # solve_ivp script bench/reference_values.py (slip_period: DOP853, rtol 1e-13, event xi = l0 rising).
 # rtol 1e-8: the spec integrates with rtol 1e-10; the impact time is located to about that.
-# The spectrum from MATH.md §5: Delta = Phi on S and Phi(S) = S, so P∘P = id and every one of the
+# The spectrum from docs/math.md §5: Delta = Phi on S and Phi(S) = S, so P∘P = id and every one of the
 # 2n - 1 = 3 eigenvalues of DP is +1 or -1: Lambda1 = 3, Lambda0 = 0, none outside the unit circle.
 # Fix(Phi) = {phi = 0, xi_dot = 0} has r = 2; Delta = Phi maps S onto itself, so beta = 3.
 # R depends on phi only through cos(phi) and phi_dot**2 and is even in xi_dot: R∘Phi = R by hand.
@@ -56,4 +56,4 @@ expect:
     routhian_invariant: pass
     vector_field_reversible: pass
     reset_matches_Phi: pass
-    zeno_reset_clear: warn    # Delta(S) ⊂ S: the reset lands on the guard (MATH.md §2 caveat)
+    zeno_reset_clear: warn    # Delta(S) ⊂ S: the reset lands on the guard (docs/math.md §2 caveat)

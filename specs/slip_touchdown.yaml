@@ -1,6 +1,6 @@
 # The SLIP of specs/slip.yaml with a fixed touchdown angle: at lift-off (xi = l0) the leg is placed
 # at the angle -phi0, Delta(xi, phi, xi_dot, phi_dot) = (l0, -phi0, -xi_dot, phi_dot). This reset has
-# rank 2 and equals Phi only on the locus phi = phi0 of S (MATH.md §5), so the period theorem applies
+# rank 2 and equals Phi only on the locus phi = phi0 of S (docs/math.md §5), so the period theorem applies
 # only to the gamma* whose impact lands there. phi0 is the lift-off angle of the orbit from this
 # gamma* = (0.9, 0, 0, 1), computed by the independent plain-scipy script bench/slip_touchdown_angle.py
 # (solve_ivp DOP853, rtol 1e-13, atol 1e-15, event xi = l0 rising; stable to 7e-13 from rtol 1e-11):

@@ -31,7 +31,7 @@ simulation:
 # spring_pendulum_closed_form): x = r0 cos(wt), y = (v0/w) sin(wt), w = sqrt(k/m) = 2, v0 = mu/(m r0) = 3,
 # so r^2 = A + B cos(2wt) with A = 1.625, B = -0.625, and r(t_i) = r_w gives
 # t_i = acos((r_w^2 - A)/B)/(2w); theta advances 2*atan2((v0/w) sin(w t_i), r0 cos(w t_i)) per period.
-# rtol 1e-8: the default integrator rtol is 1e-10. Spectrum (MATH.md §5): Delta = Phi and Phi(S) = S,
+# rtol 1e-8: the default integrator rtol is 1e-10. Spectrum (docs/math.md §5): Delta = Phi and Phi(S) = S,
 # so P∘P = id; with 2n - 1 = 1 eigenvalue (in fact DP = 1: energy fixes |r_dot| on S), Lambda1 = 1.
 # Fix(Phi) = {r_dot = 0}: r = 1; Delta flips r_dot on S = {r = r_w}: beta = 1.
 expect:

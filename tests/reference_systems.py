@@ -12,7 +12,7 @@ SLIP_M, SLIP_G, SLIP_KAPPA, SLIP_L0 = 1.0, 9.81, 200.0, 1.0
 
 def slip_rhs(t: float, s: Sequence[float], m: float = SLIP_M, g: float = SLIP_G, kappa: float = SLIP_KAPPA,
              l0: float = SLIP_L0) -> list[float]:
-    """The SLIP stance equations of MATH.md §6 (the paper's, which are right here), state (ξ, φ, ξ̇, φ̇):
+    """The SLIP stance equations of docs/math.md §6 (the paper's, which are right here), state (ξ, φ, ξ̇, φ̇):
     ξ̈ = ξφ̇² − g cos φ − κ(ξ − l0)/m,  φ̈ = (g/ξ) sin φ − 2φ̇ξ̇/ξ."""
     xi, phi, xid, phid = s
     return [xid, phid, xi * phid**2 - g * math.cos(phi) - kappa * (xi - l0) / m,

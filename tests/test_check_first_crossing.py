@@ -1,4 +1,4 @@
-"""``first_crossing_is_impact``: the theorem's t_i⁻ is the FIRST time γ reaches S (MATH.md §4). A crossing
+"""``first_crossing_is_impact``: the theorem's t_i⁻ is the FIRST time γ reaches S (docs/math.md §4). A crossing
 of S against the guard direction before the impact breaks the theorem's conclusion, and ``check`` must
 not certify the spec. References are plain solve_ivp integrations written here."""
 

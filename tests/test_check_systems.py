@@ -97,7 +97,7 @@ def statuses(cert: Certification) -> dict[str, str]:
 
 
 def slip_impact() -> np.ndarray:
-    """s⁻ of the SLIP from γ* = (0.9, 0, 0, 1) by plain solve_ivp on MATH.md §6's Routh equations."""
+    """s⁻ of the SLIP from γ* = (0.9, 0, 0, 1) by plain solve_ivp on docs/math.md §6's Routh equations."""
     m, g, kappa, l0 = 1.0, 9.81, 200.0, 1.0
 
     def f(t: float, s: np.ndarray) -> list[float]:
@@ -117,11 +117,11 @@ def test_shipped_slip_passes_with_the_zeno_warning() -> None:
     cert = certify_spec(load_spec(SPECS / "slip.yaml"))
     st = statuses(cert)
     assert [c.id for c in cert.checks] == list(CHECK_IDS)
-    # Δ = Φ and h∘F = h, so h(Δ(s)) = h(s) = 0 on S: the reset lands on the guard (MATH.md §2 caveat)
+    # Δ = Φ and h∘F = h, so h(Δ(s)) = h(s) = 0 on S: the reset lands on the guard (docs/math.md §2 caveat)
     assert st.pop("zeno_reset_clear") == "warn"
     assert set(st.values()) == {"pass"}
     assert cert.ok
-    # Fix(Φ) = {φ = 0, ξ̇ = 0} (MATH.md §6): r = 2. DΔ = diag(1, −1, −1, 1) maps TS = {dξ = 0} onto
+    # Fix(Φ) = {φ = 0, ξ̇ = 0} (docs/math.md §6): r = 2. DΔ = diag(1, −1, −1, 1) maps TS = {dξ = 0} onto
     # itself, so β = 3 and Λ₀ ≥ (2·2 − 1) − 3 = 0; Δ = Φ on all of S, so Λ₁ ≥ r = 2.
     assert (cert.fix_dim, cert.reset_rank) == (2, 3)
     assert (cert.bounds["Lambda0_min"], cert.bounds["Lambda1_min"]) == (0, 2)

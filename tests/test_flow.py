@@ -72,7 +72,7 @@ def test_spring_pendulum_impact_time_matches_closed_form(r0, r_w):
 
 
 def slip_reference(s0, rtol=1e-12):
-    """Plain solve_ivp on the SLIP equations of MATH.md §6 written out by hand, with an event at xi = l0."""
+    """Plain solve_ivp on the SLIP equations of docs/math.md §6 written out by hand, with an event at xi = l0."""
     l0 = 1.0
 
     def event(t, y):
@@ -93,7 +93,7 @@ def test_slip_first_impact_matches_plain_scipy():
 
 @pytest.mark.parametrize("direction", ["rising", "either"])
 def test_post_reset_state_on_the_guard_moving_away_does_not_retrigger(direction):
-    """SLIP: Delta = Phi maps S into S (MATH.md §2 caveat). The flow from Delta(s-) starts on S moving
+    """SLIP: Delta = Phi maps S into S (docs/math.md §2 caveat). The flow from Delta(s-) starts on S moving
     inwards (xi_dot < 0); its next impact is the lift-off after the whole stance, at 2 t_i."""
     system = reduce_spec(load_spec("specs/slip.yaml"))
     ns = compile_system(system)

@@ -1,5 +1,5 @@
 """flow.crossing_against_direction: a crossing of S against the guard direction before the impact is
-found however close it lies to the impact (MATH.md §4: t_i⁻ is the FIRST time γ reaches S).
+found however close it lies to the impact (docs/math.md §4: t_i⁻ is the FIRST time γ reaches S).
 
 Reference: closed forms. The free particle x(t) = t (from γ* = (0, 1)) meets the guard
 h = (x − 1)² − c² where x = 1 ∓ c: h falls through 0 at t_c = 1 − c (against a rising guard) and

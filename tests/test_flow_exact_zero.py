@@ -1,4 +1,4 @@
-"""flow._scan: a sample where h is exactly 0.0 (MATH.md §2).
+"""flow._scan: a sample where h is exactly 0.0 (docs/math.md §2).
 
 An exact zero at which dh/dt carries h through S is a crossing there, in the direction of dh/dt; an
 exact zero with dh/dt = 0 only touches S (the same side before and after): a grazing contact, not a

@@ -69,7 +69,7 @@ def test_compiled_functions_match_the_symbolic_model(path):
 
 
 def test_slip_values_by_hand():
-    """The SLIP of MATH.md §6 at gamma* = (0.9, 0, 0, 1): xi_ddot = xi phi_dot^2 - g cos phi - kappa (xi - l0)/m."""
+    """The SLIP of docs/math.md §6 at gamma* = (0.9, 0, 0, 1): xi_ddot = xi phi_dot^2 - g cos phi - kappa (xi - l0)/m."""
     ns = compile_system(reduce_spec(load_spec("specs/slip.yaml")))
     s = np.array(ns.model.fixed_point)
     assert_allclose(s, [0.9, 0.0, 0.0, 1.0], rtol=0, atol=0)

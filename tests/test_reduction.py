@@ -1,4 +1,4 @@
-"""Routh reduction against hand derivations, the paper's formulas (MATH.md §6) and an independent
+"""Routh reduction against hand derivations, the paper's formulas (docs/math.md §6) and an independent
 route through the full Euler–Lagrange equations of L.
 
 Symbolic checks are exact (``simplify(a - b) == 0``); numeric checks evaluate both sides with 30
@@ -52,7 +52,7 @@ def assert_same(got: sympy.Expr, expected: sympy.Expr, variables: tuple[sympy.Sy
         assert_allclose([g.real, g.imag], [e.real, e.imag], rtol=RTOL, atol=1e-25)
 
 
-# -- the paper's examples (MATH.md §6; these formulas of the paper are correct) --------------------
+# -- the paper's examples (docs/math.md §6; these formulas of the paper are correct) --------------------
 
 def test_spring_pendulum_matches_the_paper() -> None:
     system = reduced("spring_pendulum")
@@ -99,7 +99,7 @@ def test_slip_matches_the_paper() -> None:
 # -- ẋ·θ̇ coupling: the Hessian of R, not of L ----------------------------------------------------
 
 def test_math_md_example_hessian_of_R_not_L() -> None:
-    """MATH.md §1: L = ½ẋ² + ½(θ̇ + ẋ)² has ∂²L/∂ẋ² = 2, but R = ½ẋ² + μẋ − ½μ² and ∂²R/∂ẋ² = 1."""
+    """docs/math.md §1: L = ½ẋ² + ½(θ̇ + ẋ)² has ∂²L/∂ẋ² = 2, but R = ½ẋ² + μẋ − ½μ² and ∂²R/∂ẋ² = 1."""
     system = reduced_text(_spec("x_dot**2/2 + (theta_dot + x_dot)**2/2 - x**2/2"))
     x, x_d = sym(system.spec, "x", "x_dot")
     assert system.lagrangian_hessian[0, 0] == 2

@@ -95,7 +95,7 @@ def test_slip_period_matches_plain_scipy_hybrid_flow():
 
 
 def test_slip_poincare_map_is_an_involution_so_every_eigenvalue_is_plus_or_minus_one():
-    """MATH.md §5: Delta = Phi on S and Phi(S) = S give P o P = id. Checked on points of S near s-
+    """docs/math.md §5: Delta = Phi on S and Phi(S) = S give P o P = id. Checked on points of S near s-
     and farther away, then on the spectrum."""
     system = reduce_spec(load_spec(SPECS / "slip.yaml"))
     ns = compile_system(system)

@@ -1,5 +1,5 @@
 """simulate's verdict does not claim stability of a periodic orbit that does not exist ('not-periodic'),
-and its fixed-point tolerance scales with |s| (MATH.md §4-5). References: plain solve_ivp written here,
+and its fixed-point tolerance scales with |s| (docs/math.md §4-5). References: plain solve_ivp written here,
 and the closed form of the isotropic oscillator."""
 
 from __future__ import annotations
@@ -60,7 +60,7 @@ def test_falling_guard_slip_verdict_is_not_periodic():
 def test_periodic_slip_keeps_its_verdict():
     res = simulate(reduce_spec(parse_spec((SPECS / "slip.yaml").read_text(), "slip.yaml")))
     assert res.not_periodic == ()
-    assert res.spectrum.verdict == "neutrally-stable"  # P∘P = id: eigenvalues ±1 (MATH.md §5)
+    assert res.spectrum.verdict == "neutrally-stable"  # P∘P = id: eigenvalues ±1 (docs/math.md §5)
 
 
 def test_not_periodic_is_an_expectable_verdict():

@@ -1,5 +1,5 @@
 """Independent-reference tests written in review: hypotheses of the period theorem that simulate
-must not claim when they fail (MATH.md §4 with a directional guard, §2 on mu sequences)."""
+must not claim when they fail (docs/math.md §4 with a directional guard, §2 on mu sequences)."""
 
 from __future__ import annotations
 

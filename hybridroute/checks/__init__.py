@@ -1,4 +1,4 @@
-"""``hybridroute check``: certify the hypotheses of the period theorem, with evidence (MATH.md §2–5).
+"""``hybridroute check``: certify the hypotheses of the period theorem, with evidence (docs/math.md §2–5).
 
     cert = certify(reduce_spec(load_spec("specs/slip.yaml")))
     cert.ok, cert.check("vector_field_reversible").status, cert.fix_dim, cert.bounds

@@ -1,4 +1,4 @@
-"""Hypotheses on the guard and the reset (MATH.md §2): ``reset_equivariant``,
+"""Hypotheses on the guard and the reset (docs/math.md §2): ``reset_equivariant``,
 ``momentum_preserved`` (the hybrid-action conditions) and ``guard_regular`` (A1: ∇h ≠ 0 on S)."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Checks at the impact point s⁻ of the orbit from γ* (MATH.md §2, §4, §5): ``guard_transversal``,
+"""Checks at the impact point s⁻ of the orbit from γ* (docs/math.md §2, §4, §5): ``guard_transversal``,
 ``first_crossing_is_impact``, ``zeno_reset_clear``, and β = rank(DΔ|TS).
 
 s⁻ comes from the simulator's flow (:func:`hybridroute.flow.first_impact`, the spec's
@@ -164,7 +164,7 @@ def guard_transversal(ctx: Context, impact: ImpactPoint) -> CheckResult:
 def first_crossing_is_impact(ctx: Context, impact: ImpactPoint) -> CheckResult:
     """γ does not cross S against the guard direction on (0, t_i⁻): its impact is its first crossing.
 
-    The theorem's t_i⁻ = inf{t > 0 : γ(t) ∈ S} is the first time γ reaches S (MATH.md §4). An
+    The theorem's t_i⁻ = inf{t > 0 : γ(t) ∈ S} is the first time γ reaches S (docs/math.md §4). An
     earlier crossing against the guard direction, at t_c, is not an impact, but its mirror image
     Φ(γ(−t)) crosses S in the impact direction at t_i⁻ − t_c after Δ(s⁻): the flow from Δ(s⁻) then
     has another impact before it can reach γ*, and the orbit need not close (SLIP with a falling
@@ -205,7 +205,7 @@ def _continues(lie_after: float, lie_before: float) -> bool:
 
 
 def _treated(direction: str) -> str:
-    """How a guard whose reset lands on S is read (MATH.md §2 caveat), for the guard's direction."""
+    """How a guard whose reset lands on S is read (docs/math.md §2 caveat), for the guard's direction."""
     if direction == "either":
         return ("every crossing of S is an impact (guard direction 'either'), except a post-reset state on S "
                 "that moves away from it")

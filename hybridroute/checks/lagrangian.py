@@ -1,4 +1,4 @@
-"""Checks on the Lagrangian and the guard as written (MATH.md §1–2), which need no reduction:
+"""Checks on the Lagrangian and the guard as written (docs/math.md §1–2), which need no reduction:
 ``lagrangian_regular``, ``cyclic_coordinate``, ``g_regular``, ``guard_cyclic``.
 
 They run even when :func:`~hybridroute.symbolic.routh.reduce_spec` refuses the spec, so that a spec

@@ -1,4 +1,4 @@
-"""``reset_matches_Phi``: where Δ = Φ on S (MATH.md §4).
+"""``reset_matches_Phi``: where Δ = Φ on S (docs/math.md §4).
 
 Three answers: on all of S (every γ* whose first crossing of S is an impact gives a periodic
 orbit, a family of dimension r), only on a

@@ -1,4 +1,4 @@
-"""The time-reversal symmetry (MATH.md §3): ``involution_F``, ``involution_Phi``,
+"""The time-reversal symmetry (docs/math.md §3): ``involution_F``, ``involution_Phi``,
 ``vector_field_reversible``, ``routhian_invariant`` and ``fixed_point_valid``.
 
 Reversibility of X, ``X(Φ(s)) = −DΦ(s)·X(s)``, is what the period theorem's proof uses.

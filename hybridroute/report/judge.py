@@ -11,7 +11,7 @@ The rules (each case is one JUnit testcase and one line of the report):
 - ``simulation``: the simulation ran and reports ``ok``; or, with ``expect: simulation: zeno``
   (or another reason to stop), it stopped for that reason.
 - ``bounds``: the counts Λ₀, Λ₁ of the computed spectrum against the theorem's lower bounds
-  (MATH.md §5), when a bound applies. Counts below a bound contradict the theorem: either the
+  (docs/math.md §5), when a bound applies. Counts below a bound contradict the theorem: either the
   numbers are not accurate enough or the hypotheses do not hold, and someone must look.
 - ``expect``: one per expectation (:mod:`hybridroute.report.expectations`).
 """

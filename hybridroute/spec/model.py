@@ -93,7 +93,7 @@ class Spec:
     expect: Expectations | None
     locations: Mapping[str, Location]
 
-    # -- views in the notation of MATH.md ----------------------------------------------------
+    # -- views in the notation of docs/math.md ----------------------------------------------------
     @property
     def x(self) -> tuple[sympy.Symbol, ...]:
         """Shape coordinates x."""
@@ -146,7 +146,7 @@ class Spec:
 
     @property
     def full_space_reset(self) -> bool:
-        """Whether Δ names θ or θ̇ (MATH.md §2): then the hybrid-action conditions apply."""
+        """Whether Δ names θ or θ̇ (docs/math.md §2): then the hybrid-action conditions apply."""
         names = {k for k, _ in self.reset}
         return self.cyclic in names or self.cyclic + "_dot" in names
 

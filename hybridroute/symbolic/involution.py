@@ -1,5 +1,5 @@
 """The involution: Φ(x, ẋ) = (F(x), −DF(x)·ẋ), the completion of γ* from Φ(s) = s, and Fix(Φ)
-(MATH.md §3).
+(docs/math.md §3).
 
 Shared by the spec reader (which completes γ*), ``check`` (which reports r = dim Fix(Φ)) and
 ``simulate``.
@@ -73,7 +73,7 @@ def complete_fixed_point(
     x: tuple[sympy.Symbol, ...], xdot: tuple[sympy.Symbol, ...], F: tuple[sympy.Expr, ...],
     given: Mapping[sympy.Symbol, sympy.Expr], seconds: float = FIX_SOLVE_SECONDS,
 ) -> tuple[sympy.Expr, ...] | str:
-    """Complete γ* from Φ(s) = s, i.e. ``F(x) = x`` and ``DF(x)·ẋ = −ẋ`` (MATH.md §3).
+    """Complete γ* from Φ(s) = s, i.e. ``F(x) = x`` and ``DF(x)·ẋ = −ẋ`` (docs/math.md §3).
 
     Args:
         x, xdot: the shape coordinates and velocities.
@@ -102,7 +102,7 @@ class FixedPointCompletion:
 
 def reversing_map(x: tuple[sympy.Symbol, ...], xdot: tuple[sympy.Symbol, ...],
                   F: tuple[sympy.Expr, ...]) -> tuple[sympy.Expr, ...]:
-    """Φ(x, ẋ) = (F(x), −DF(x)·ẋ), in state order (MATH.md §3). The one place Φ is formed."""
+    """Φ(x, ẋ) = (F(x), −DF(x)·ẋ), in state order (docs/math.md §3). The one place Φ is formed."""
     DF = sympy.Matrix(F).jacobian(sympy.Matrix(x))
     return tuple(F) + tuple(-(DF * sympy.Matrix(xdot)))
 

@@ -1,4 +1,4 @@
-"""Routh reduction (MATH.md §1–2): a :class:`~hybridroute.spec.Spec` → a :class:`ReducedSystem`.
+"""Routh reduction (docs/math.md §1–2): a :class:`~hybridroute.spec.Spec` → a :class:`ReducedSystem`.
 
 Sign convention: the paper's, ``R^μ = L − μ θ̇`` at ``θ̇ = Θ(x, ẋ; μ)``. (SICM/scmutils define
 the Routhian with the opposite sign; their equations of motion are the same.)
@@ -25,7 +25,7 @@ from .tools import SIMPLIFY_SECONDS, ZeroTest, sample_point, simplify_bounded, z
 class ReducedSystem:
     """The reduced simple hybrid Routhian system on TP, with parameters and μ kept symbolic.
 
-    Attributes (MATH.md notation):
+    Attributes (the notation of docs/math.md):
         spec: the spec it came from.
         momentum: p_θ = ∂L/∂θ̇ as a function of (q, q̇).
         theta_dot: Θ(x, ẋ; μ), the solution of p_θ = μ (the reconstruction θ̇ = Θ).

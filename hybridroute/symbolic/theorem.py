@@ -1,4 +1,4 @@
-"""The period theorem's lower bounds on the Poincaré spectrum (MATH.md §5).
+"""The period theorem's lower bounds on the Poincaré spectrum (docs/math.md §5).
 
 Shared by ``check`` (which reports them) and ``simulate`` (which compares the computed spectrum
 with them). Plain Python: no sympy.
@@ -29,7 +29,7 @@ class Bounds:
 
 
 def theorem_bounds(n: int, r: int | None, beta: int | None, reset_holds_near_impact: bool | None) -> Bounds:
-    """The bounds of MATH.md §5 for a system with n shape coordinates.
+    """The bounds of docs/math.md §5 for a system with n shape coordinates.
 
     Args:
         n: shape coordinates (dim S = 2n − 1).
