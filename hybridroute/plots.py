@@ -76,8 +76,10 @@ def write_plots(result: SimulationResult, out_dir: str | Path) -> list[Path]:
 
 def _title(result: SimulationResult) -> str:
     stopped = "" if result.outcome is None else f" [stopped: {result.outcome.kind.name}]"
-    if result.period is None:
-        return result.spec + stopped
+    if result.period is None or result.outcome is not None or result.not_periodic:
+        # no periodic orbit: 2 t_i is not a period, and the title says what happened instead
+        what = stopped or " [not periodic]"
+        return result.spec + ("" if result.t_impact is None else f": t_i = {result.t_impact:.6g}") + what
     return f"{result.spec}: t_i = {result.t_impact:.6g}, period 2 t_i = {result.period:.6g}{stopped}"
 
 

@@ -90,3 +90,31 @@ def test_help_teaches():
     assert r.exit_code == 0
     for words in ("Example", "Exit codes", "--periods", "--tolerance", "--out", "--plot", "--json"):
         assert words in r.stdout
+
+
+def test_a_zeno_run_shows_its_outcome_and_no_period():
+    """Bouncing ball from rest at y0 = 1: t_i = sqrt(2 y0/g) by free fall; 2 t_i is not a period (Zeno)."""
+    t_i = (2 * 1.0 / 9.81) ** 0.5
+    r = invoke(SPECS / "bouncing_ball.yaml")
+    assert r.exit_code == 1
+    assert f"{t_i:.12g}"[:10] in r.stdout  # t_i is shown ...
+    assert f"{2 * t_i:.12g}"[:10] not in r.stdout  # ... and 2 t_i is not presented as a period
+    assert "zeno" in r.stdout.lower()
+
+
+def test_one_eigenvalue_is_singular():
+    """flywheel_cart has n = 1 shape coordinate: DP has 2n - 1 = 1 eigenvalue."""
+    r = invoke(SPECS / "flywheel_cart.yaml")
+    assert r.exit_code == 0, r.output
+    assert "1 eigenvalue" in r.stdout and "1 eigenvalues" not in r.stdout
+
+
+def test_plot_title_of_a_zeno_run_has_no_period():
+    from hybridroute.plots import _title
+    from hybridroute.simulate import simulate
+    from hybridroute.spec import load_spec
+    from hybridroute.symbolic.routh import reduce_spec
+
+    res = simulate(reduce_spec(load_spec(SPECS / "bouncing_ball.yaml")))
+    t_i = (2 * 1.0 / 9.81) ** 0.5
+    assert res.outcome is not None and f"{2 * t_i:.6g}" not in _title(res) and f"{t_i:.6g}" in _title(res)

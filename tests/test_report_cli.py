@@ -124,8 +124,9 @@ def test_junit_testcases_and_failures(batch):
     assert sum(n.startswith("check: ") for n in names) == len(CHECK_IDS)  # one testcase per check of `check`
     assert failures(good) == {}
     tilted = failures(suites["tilted.yml"])
-    assert tilted["check: vector_field_reversible"].startswith("expected pass, got fail")
-    assert tilted["certified"].startswith("expected certified, got not certified")
+    # tilted.yml has no expect: section: both fail on the defaults, which quote no expectation
+    assert {"check: vector_field_reversible", "certified"} <= set(tilted)
+    assert not any(tilted[k].startswith("expected") for k in ("check: vector_field_reversible", "certified"))
     assert failures(suites["missed.yaml"]) == {
         "expect: period": failures(suites["missed.yaml"])["expect: period"]}
     assert failures(suites["missed.yaml"])["expect: period"].startswith("expected 0.7 (rtol 1e-06), got 0.63514703")

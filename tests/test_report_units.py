@@ -105,9 +105,26 @@ def test_failing_check_fails_check_and_certification():
     cases = by_title(judge(expect=None, check=check_obj(False, {"reversible": "fail", "x": "undecided"}),
                            simulation=sim_obj()))
     assert cases["check: reversible"].status == FAILED
-    assert cases["check: reversible"].message.startswith("expected pass, got fail")
+    assert (cases["check: reversible"].expected, cases["check: reversible"].got) == ("pass", "fail")
     assert cases["check: x"].status == SKIPPED
-    assert cases["certified"].message == "expected certified, got not certified (fail: reversible; undecided: x)"
+    assert cases["certified"].status == FAILED
+    assert "(fail: reversible; undecided: x)" in cases["certified"].message  # which checks, by status
+
+
+def test_defaults_are_not_reported_as_declared_expectations():
+    """Without an expect: section nothing was declared: the cases say they judge the defaults and do not
+    quote an "expected certified" the spec never wrote; a declared expectation is quoted as such."""
+    cases = by_title(judge(expect=None, check=check_obj(False, {"reversible": "fail"}), simulation=sim_obj()))
+    for title in ("certified", "check: reversible"):
+        assert cases[title].status == FAILED and cases[title].declared is False
+        assert "expected" not in cases[title].message
+    declared = by_title(judge(expect=Expectations(certified=True, checks=MappingProxyType({"reversible": "pass"})),
+                              check=check_obj(False, {"reversible": "fail"}), simulation=sim_obj()))
+    assert declared["certified"].declared and declared["check: reversible"].declared
+    assert declared["certified"].message.startswith("expected certified")
+    rows = json.loads(render_results(Report((SpecResult("a.yaml", "a", routhian="x", check=check_obj(False),
+                                                        simulation=sim_obj(), cases=tuple(cases.values())),))))
+    assert {c["name"]: c["declared"] for c in rows["specs"][0]["cases"]}["certified"] is False
 
 
 def test_expected_failure_is_not_a_failure():
@@ -275,3 +292,43 @@ def test_simulation_outcomes_of_the_format_are_the_flow_failures():
     from hybridroute.spec.format import SIMULATION_OUTCOMES
 
     assert set(SIMULATION_OUTCOMES) == {"completed"} | {k.name for k in FlowFailureKind}
+
+
+# -- a failed orbit has no period ----------------------------------------------------------------
+
+PERIOD = 0.903047281971  # 2 t_i of the bouncing ball; t_i = 0.4515236409855 is shown, 2 t_i must not be
+
+
+def _not_periodic_runs() -> dict[str, dict]:
+    zeno = sim_obj(ok=False, period=PERIOD, error="Zeno: impacts accumulate")
+    zeno["outcome"] = "zeno"
+    open_orbit = sim_obj(period=PERIOD)
+    open_orbit["not_periodic"] = ["the orbit does not close (closure error 1.49 > 2e-06)"]
+    return {"zeno": zeno, "open": open_orbit}
+
+
+@pytest.mark.parametrize("kind", ["zeno", "open"])
+def test_a_run_without_a_periodic_orbit_shows_no_period(kind):
+    from hybridroute.report.document import Table as DocTable
+    from hybridroute.report.document import build_document
+
+    sim = _not_periodic_runs()[kind]
+    sim["return_time"] = 0.677285461479  # measured, and not 2 t_i
+    expected = by_title(judge(expect=Expectations(period=Tolerance(PERIOD, rtol=1e-6)), check=check_obj(),
+                              simulation=sim))["expect: period"]
+    assert expected.status == FAILED and expected.got is None  # an expected period is missed: there is none
+    cases = judge(expect=None, check=check_obj(), simulation=sim)
+    report = Report((SpecResult("a/ball.yaml", "ball", routhian="x", routhian_latex="x", check=check_obj(),
+                                simulation=sim, cases=cases),))
+    summary = next(b for b in build_document(report) if isinstance(b, DocTable) and b.header[2] == "Period")
+    assert not any(ch.isdigit() for ch in summary.rows[0][2].text)  # the outcome, not a number
+    for text in (render_markdown(report), render_html(report), render_junit(report)):
+        assert f"{PERIOD:.8g}" not in text and f"{PERIOD:.10g}" not in text
+    assert f"{PERIOD / 2:.10g}" in render_markdown(report)  # t_i is still shown
+
+
+def test_a_periodic_run_shows_its_period():
+    report = Report((SpecResult("a/ok.yaml", "ok", routhian="x", routhian_latex="x", check=check_obj(),
+                                simulation=sim_obj(period=PERIOD),
+                                cases=judge(expect=None, check=check_obj(), simulation=sim_obj(period=PERIOD))),))
+    assert f"{PERIOD:.8g}" in render_markdown(report) and f"{PERIOD:.8g}" in render_html(report)

@@ -23,6 +23,23 @@ def _e(v: float | None) -> str:
     return "-" if v is None else f"{v:.2e}"
 
 
+def plural(count: int, word: str) -> str:
+    """``1 eigenvalue``, ``3 eigenvalues``."""
+    return f"{count} {word}" if count == 1 else f"{count} {word}s"
+
+
+def is_periodic(r: SimulationResult) -> bool:
+    """The run found a periodic orbit: it ran to its end and nothing showed that the orbit does not close."""
+    return r.outcome is None and not r.not_periodic and r.period is not None
+
+
+def outcome_row(r: SimulationResult) -> str:
+    """What a run that found no periodic orbit ended with (shown instead of a period)."""
+    if r.outcome is not None:
+        return r.outcome.kind.name.replace("_", " ")
+    return "not periodic: " + "; ".join(r.not_periodic)
+
+
 def print_simulation(r: SimulationResult, written: list[Path] | None = None) -> None:
     """Print the simulation summary, the spectrum and the bounds."""
     out = console()
@@ -30,19 +47,20 @@ def print_simulation(r: SimulationResult, written: list[Path] | None = None) -> 
         out.print(Text(f"FAILED: {r.outcome.message}", style="bold red"))
     rows = [
         ("impact time t_i", _g(r.t_impact)),
-        ("period 2 t_i", _g(r.period)),
+        ("period 2 t_i", _g(r.period)) if is_periodic(r) else ("outcome", outcome_row(r)),
         ("return time to gamma*", _g(r.return_time) + ("" if r.return_distance is None else
                                                        f"  (|gamma - gamma*| = {_e(r.return_distance)} there)")),
         (f"closure error, {len(r.closure_errors)} period(s)", _e(r.closure_error)),
         ("|Delta(s-) - Phi(s-)|", "-" if r.reset is None else
          f"{_e(r.reset.residual)}  ({'holds' if r.reset.holds_at_impact else 'does NOT hold'} at s-, tol "
          f"{r.reset.tol:.1e}; {'holds' if r.reset.holds_near_impact else 'not'} near s- on S)"),
-        ("theta advance per period", _g(r.theta_advance)),
         ("impacts", str(len(r.impacts))),
         ("mu sequence", ", ".join(f"{m:.10g}" for m in r.mu_sequence[:6]) + (" ..." if len(r.mu_sequence) > 6 else "")),
         ("r = dim Fix(Phi)", str(r.fix_dim)),
         ("beta = rank DDelta|TS", "-" if r.beta is None else str(r.beta)),
     ]
+    if is_periodic(r):  # "per period" needs a period
+        rows.insert(5, ("theta advance per period", _g(r.theta_advance)))
     if r.impact_state is not None:
         rows.append(("s- (impact state)", ", ".join(
             f"{n} = {v:.10g}" for n, v in zip(r.state_names, r.impact_state, strict=True))))
@@ -61,7 +79,7 @@ def print_simulation(r: SimulationResult, written: list[Path] | None = None) -> 
     sp = r.spectrum
     if sp is not None:
         at = " of DP at s-, which is NOT a fixed point of P" if r.not_periodic else ""
-        table = Table(title=f"Poincare map P: S -> S, {sp.DP.shape[0]} eigenvalues{at} (variational + saltation)",
+        table = Table(title=f"Poincare map P: S -> S, {plural(sp.DP.shape[0], 'eigenvalue')}{at} (variational + saltation)",
                       show_header=True)
         table.add_column("lambda (DP)")
         table.add_column("|lambda|", justify="right")

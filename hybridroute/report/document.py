@@ -11,7 +11,7 @@ import re
 from dataclasses import dataclass
 from typing import Any
 
-from .expectations import format_value
+from .expectations import format_value, has_period, outcome_text
 from .judge import counterexample_text
 from .outcome import ERROR, FAILED, PASSED, SKIPPED, Plot, Report, SpecResult
 
@@ -142,7 +142,8 @@ def _summary_row(result: SpecResult) -> tuple[Cell, ...]:
     return (
         Cell(result.name, link=anchor(result), note=result.path),
         cert,
-        Cell(_num(sim.get("period"), 8)),
+        Cell(_num(sim.get("period"), 8)) if has_period(sim) else Cell(outcome_text(result.simulation), WARN)
+        if result.simulation is not None else Cell("—", MUTED),
         _bound(result, "Lambda0"),
         _bound(result, "Lambda1"),
         Cell(verdict or "—", _VERDICT_TONE.get(verdict or "", MUTED)),
@@ -235,7 +236,12 @@ def _simulation(result: SpecResult) -> list[Block]:
         return blocks + [Para(f"The simulation did not finish: {case[0].detail if case else 'not run'}", BAD)]
     if not sim.get("ok"):
         blocks.append(Para(f"Simulation failed: {sim.get('error') or 'the periodic orbit was not confirmed'}", BAD))
-    rows = [(Cell(label), Cell(_num(sim.get(key)))) for key, label in _SIM_ROWS if key in sim]
+    periodic = has_period(sim)
+    rows = [(Cell(label), Cell(_num(sim.get(key)))) for key, label in _SIM_ROWS
+            if key in sim and (periodic or key not in ("period", "theta_advance"))]
+    if not periodic:  # no period to show: say what happened instead
+        reasons = "; ".join(map(str, sim.get("not_periodic") or ()))
+        rows.insert(1, (Cell("outcome"), Cell(outcome_text(sim) + (f": {reasons}" if reasons else ""), WARN)))
     if sim.get("impact_state") is not None and sim.get("state_names"):
         state = ", ".join(f"{n} = {_num(v, 8)}" for n, v in zip(sim["state_names"], sim["impact_state"], strict=False))
         rows.append((Cell("impact state s⁻"), Cell(state)))

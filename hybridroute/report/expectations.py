@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from dataclasses import replace
 from typing import Any
 
 from hybridroute.spec import Expectations, Tolerance
@@ -36,7 +37,7 @@ def _first(*values: Any) -> Any:
 
 #: expectation field -> (where the result comes from, how to read it from (check, simulation))
 _SOURCES: dict[str, tuple[str, Callable[[Result, Result], Any]]] = {
-    "period": ("simulation", lambda c, s: _get(s, "period")),
+    "period": ("simulation", lambda c, s: _get(s, "period") if has_period(s) else None),
     "t_impact": ("simulation", lambda c, s: _get(s, "t_impact")),
     "theta_advance": ("simulation", lambda c, s: _get(s, "theta_advance")),
     "Lambda0": ("simulation", lambda c, s: _poincare(s, "Lambda0")),
@@ -47,6 +48,24 @@ _SOURCES: dict[str, tuple[str, Callable[[Result, Result], Any]]] = {
     "certified": ("check", lambda c, s: _get(c, "ok")),
     "simulation": ("simulation", lambda c, s: simulation_outcome(s)),
 }
+
+
+def has_period(sim: Result) -> bool:
+    """Whether the ``simulate --json`` object ``sim`` describes a periodic orbit: the flow ran to its
+    end (no outcome), nothing showed that the orbit does not close, and a period was measured.
+    Only then is its ``period`` a period; otherwise it is only the 2 t_i the theorem would give."""
+    return (isinstance(sim, dict) and sim.get("outcome") is None and not sim.get("not_periodic")
+            and sim.get("period") is not None)
+
+
+def outcome_text(sim: Result) -> str:
+    """What a non-periodic run ended with, in a few words: ``zeno``, ``not periodic``, ..."""
+    if not isinstance(sim, dict):
+        return "not simulated"
+    outcome = sim.get("outcome")
+    if outcome is not None:
+        return str(outcome).lower().replace("_", " ")
+    return "not periodic"
 
 
 def simulation_outcome(sim: Result) -> str | None:
@@ -78,6 +97,10 @@ def format_tolerance(tol: Tolerance) -> str:
 
 
 def _compare(name: str, expected: Any, got: Any, missing: str) -> Case:
+    return replace(_compare_values(name, expected, got, missing), declared=True)
+
+
+def _compare_values(name: str, expected: Any, got: Any, missing: str) -> Case:
     if isinstance(expected, Tolerance):
         exp_text = format_tolerance(expected)
     else:

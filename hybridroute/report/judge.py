@@ -3,8 +3,9 @@
 The rules (each case is one JUnit testcase and one line of the report):
 
 - ``spec``: the spec was read and Routh-reduced; an error otherwise.
-- ``certified``: ``check`` certified the spec. Expected by default; ``expect: certified: false``
-  turns it around (a spec kept as a counterexample).
+- ``certified``: ``check`` certified the spec. Required by default (the case is then not
+  ``declared``, and its message says it is the default); ``expect: certified: false`` turns it
+  around (a spec kept as a counterexample).
 - ``check``: one per check. ``fail`` fails, ``undecided`` is skipped (the ``certified`` case says
   whether that matters), ``pass`` and ``warn`` pass; a status listed under ``expect: checks`` must
   match exactly instead.
@@ -22,7 +23,7 @@ from typing import Any
 
 from hybridroute.spec import Expectations
 
-from .expectations import evaluate_expectations, format_value, simulation_outcome
+from .expectations import evaluate_expectations, format_value, has_period, simulation_outcome
 from .outcome import ERROR, FAILED, PASSED, SKIPPED, Case
 
 
@@ -62,10 +63,10 @@ def _check_cases(check: dict[str, Any], expect: Expectations | None) -> list[Cas
             good = status == wanted[cid]
             out.append(Case("check", cid, PASSED if good else FAILED,
                             "" if good else f"expected {wanted[cid]}, got {status}: {first_line(detail)}",
-                            wanted[cid], status, detail))
-        elif status == "fail":
-            out.append(Case("check", cid, FAILED, f"expected pass, got fail: {first_line(detail)}", "pass", status,
-                            detail))
+                            wanted[cid], status, detail, declared=True))
+        elif status == "fail":  # the default, not an expectation the spec wrote
+            out.append(Case("check", cid, FAILED, f"failed (no check may fail unless expect: checks lists it): "
+                            f"{first_line(detail)}", "pass", status, detail))
         elif status == "undecided":
             out.append(Case("check", cid, SKIPPED, f"undecided: {first_line(detail)}", None, status, detail))
         else:
@@ -75,17 +76,22 @@ def _check_cases(check: dict[str, Any], expect: Expectations | None) -> list[Cas
 
 
 def _certified_case(check: dict[str, Any], expect: Expectations | None) -> Case:
-    wanted = True if expect is None or expect.certified is None else expect.certified
+    declared = expect is not None and expect.certified is not None
+    wanted = expect.certified if declared else True  # type: ignore[union-attr]
     got = bool(check.get("ok"))
     word = {True: "certified", False: "not certified"}
     if got == wanted:
-        return Case("certified", "certified", PASSED, "", word[wanted], word[got])
+        return Case("certified", "certified", PASSED, "", word[wanted], word[got], declared=declared)
     by_status: dict[str, list[str]] = {}
     for item in check.get("checks", []):
         by_status.setdefault(str(item.get("status")), []).append(str(item.get("id")))
     why = "; ".join(f"{s}: {', '.join(ids)}" for s, ids in sorted(by_status.items()) if s in ("fail", "undecided"))
-    return Case("certified", "certified", FAILED, f"expected {word[wanted]}, got {word[got]}" + (f" ({why})" if why else ""),
-                word[wanted], word[got])
+    why = f" ({why})" if why else ""
+    if not declared:  # say that this is the default, not an expectation the spec wrote
+        return Case("certified", "certified", FAILED, f"not certified{why}; a spec must be certified unless its "
+                    "expect: section says certified: false", "certified (default)", word[got])
+    return Case("certified", "certified", FAILED, f"expected {word[wanted]}, got {word[got]}{why}",
+                word[wanted], word[got], declared=True)
 
 
 def _simulation_case(sim: dict[str, Any], expect: Expectations | None) -> Case:
@@ -95,13 +101,14 @@ def _simulation_case(sim: dict[str, Any], expect: Expectations | None) -> Case:
         # a spec kept to show how a flow stops (e.g. Zeno): that stop is its result
         if got == wanted:
             return Case("simulation", "simulation", PASSED, f"stopped as expected: {wanted}", wanted, got,
-                        str(sim.get("error") or ""))
+                        str(sim.get("error") or ""), declared=True)
         return Case("simulation", "simulation", FAILED, f"expected the simulation to stop with {wanted}, got {got}",
-                    wanted, got, str(sim.get("error") or ""))
+                    wanted, got, str(sim.get("error") or ""), declared=True)
     if sim.get("ok"):
         return Case("simulation", "simulation", PASSED)
     error = sim.get("error") or "the simulation did not confirm the periodic orbit"
-    facts = [f"{k} = {format_value(sim[k])}" for k in ("closure_error", "reset_condition_residual", "period")
+    # a failed run has no period: 2 t_i would read as one
+    facts = [f"{k} = {format_value(sim[k])}" for k in ("closure_error", "reset_condition_residual")
              if sim.get(k) is not None]
     return Case("simulation", "simulation", FAILED, f"simulation failed: {first_line(error)}", "ok", "failed",
                 "\n".join([str(error)] + facts))
@@ -170,5 +177,7 @@ def judge(*, expect: Expectations | None, spec_error: str | None = None, check: 
         cases.extend(_bound_cases(simulation, check))
         if not simulation.get("ok"):
             missing["simulation"] = f"simulation failed: {first_line(simulation.get('error') or 'not ok')}"
+        elif not has_period(simulation):  # what an expected period meets: there is none
+            missing["simulation"] = "the orbit is not periodic: " + "; ".join(map(str, simulation.get("not_periodic") or ()))
     cases.extend(evaluate_expectations(expect, check, simulation, missing))
     return tuple(cases)

@@ -31,6 +31,10 @@ class Case:
         message: one line for a case that did not pass (``expected X, got Y``), else ``""``.
         expected, got: the compared values as text, when the case compares values.
         detail: longer text (evidence, an error's full message).
+        declared: the expectation was written in the spec's ``expect:`` section. False for the
+            defaults that apply without one (a spec is certified, its checks do not fail, its
+            simulation completes, the theorem's bounds hold): their messages say so instead of
+            "expected X", which would quote an expectation nobody wrote.
     """
 
     kind: str
@@ -40,6 +44,7 @@ class Case:
     expected: str | None = None
     got: str | None = None
     detail: str = ""
+    declared: bool = False
 
     @property
     def bad(self) -> bool:
@@ -52,7 +57,7 @@ class Case:
 
     def to_dict(self) -> dict[str, Any]:
         return {"kind": self.kind, "name": self.name, "status": self.status, "message": self.message,
-                "expected": self.expected, "got": self.got, "detail": self.detail}
+                "expected": self.expected, "got": self.got, "detail": self.detail, "declared": self.declared}
 
 
 @dataclass(frozen=True)
