@@ -76,8 +76,9 @@ def _check_cases(check: dict[str, Any], expect: Expectations | None) -> list[Cas
 
 
 def _certified_case(check: dict[str, Any], expect: Expectations | None) -> Case:
-    declared = expect is not None and expect.certified is not None
-    wanted = expect.certified if declared else True  # type: ignore[union-attr]
+    written = None if expect is None else expect.certified
+    declared = written is not None
+    wanted = True if written is None else bool(written)
     got = bool(check.get("ok"))
     word = {True: "certified", False: "not certified"}
     if got == wanted:
