@@ -367,3 +367,20 @@ def test_fixed_point_at_a_singularity_fails_without_crashing() -> None:
     assert st["lagrangian_regular"] == "fail" and st["fixed_point_valid"] == "fail"
     assert st["guard_transversal"] == "fail"  # the flow cannot start: no impact point
     assert cert.fix_dim == 2 and cert.bounds["Lambda0_min"] is None
+
+
+def test_forgotten_reset_component_is_named() -> None:
+    # The SLIP with xi_dot left out of reset: Δ keeps ξ̇⁻ > 0 on S = {ξ = l0} (rising guard), so the
+    # next impact is immediate, and the unchanged velocities are ξ̇ (not written) and φ̇ (written as φ̇).
+    from hybridroute.checks.context import build_context
+    from hybridroute.checks.impact import unchanged_components
+
+    spec = parse_spec(slip(reset="xi: xi, phi: -phi, phi_dot: phi_dot"), "forgot.yaml")
+    system = reduce_spec(spec)
+    check = certify(system).check("zeno_reset_clear")
+    assert check.status == "fail"
+    assert unchanged_components(build_context(spec, system, spec.check)) == (("xi_dot", False), ("phi_dot", True))
+    assert "xi_dot" in check.detail and "phi_dot" in check.detail
+    # a complete reset that changes every velocity names none: h = ξ − l0 is never reset onto S moving on
+    full = parse_spec(slip(reset="xi: xi, phi: -phi, xi_dot: -xi_dot, phi_dot: -phi_dot"), "full.yaml")
+    assert unchanged_components(build_context(full, reduce_spec(full), full.check)) == ()

@@ -282,7 +282,7 @@ def zeno_reset_clear(ctx: Context, impact: ImpactPoint) -> CheckResult:
             return CheckResult("zeno_reset_clear", "fail", "numeric",
                                f"{where}, and at Delta(s-) the flow crosses S the way the impact did "
                                f"(L_X h = {after[1]:.6g}, guard direction '{direction}'): the next impact is "
-                               "immediate (Zeno)",
+                               f"immediate (Zeno){_unchanged_note(ctx)}",
                                Counterexample(_names(ctx, after[2]), abs(after[1]), "L_X h at Delta(s-)"),
                                points, skipped, timed_out=timed_out, min_value=smallest)
         return CheckResult("zeno_reset_clear", "warn", method,
@@ -305,6 +305,28 @@ def zeno_reset_clear(ctx: Context, impact: ImpactPoint) -> CheckResult:
     return CheckResult("zeno_reset_clear", "pass", "numeric",
                        f"h(Delta(s)) keeps one sign on S, min |h(Delta(s))| = {smallest:.3g} at {points} points{at}",
                        None, points, skipped, timed_out=timed_out, min_value=smallest)
+
+
+def unchanged_components(ctx: Context) -> tuple[tuple[str, bool], ...]:
+    """The velocities that Δ leaves unchanged (Δ(s)ᵢ = sᵢ), each with whether ``reset:`` names it.
+
+    A component left out of ``reset:`` is kept by Δ; an impact that changes no velocity normally
+    means one was forgotten, and such a reset re-triggers the guard at once.
+    """
+    system = ctx.system
+    assert system is not None
+    named = {k for k, _ in ctx.spec.reset}
+    n = len(system.state) // 2
+    return tuple((name, name in named) for name, v, e in
+                 zip(ctx.spec.state_names[n:], system.state[n:], system.reset[n:], strict=True) if e == v)
+
+
+def _unchanged_note(ctx: Context) -> str:
+    unchanged = unchanged_components(ctx)
+    if not unchanged:
+        return ""
+    names = ", ".join(f"{name}{'' if named else ' (not in reset:)'}" for name, named in unchanged)
+    return f". The reset may be incomplete: Delta leaves {names} unchanged"
 
 
 def reset_rank(ctx: Context, impact: ImpactPoint) -> int | None:
