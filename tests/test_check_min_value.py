@@ -12,6 +12,7 @@ from numpy.testing import assert_allclose
 
 from hybridroute.checks.certify import certify
 from hybridroute.checks.context import build_context
+from hybridroute.checks.impact import find_impact
 from hybridroute.spec import load_spec
 from hybridroute.symbolic.routh import reduce_spec
 
@@ -28,13 +29,14 @@ def test_non_vanishing_checks_report_a_minimum_not_a_residual():
     assert evidence["vector_field_reversible"]["max_residual"] is not None
     assert evidence["vector_field_reversible"]["min_value"] is None
 
-    # the same sampled points, the determinants by hand: the smaller of min 0.1 xi^2 on TQ, min xi^2 on TP
+    # the points of the orbit (the flow from gamma* to s- and its mirror image under Phi, which keeps xi),
+    # the determinants by hand: the smaller of 0.1 xi^2 (TQ) and xi^2 (TP), i.e. 0.1 min xi^2. The spring
+    # is compressed at gamma* (xi = 0.9 < l0) and pushes xi up to l0 monotonically: the minimum is at gamma*.
     ctx = build_context(spec, system, spec.check)
-    k_tq = ctx.tq_names.index("xi")
-    k_tp = [str(v) for v in ctx.domain.variables].index("xi")
-    by_hand = min(min(0.1 * float(p[k_tq]) ** 2 for p in ctx.tq), min(float(p[k_tp]) ** 2 for p in ctx.domain.tp))
+    xi = [s[0] for s in find_impact(ctx).orbit]
+    assert xi[0] == 0.9 and all(b >= a for a, b in zip(xi, xi[1:]))
     # rtol 1e-12: exact expressions evaluated in mpmath at 50 digits, compared as floats
-    assert_allclose(evidence["lagrangian_regular"]["min_value"], by_hand, rtol=1e-12)
+    assert_allclose(evidence["lagrangian_regular"]["min_value"], 0.1 * 0.9**2, rtol=1e-12)
     assert_allclose(evidence["g_regular"]["min_value"], 0.1, rtol=1e-12)
     assert_allclose(evidence["guard_regular"]["min_value"], 1.0, rtol=1e-12)
     # |L_X h(s-)| = |xi_dot(s-)| for h = xi - l0

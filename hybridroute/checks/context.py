@@ -5,7 +5,8 @@ from __future__ import annotations
 
 import random
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Any
 
 import mpmath
 import sympy
@@ -30,6 +31,8 @@ class Context:
             why); checks that need it are then undecided.
         tq_variables/tq_names/tq: TQ (q, q̇) and points sampled around (x*, θ = 0, ẋ*, θ̇*).
         domain: TP and S sampled around γ* (S only with a system).
+        memo: results computed once and shared by several checks (the flow from γ* to its first
+            impact, :func:`~hybridroute.checks.impact.find_impact`); not part of the value.
     """
 
     spec: Spec
@@ -40,6 +43,7 @@ class Context:
     tq_names: tuple[str, ...]
     tq: tuple[Point, ...]
     domain: Domain
+    memo: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
 
     @property
     def digits(self) -> int:

@@ -50,6 +50,8 @@ class ImpactPoint:
             guard direction (:func:`hybridroute.flow.crossing_against_direction`), or None;
             against_state: the state there; against_search: how that search was done (steps
             scanned, samples per step, evaluations), None without an impact.
+        orbit: states of the flow from γ* to s⁻ at ``check.samples`` equally spaced times (both
+            ends included) and at the integrator's steps; empty without an impact.
     """
 
     t: float | None
@@ -62,6 +64,7 @@ class ImpactPoint:
     crossed_against: float | None = None
     against_state: tuple[float, ...] | None = None
     against_search: AgainstSearch | None = None
+    orbit: tuple[tuple[float, ...], ...] = ()
 
     @property
     def found(self) -> bool:
@@ -70,7 +73,15 @@ class ImpactPoint:
 
 def find_impact(ctx: Context) -> ImpactPoint:
     """Integrate from γ* to the first impact with the spec's simulation settings, and look for a
-    crossing of S against the guard direction before it."""
+    crossing of S against the guard direction before it. Computed once per context: the
+    regularity checks sample the same flow."""
+    if "impact" not in ctx.memo:
+        ctx.memo["impact"] = _find_impact(ctx)
+    point: ImpactPoint = ctx.memo["impact"]
+    return point
+
+
+def _find_impact(ctx: Context) -> ImpactPoint:
     from hybridroute.flow import FlowFailure, FlowFailureKind, crossing_against_direction, flow_to_guard
     from hybridroute.numeric.compile import compile_system
 
@@ -93,8 +104,15 @@ def find_impact(ctx: Context) -> ImpactPoint:
     assert out.trajectory is not None
     search = crossing_against_direction(ns, out.trajectory, 0.0, float(out.t), ns.model.mu0, atol=sim.atol)
     early_state = None if search.state is None else tuple(float(v) for v in search.state)
+    # equally spaced times, and the integrator's own steps, which crowd where the flow is fast (near
+    # a singular point): the points where a quantity the flow divides by is smallest are among them
+    steps = np.asarray(getattr(out.trajectory, "ts", ()), dtype=float)
+    times = np.union1d(np.linspace(0.0, float(out.t), max(2, int(ctx.options.samples))),
+                       steps[(steps >= 0.0) & (steps <= float(out.t))])
+    d = len(system.state)
+    orbit = tuple(tuple(float(v) for v in column[:d]) for column in np.asarray(out.trajectory(times)).T)
     return ImpactPoint(float(out.t), s, float(out.lie_derivative), "", False, ns, error, search.t, early_state,
-                       search)
+                       search, orbit)
 
 
 def _at(ctx: Context, exprs: list[sympy.Expr], s: tuple[float, ...]) -> list | None:
