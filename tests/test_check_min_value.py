@@ -34,7 +34,7 @@ def test_non_vanishing_checks_report_a_minimum_not_a_residual():
     # is compressed at gamma* (xi = 0.9 < l0) and pushes xi up to l0 monotonically: the minimum is at gamma*.
     ctx = build_context(spec, system, spec.check)
     xi = [s[0] for s in find_impact(ctx).orbit]
-    assert xi[0] == 0.9 and all(b >= a for a, b in zip(xi, xi[1:]))
+    assert xi[0] == 0.9 and all(b >= a for a, b in zip(xi[:-1], xi[1:], strict=True))
     # rtol 1e-12: exact expressions evaluated in mpmath at 50 digits, compared as floats
     assert_allclose(evidence["lagrangian_regular"]["min_value"], 0.1 * 0.9**2, rtol=1e-12)
     assert_allclose(evidence["g_regular"]["min_value"], 0.1, rtol=1e-12)
