@@ -118,7 +118,7 @@ def _nonzero_result(check_id: str, parts: Sequence[NonZero], star_point: dict[st
         text = f"{p.label} = {p.simplified}" if p.finished and sympy.count_ops(p.simplified) < 40 else p.label
         near = ""
         if p.minimum is not None and where is not None:
-            near = f", min |.| = {p.minimum:.3g} at {p.points} points {where.what}"
+            near = f", min |.| = {p.minimum:.3g}"
             ratio = p.minimum / p.maximum if p.maximum else 0.0
             if ratio < margin:
                 thin.append(f"{p.label} comes within a fraction {ratio:.2g} of 0 relative to its largest value "
@@ -127,8 +127,10 @@ def _nonzero_result(check_id: str, parts: Sequence[NonZero], star_point: dict[st
                     worst = Counterexample({n: float(v) for n, v in zip(names[i], p.argmin, strict=True)},
                                            p.minimum, p.label)
             else:
-                near += f" (at least {ratio:.2g} of its largest value there)"
+                near += f" ({ratio:.2g} of its largest)"
         details.append(f"{text}; at gamma*: {p.at_star:.6g}{near}")
+    if where is not None and any(p.minimum is not None for p in parts):
+        details.append(f"sampled at {max(p.points for p in parts)} points {where.what}")
     method = "symbolic+numeric" if all(p.points for p in parts) else "symbolic"
     points = min(p.points for p in parts)
     smallest = [p.minimum for p in parts if p.minimum is not None]
@@ -142,8 +144,8 @@ def _nonzero_result(check_id: str, parts: Sequence[NonZero], star_point: dict[st
                            "; ".join(details) + f". {'; '.join(thin)}, below eps/rtol = {margin:.1g}: {tail}, and "
                            "the flow's double-precision vector field may not meet simulation.rtol there",
                            worst, points, skipped, min_value=low)
-    why = (f"; a small value is harmless above a fraction eps/rtol = {margin:.1g} of the largest, where the flow "
-           "divides by it without losing the accuracy the integrator asks for") if where is not None else ""
+    why = (f"; a small value is harmless above eps/rtol = {margin:.1g} of the largest: the flow divides by it "
+           "in double precision and keeps the accuracy the integrator asks for") if where is not None else ""
     return CheckResult(check_id, "pass", method, "; ".join(details) + why, None, points, skipped, min_value=low)
 
 

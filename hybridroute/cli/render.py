@@ -29,10 +29,19 @@ def display_names(spec: Spec) -> dict[sympy.Symbol, sympy.Symbol]:
     return out
 
 
-def _pretty(expr: sympy.Basic, names: dict[sympy.Symbol, sympy.Symbol] | None = None) -> str:
+#: columns a Panel takes from the console's width: two borders and one column of padding each side
+PANEL_FRAME = 4
+
+
+def _pretty(expr: sympy.Basic, names: dict[sympy.Symbol, sympy.Symbol] | None = None,
+            width: int | None = None) -> str:
+    """sympy's 2-D rendering; wider than ``width`` it is folded by sympy into stacked chunks of at
+    most ``width`` columns (continuation marked ↪), so the terminal never re-wraps a line of it."""
     if names:
         expr = expr.xreplace(names)
-    return sympy.pretty(expr, use_unicode=True, wrap_line=False)
+    if width is None:
+        return sympy.pretty(expr, use_unicode=True, wrap_line=False)
+    return sympy.pretty(expr, use_unicode=True, wrap_line=True, num_columns=max(20, width))
 
 
 # -- reduce ---------------------------------------------------------------------------------------
@@ -96,22 +105,24 @@ def print_reduction(system: ReducedSystem) -> None:
     title = f"{spec.name}: Routh reduction of {spec.cyclic}"
     body = Text()
     d = display_names(spec)
+    w = out.width - PANEL_FRAME  # what a line of the panel can hold
     th = _pretty(spec.theta)
     p_th = sympy.Symbol("p_" + th)  # p_θ (sympy has no subscript θ and keeps the underscore)
     body.append(f"Momentum  p_{th} = ∂L/∂{th}̇ = μ   (μ = {spec.momentum})\n", style="bold")
-    body.append(_pretty(sympy.Eq(p_th, sympy.factor(system.momentum)), d) + "\n\n")
+    body.append(_pretty(sympy.Eq(p_th, sympy.factor(system.momentum)), d, w) + "\n\n")
     body.append(f"Reconstruction  {th}̇ = Θ(x, ẋ; μ)\n", style="bold")
-    body.append(_pretty(sympy.Eq(spec.theta_dot, system.theta_dot), d) + "\n\n")
+    body.append(_pretty(sympy.Eq(spec.theta_dot, system.theta_dot), d, w) + "\n\n")
     body.append(f"Routhian  R^μ = (L − μ {th}̇) at {th}̇ = Θ   (the paper's sign convention)\n", style="bold")
-    body.append(_pretty(sympy.Eq(sympy.Symbol("R"), system.routhian), d) + "\n\n")
+    body.append(_pretty(sympy.Eq(sympy.Symbol("R"), system.routhian), d, w) + "\n\n")
     body.append("Routh equations  d/dt ∂R/∂ẋ − ∂R/∂x = 0\n", style="bold")
     for e in system.routh_equations:
-        body.append(_pretty(sympy.Eq(e, 0), d) + "\n")
+        body.append(_pretty(sympy.Eq(e, 0), d, w) + "\n")
     body.append("\nSolved for ẍ with M = ∂²R/∂ẋ² (the Hessian of R, not of L)\n", style="bold")
     for a, e in zip(spec.xddot, system.accelerations, strict=True):
-        body.append(_pretty(sympy.Eq(a, e), d) + "\n")
+        body.append(_pretty(sympy.Eq(a, e), d, w) + "\n")
     body.append("\nGuard on TP\n", style="bold")
-    body.append(_pretty(sympy.Eq(sympy.Symbol("h"), system.guard), d) + f"   (impacts: h {spec.guard_direction})\n")
+    body.append(_pretty(sympy.Eq(sympy.Symbol("h"), system.guard), d, w) + "\n")
+    body.append(f"(impacts: h {spec.guard_direction})\n")
     table = Table(show_header=True, box=None, pad_edge=False)
     table.add_column("state")
     table.add_column("Δ (reset)")

@@ -9,6 +9,10 @@ from hybridroute.checks import Certification, CheckResult
 
 from .console import console
 
+#: the evidence column's least width, and the console width from which the method has its own column:
+#: the widest id (24) + status (9) + method (16), 3 columns of padding and rule each, a rule, 40
+EVIDENCE_MIN = 40
+WIDE_TABLE = 24 + 9 + 16 + 4 * 3 + 1 + EVIDENCE_MIN
 STYLES = {"pass": "green", "fail": "bold red", "warn": "yellow", "undecided": "magenta"}
 
 
@@ -27,12 +31,20 @@ def print_certification(cert: Certification) -> None:
     out = console()
     table = Table(title=f"{cert.spec}: hypotheses of the period theorem ({cert.file})", show_lines=True,
                   title_justify="left")
+    # the ids and statuses never wrap; below WIDE_TABLE columns the method moves into the evidence
+    # cell, so that the evidence keeps EVIDENCE_MIN columns and the table fits the console
+    wide = out.width >= WIDE_TABLE
     table.add_column("check", no_wrap=True)
     table.add_column("status", no_wrap=True)
-    table.add_column("method", no_wrap=True)
-    table.add_column("evidence", ratio=1, min_width=40)
+    if wide:
+        table.add_column("method", no_wrap=True)
+    table.add_column("evidence" if wide else "method: evidence", ratio=1, min_width=EVIDENCE_MIN)
     for c in cert.checks:
-        table.add_row(c.id, Text(c.status, style=STYLES[c.status]), c.method, _evidence(c))
+        status = Text(c.status, style=STYLES[c.status])
+        if wide:
+            table.add_row(c.id, status, c.method, _evidence(c))
+        else:
+            table.add_row(c.id, status, Text(f"{c.method}: ", style="italic").append_text(_evidence(c)))
     out.print(table)
     b = cert.bounds
     lines = Text()
