@@ -54,6 +54,15 @@ class Code:
 
 
 @dataclass(frozen=True)
+class Math:
+    """A formula: LaTeX source (Markdown shows it, GitHub renders it) and a MathML ``<math>``
+    element (HTML shows it; browsers render MathML natively). ``mathml`` may be empty."""
+
+    latex: str
+    mathml: str = ""
+
+
+@dataclass(frozen=True)
 class Items:
     items: tuple[Cell, ...]
 
@@ -64,7 +73,7 @@ class Figures:
     note: str
 
 
-Block = Heading | Para | Table | Code | Items | Figures
+Block = Heading | Para | Table | Code | Math | Items | Figures
 
 _STATUS_TONE = {PASSED: OK, FAILED: BAD, ERROR: BAD, SKIPPED: WARN}
 _CHECK_TONE = {"pass": OK, "fail": BAD, "warn": WARN, "undecided": WARN}
@@ -291,7 +300,7 @@ def _section(result: SpecResult) -> list[Block]:
     if result.error:
         blocks += [Para(f"Error ({result.stage or 'spec'}):", BAD), Code(result.error)]
     if result.routhian_latex:
-        blocks += [Heading(3, "Routhian"), Code(result.routhian_latex, "latex")]
+        blocks += [Heading(3, "Routhian"), Math(result.routhian_latex, result.routhian_mathml or "")]
     if result.routhian is None:
         return blocks + _expectations(result)
     blocks += _checks(result) + _simulation(result) + _spectrum(result) + _expectations(result)

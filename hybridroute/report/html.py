@@ -2,14 +2,15 @@
 
 Self-contained: the CSS is inline and figures are embedded as base64 PNG ``data:`` URIs; there is
 no script and no external resource, so the file opens the same from a CI artifact, offline.
-Formulas are shown as LaTeX source (no math renderer without a CDN).
+Formulas are MathML, which browsers render natively (no script, no font download), with their
+LaTeX source one click away.
 """
 
 from __future__ import annotations
 
 from html import escape
 
-from .document import Block, Cell, Code, Figures, Heading, Items, Para, Table, build_document
+from .document import Block, Cell, Code, Figures, Heading, Items, Math, Para, Table, build_document
 from .outcome import Report
 
 _CSS = """
@@ -39,6 +40,8 @@ li.bad a, li.warn a { color: inherit; }
 figure { display: inline-block; margin: 8px 16px 8px 0; max-width: 100%; }
 figure img { max-width: 100%; border: 1px solid var(--line); }
 figcaption { color: var(--muted); font-size: 13px; }
+.math { overflow-x: auto; padding: 6px 0; font-size: 18px; }
+details summary { color: var(--muted); font-size: 13px; cursor: pointer; }
 a { color: #0969da; text-decoration: none; } a:hover { text-decoration: underline; }
 """
 
@@ -69,6 +72,12 @@ def render_block(block: Block) -> str:
     if isinstance(block, Code):
         lang = f' class="language-{escape(block.language)}"' if block.language else ""
         return f"<pre><code{lang}>{escape(block.text)}</code></pre>"
+    if isinstance(block, Math):
+        source = (f"<details><summary>LaTeX</summary><pre><code>{escape(block.latex)}</code></pre></details>")
+        if not block.mathml:
+            return f"<pre><code>{escape(block.latex)}</code></pre>"
+        # the element comes from sympy's printer on our own expression, never from spec text
+        return f'<div class="math">{block.mathml}</div>\n{source}'
     if isinstance(block, Items):
         items = "\n".join(
             f"<li{_cls(c.tone)}>" + (f'<a href="#{escape(c.link)}">{escape(c.text)}</a>' if c.link else escape(c.text))

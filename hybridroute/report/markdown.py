@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .document import Block, Cell, Code, Figures, Heading, Items, Para, Table, build_document
+from .document import Block, Cell, Code, Figures, Heading, Items, Math, Para, Table, build_document
 from .outcome import Report
 
 
@@ -45,6 +45,9 @@ def render_block(block: Block) -> str:
         fence = _fence(block.text)
         lang = "math" if block.language == "latex" else block.language
         return f"{fence}{lang}\n{block.text}\n{fence}"
+    if isinstance(block, Math):  # GitHub renders ```math blocks as formulas
+        fence = _fence(block.latex)
+        return f"{fence}math\n{block.latex}\n{fence}"
     if isinstance(block, Items):
         return "\n".join(f"- {_cell(c)}" for c in block.items)
     if isinstance(block, Figures):

@@ -78,7 +78,8 @@ class SpecResult:
         description: the spec's one-line description.
         stage: where the spec stopped when ``error`` is set: load, reduce, check, simulate or timeout.
         error: why the spec has no complete result (full message), else None.
-        routhian, routhian_latex: R^μ as sympy text and as LaTeX, when the reduction worked.
+        routhian, routhian_latex, routhian_mathml: R^μ as sympy text, as LaTeX and as a MathML
+            ``<math>`` element, when the reduction worked.
         check: the ``check --json`` object, when certification ran.
         simulation: the ``simulate --json`` object, when the simulation ran.
         cases: the judged cases (see :mod:`hybridroute.report.judge`).
@@ -95,6 +96,7 @@ class SpecResult:
     error: str | None = None
     routhian: str | None = None
     routhian_latex: str | None = None
+    routhian_mathml: str | None = None
     check: dict[str, Any] | None = None
     simulation: dict[str, Any] | None = None
     cases: tuple[Case, ...] = ()

@@ -116,6 +116,7 @@ def _run(path: str, facts: dict[str, Any], want_plots: bool) -> None:
     """Fill ``facts`` stage by stage; an exception leaves what was done so far."""
     from hybridroute.errors import SpecError
     from hybridroute.spec import load_spec
+    from hybridroute.symbolic.mathml import routhian_mathml
     from hybridroute.symbolic.routh import reduce_spec
 
     try:
@@ -138,6 +139,7 @@ def _run(path: str, facts: dict[str, Any], want_plots: bool) -> None:
         return
     facts["routhian"] = str(system.routhian)
     facts["routhian_latex"] = routhian_latex(system)
+    facts["routhian_mathml"] = routhian_mathml(system)
 
     facts["stage"] = "check"
     try:
@@ -173,6 +175,7 @@ def _result(path: str, facts: dict[str, Any], seconds: float) -> SpecResult:
     return SpecResult(
         path=path, name=str(facts.get("name")), description=str(facts.get("description") or ""),
         stage=stage, error=error, routhian=facts.get("routhian"), routhian_latex=facts.get("routhian_latex"),
+        routhian_mathml=facts.get("routhian_mathml"),
         check=facts.get("check"), simulation=sim, cases=cases, plots=tuple(facts.get("plots", ())),
         plot_note=str(facts.get("plot_note") or ""), seconds=seconds,
     )
