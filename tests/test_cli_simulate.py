@@ -111,7 +111,7 @@ def test_one_eigenvalue_is_singular():
 
 def test_plot_title_of_a_zeno_run_has_no_period():
     from hybridroute.plots import _title
-    from hybridroute.simulate import simulate
+    from hybridroute.analysis.simulate import simulate
     from hybridroute.spec import load_spec
     from hybridroute.symbolic.routh import reduce_spec
 

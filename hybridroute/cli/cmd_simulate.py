@@ -60,7 +60,8 @@ def simulate(
     from hybridroute.analysis.simulate import simulate as run
     from hybridroute.cache import load_model
 
-    result = run(load_model(spec), periods=periods, tolerance=tolerance)
+    model = load_model(spec)
+    result = run(model, periods=periods, tolerance=tolerance)
     written: list[Path] = []
     if out is not None or plot:
         from hybridroute.export import write_trajectory
@@ -68,9 +69,9 @@ def simulate(
         target = out if out is not None else Path("hybridroute-out")
         written += write_trajectory(result, target)
         if plot:
-            from hybridroute.plots import write_plots
+            from hybridroute.plots import guard_slice, write_plots
 
-            written += write_plots(result, target)
+            written += write_plots(result, target, guard_slice(model, result))
     if as_json:
         print(json.dumps(result.to_dict(), indent=2))
     else:

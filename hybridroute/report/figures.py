@@ -18,7 +18,9 @@ NO_MATPLOTLIB = "Plots need the plot extra: pip install 'hybridroute[plot]'."
 _CAPTIONS = {
     "timeseries": "State and θ against t (dashed lines: impacts)",
     "phase": "Phase portraits (xᵃ, ẋᵃ): γ*, the impacts s⁻ and the resets s⁻ → Δ(s⁻)",
-    "eigenvalues": "Eigenvalues of DP against the unit circle, with the finite-difference cross-check",
+    "configuration": "Configuration space x¹ against x², with the guard curve h = 0",
+    "eigenvalues": "Eigenvalues of DP against the unit circle, with the finite-difference cross-check, and "
+                   "their distance |λ| − 1 from it with the band ±τ",
 }
 
 
@@ -30,19 +32,20 @@ def matplotlib_available() -> bool:
     return True
 
 
-def draw(result: Any) -> tuple[tuple[Plot, ...], str]:
-    """The figures of a :class:`~hybridroute.analysis.result.SimulationResult`.
+def draw(result: Any, system: Any = None) -> tuple[tuple[Plot, ...], str]:
+    """The figures of a :class:`~hybridroute.analysis.result.SimulationResult` (``system``: the
+    reduced system or numeric model it was simulated with, for the configuration plot's guard curve).
 
     Returns:
         (plots, note): the note says why there are no plots when there are none.
     """
     if not matplotlib_available():
         return (), NO_MATPLOTLIB
-    from hybridroute.plots import PlotError, write_plots
+    from hybridroute.plots import PlotError, guard_slice, write_plots
 
     with tempfile.TemporaryDirectory(prefix="hybridroute-plots-") as folder:
         try:
-            paths = write_plots(result, folder)
+            paths = write_plots(result, folder, None if system is None else guard_slice(system, result))
         except PlotError as exc:
             return (), str(exc)
         plots = []

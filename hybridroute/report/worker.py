@@ -153,7 +153,7 @@ def _run(path: str, facts: dict[str, Any], want_plots: bool) -> None:
         facts["stage"] = "plot"
         from .figures import draw
 
-        facts["plots"], facts["plot_note"] = draw(result)
+        facts["plots"], facts["plot_note"] = draw(result, system)
 
 
 def _result(path: str, facts: dict[str, Any], seconds: float) -> SpecResult:
