@@ -156,6 +156,16 @@ class Certification:
     impact: Impact | None = None
     seconds: float = 0.0
 
+    def __repr__(self) -> str:
+        from hybridroute.reprs import certification_repr
+
+        return certification_repr(self)
+
+    def _repr_html_(self) -> str:
+        from hybridroute.reprs import certification_html
+
+        return certification_html(self)
+
     def check(self, check_id: str) -> CheckResult:
         """The result of one check, by id.
 

@@ -155,6 +155,16 @@ class Spec:
         """Φ(s) = (F(x), −DF(x)·ẋ), with parameters as symbols."""
         return reversing_map(self.x, self.xdot, self.involution)
 
+    def __repr__(self) -> str:
+        from hybridroute.reprs import spec_repr
+
+        return spec_repr(self)
+
+    def _repr_html_(self) -> str:
+        from hybridroute.reprs import spec_html
+
+        return spec_html(self)
+
     def where(self, field_path: str) -> Location:
         """Where a field is in the file (1, 1 when unknown)."""
         return self.locations.get(field_path, Location(1, 1))

@@ -93,6 +93,16 @@ class ReducedSystem:
     def reset_depends_on_theta(self) -> bool:
         return any(self.spec.theta in e.free_symbols for e in self.reset)
 
+    def __repr__(self) -> str:
+        from hybridroute.reprs import system_repr
+
+        return system_repr(self)
+
+    def _repr_html_(self) -> str:
+        from hybridroute.reprs import system_html
+
+        return system_html(self)
+
     def numeric(self, expr: sympy.Expr) -> sympy.Expr:
         """``expr`` with every parameter and μ replaced by its exact value."""
         return expr.subs(self.spec.values)
