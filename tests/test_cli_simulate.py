@@ -110,8 +110,8 @@ def test_one_eigenvalue_is_singular():
 
 
 def test_plot_title_of_a_zeno_run_has_no_period():
-    from hybridroute.plots import _title
     from hybridroute.analysis.simulate import simulate
+    from hybridroute.plots import _title
     from hybridroute.spec import load_spec
     from hybridroute.symbolic.routh import reduce_spec
 

@@ -9,8 +9,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 MATH = ROOT / "docs" / "math.md"
 
-#: the numeric core being rewritten elsewhere; its citations are listed in the rewrite's brief
-BEING_REPLACED = {"hybridroute/simulate.py", "hybridroute/flow.py", "hybridroute/poincare.py", "hybridroute/numeric.py"}
+#: the numeric core, whose owner updates its citations (listed for them; remove a prefix once done)
+BEING_REPLACED = ("hybridroute/analysis/", "hybridroute/poincare/", "hybridroute/flow/", "hybridroute/numeric/")
 
 #: a citation: "math.md §4", "[math.md](math.md) §2–5", "docs/math.md §4-5", "§2, §4, §5" after one
 CITATION = re.compile(r"math\.md\)?\s*((?:§\s*\d+(?:\s*[–-]\s*\d+)?(?:,\s*)?)+)")
@@ -20,7 +20,7 @@ def _texts() -> list[Path]:
     files = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md")), *sorted((ROOT / "specs").glob("*"))]
     for folder in ("hybridroute", "tests", "bench"):
         files += sorted((ROOT / folder).rglob("*.py"))
-    return [f for f in files if f.is_file() and f.relative_to(ROOT).as_posix() not in BEING_REPLACED]
+    return [f for f in files if f.is_file() and not f.relative_to(ROOT).as_posix().startswith(BEING_REPLACED)]
 
 
 def _sections() -> set[int]:

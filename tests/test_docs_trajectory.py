@@ -8,7 +8,7 @@ import re
 
 from conftest import ROOT
 
-from hybridroute.simulate import Trajectory
+from hybridroute.flow.hybrid import Trajectory
 
 DOC = (ROOT / "docs" / "simulate.md").read_text(encoding="utf-8")
 SECTION = DOC[DOC.index("## In Python: the result and its `trajectory`"):DOC.index("## Cache")]

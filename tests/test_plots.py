@@ -11,8 +11,8 @@ from conftest import SPECS
 
 pytest.importorskip("matplotlib")
 
-from hybridroute.plots import cyclic_label, figures, guard_slice, tex_label  # noqa: E402
 from hybridroute.analysis.simulate import simulate  # noqa: E402
+from hybridroute.plots import cyclic_label, figures, guard_slice, tex_label  # noqa: E402
 from hybridroute.spec import load_spec, parse_spec  # noqa: E402
 from hybridroute.symbolic.routh import reduce_spec  # noqa: E402
 
@@ -37,7 +37,7 @@ fixed_point: {x1: 0.5, x2_dot: 1.2}
 def disk():
     system = reduce_spec(parse_spec(DISK, "disk.yaml"))
     result = simulate(system, tolerance=1e-6)  # the band of the spectrum plot at tau = 1e-6
-    figs = figures(result, guard_slice(system))
+    figs = figures(result, guard_slice(system, result))
     yield result, figs
     import matplotlib.pyplot as plt
 
