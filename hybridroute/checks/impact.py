@@ -1,4 +1,4 @@
-"""Checks at the impact point s⁻ of the orbit from γ* (MATH.md §2, §4, §5): ``guard_transversal``,
+"""Checks at the impact point s⁻ of the orbit from γ* (docs/math.md §2, §4, §5): ``guard_transversal``,
 ``first_crossing_is_impact``, ``zeno_reset_clear``, and β = rank(DΔ|TS).
 
 s⁻ comes from the simulator's flow (:func:`hybridroute.flow.first_impact`, the spec's
@@ -50,6 +50,8 @@ class ImpactPoint:
             guard direction (:func:`hybridroute.flow.crossing_against_direction`), or None;
             against_state: the state there; against_search: how that search was done (steps
             scanned, samples per step, evaluations), None without an impact.
+        orbit: states of the flow from γ* to s⁻ at ``check.samples`` equally spaced times (both
+            ends included) and at the integrator's steps; empty without an impact.
     """
 
     t: float | None
@@ -62,6 +64,7 @@ class ImpactPoint:
     crossed_against: float | None = None
     against_state: tuple[float, ...] | None = None
     against_search: AgainstSearch | None = None
+    orbit: tuple[tuple[float, ...], ...] = ()
 
     @property
     def found(self) -> bool:
@@ -70,7 +73,15 @@ class ImpactPoint:
 
 def find_impact(ctx: Context) -> ImpactPoint:
     """Integrate from γ* to the first impact with the spec's simulation settings, and look for a
-    crossing of S against the guard direction before it."""
+    crossing of S against the guard direction before it. Computed once per context: the
+    regularity checks sample the same flow."""
+    if "impact" not in ctx.memo:
+        ctx.memo["impact"] = _find_impact(ctx)
+    point: ImpactPoint = ctx.memo["impact"]
+    return point
+
+
+def _find_impact(ctx: Context) -> ImpactPoint:
     from hybridroute.flow import FlowFailure, FlowFailureKind, crossing_against_direction, flow_to_guard
     from hybridroute.numeric.compile import compile_system
 
@@ -93,8 +104,15 @@ def find_impact(ctx: Context) -> ImpactPoint:
     assert out.trajectory is not None
     search = crossing_against_direction(ns, out.trajectory, 0.0, float(out.t), ns.model.mu0, atol=sim.atol)
     early_state = None if search.state is None else tuple(float(v) for v in search.state)
+    # equally spaced times, and the integrator's own steps, which crowd where the flow is fast (near
+    # a singular point): the points where a quantity the flow divides by is smallest are among them
+    steps = np.asarray(getattr(out.trajectory, "ts", ()), dtype=float)
+    times = np.union1d(np.linspace(0.0, float(out.t), max(2, int(ctx.options.samples))),
+                       steps[(steps >= 0.0) & (steps <= float(out.t))])
+    d = len(system.state)
+    orbit = tuple(tuple(float(v) for v in column[:d]) for column in np.asarray(out.trajectory(times)).T)
     return ImpactPoint(float(out.t), s, float(out.lie_derivative), "", False, ns, error, search.t, early_state,
-                       search)
+                       search, orbit)
 
 
 def _at(ctx: Context, exprs: list[sympy.Expr], s: tuple[float, ...]) -> list | None:
@@ -164,7 +182,7 @@ def guard_transversal(ctx: Context, impact: ImpactPoint) -> CheckResult:
 def first_crossing_is_impact(ctx: Context, impact: ImpactPoint) -> CheckResult:
     """γ does not cross S against the guard direction on (0, t_i⁻): its impact is its first crossing.
 
-    The theorem's t_i⁻ = inf{t > 0 : γ(t) ∈ S} is the first time γ reaches S (MATH.md §4). An
+    The theorem's t_i⁻ = inf{t > 0 : γ(t) ∈ S} is the first time γ reaches S (docs/math.md §4). An
     earlier crossing against the guard direction, at t_c, is not an impact, but its mirror image
     Φ(γ(−t)) crosses S in the impact direction at t_i⁻ − t_c after Δ(s⁻): the flow from Δ(s⁻) then
     has another impact before it can reach γ*, and the orbit need not close (SLIP with a falling
@@ -205,7 +223,7 @@ def _continues(lie_after: float, lie_before: float) -> bool:
 
 
 def _treated(direction: str) -> str:
-    """How a guard whose reset lands on S is read (MATH.md §2 caveat), for the guard's direction."""
+    """How a guard whose reset lands on S is read (docs/math.md §2 caveat), for the guard's direction."""
     if direction == "either":
         return ("every crossing of S is an impact (guard direction 'either'), except a post-reset state on S "
                 "that moves away from it")
@@ -282,7 +300,7 @@ def zeno_reset_clear(ctx: Context, impact: ImpactPoint) -> CheckResult:
             return CheckResult("zeno_reset_clear", "fail", "numeric",
                                f"{where}, and at Delta(s-) the flow crosses S the way the impact did "
                                f"(L_X h = {after[1]:.6g}, guard direction '{direction}'): the next impact is "
-                               "immediate (Zeno)",
+                               f"immediate (Zeno){_unchanged_note(ctx)}",
                                Counterexample(_names(ctx, after[2]), abs(after[1]), "L_X h at Delta(s-)"),
                                points, skipped, timed_out=timed_out, min_value=smallest)
         return CheckResult("zeno_reset_clear", "warn", method,
@@ -305,6 +323,28 @@ def zeno_reset_clear(ctx: Context, impact: ImpactPoint) -> CheckResult:
     return CheckResult("zeno_reset_clear", "pass", "numeric",
                        f"h(Delta(s)) keeps one sign on S, min |h(Delta(s))| = {smallest:.3g} at {points} points{at}",
                        None, points, skipped, timed_out=timed_out, min_value=smallest)
+
+
+def unchanged_components(ctx: Context) -> tuple[tuple[str, bool], ...]:
+    """The velocities that Δ leaves unchanged (Δ(s)ᵢ = sᵢ), each with whether ``reset:`` names it.
+
+    A component left out of ``reset:`` is kept by Δ; an impact that changes no velocity normally
+    means one was forgotten, and such a reset re-triggers the guard at once.
+    """
+    system = ctx.system
+    assert system is not None
+    named = {k for k, _ in ctx.spec.reset}
+    n = len(system.state) // 2
+    return tuple((name, name in named) for name, v, e in
+                 zip(ctx.spec.state_names[n:], system.state[n:], system.reset[n:], strict=True) if e == v)
+
+
+def _unchanged_note(ctx: Context) -> str:
+    unchanged = unchanged_components(ctx)
+    if not unchanged:
+        return ""
+    names = ", ".join(f"{name}{'' if named else ' (not in reset:)'}" for name, named in unchanged)
+    return f". The reset may be incomplete: Delta leaves {names} unchanged"
 
 
 def reset_rank(ctx: Context, impact: ImpactPoint) -> int | None:

@@ -93,7 +93,7 @@ class Spec:
     expect: Expectations | None
     locations: Mapping[str, Location]
 
-    # -- views in the notation of MATH.md ----------------------------------------------------
+    # -- views in the notation of docs/math.md ----------------------------------------------------
     @property
     def x(self) -> tuple[sympy.Symbol, ...]:
         """Shape coordinates x."""
@@ -146,7 +146,7 @@ class Spec:
 
     @property
     def full_space_reset(self) -> bool:
-        """Whether Δ names θ or θ̇ (MATH.md §2): then the hybrid-action conditions apply."""
+        """Whether Δ names θ or θ̇ (docs/math.md §2): then the hybrid-action conditions apply."""
         names = {k for k, _ in self.reset}
         return self.cyclic in names or self.cyclic + "_dot" in names
 
@@ -154,6 +154,16 @@ class Spec:
     def phi(self) -> tuple[sympy.Expr, ...]:
         """Φ(s) = (F(x), −DF(x)·ẋ), with parameters as symbols."""
         return reversing_map(self.x, self.xdot, self.involution)
+
+    def __repr__(self) -> str:
+        from hybridroute.reprs import spec_repr
+
+        return spec_repr(self)
+
+    def _repr_html_(self) -> str:
+        from hybridroute.reprs import spec_html
+
+        return spec_html(self)
 
     def where(self, field_path: str) -> Location:
         """Where a field is in the file (1, 1 when unknown)."""

@@ -1,4 +1,4 @@
-"""Routh reduction (MATH.md §1–2): a :class:`~hybridroute.spec.Spec` → a :class:`ReducedSystem`.
+"""Routh reduction (docs/math.md §1–2): a :class:`~hybridroute.spec.Spec` → a :class:`ReducedSystem`.
 
 Sign convention: the paper's, ``R^μ = L − μ θ̇`` at ``θ̇ = Θ(x, ẋ; μ)``. (SICM/scmutils define
 the Routhian with the opposite sign; their equations of motion are the same.)
@@ -25,7 +25,7 @@ from .tools import SIMPLIFY_SECONDS, ZeroTest, sample_point, simplify_bounded, z
 class ReducedSystem:
     """The reduced simple hybrid Routhian system on TP, with parameters and μ kept symbolic.
 
-    Attributes (MATH.md notation):
+    Attributes (the notation of docs/math.md):
         spec: the spec it came from.
         momentum: p_θ = ∂L/∂θ̇ as a function of (q, q̇).
         theta_dot: Θ(x, ẋ; μ), the solution of p_θ = μ (the reconstruction θ̇ = Θ).
@@ -92,6 +92,16 @@ class ReducedSystem:
     @property
     def reset_depends_on_theta(self) -> bool:
         return any(self.spec.theta in e.free_symbols for e in self.reset)
+
+    def __repr__(self) -> str:
+        from hybridroute.reprs import system_repr
+
+        return system_repr(self)
+
+    def _repr_html_(self) -> str:
+        from hybridroute.reprs import system_html
+
+        return system_html(self)
 
     def numeric(self, expr: sympy.Expr) -> sympy.Expr:
         """``expr`` with every parameter and μ replaced by its exact value."""
