@@ -129,7 +129,7 @@ def _segments(impact: np.ndarray) -> list[np.ndarray]:
 
 
 def _periodic(result: SimulationResult) -> bool:
-    return result.outcome is None and not result.not_periodic and result.period is not None
+    return result.periodic
 
 
 def _title(result: SimulationResult) -> str:

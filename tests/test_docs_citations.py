@@ -10,7 +10,7 @@ ROOT = Path(__file__).resolve().parent.parent
 MATH = ROOT / "docs" / "math.md"
 
 #: the numeric core, whose owner updates its citations (listed for them; remove a prefix once done)
-BEING_REPLACED = ("hybridroute/analysis/", "hybridroute/poincare/", "hybridroute/flow/", "hybridroute/numeric/")
+BEING_REPLACED: tuple[str, ...] = ()
 
 #: a citation: "math.md §4", "[math.md](math.md) §2–5", "docs/math.md §4-5", "§2, §4, §5" after one
 CITATION = re.compile(r"math\.md\)?\s*((?:§\s*\d+(?:\s*[–-]\s*\d+)?(?:,\s*)?)+)")

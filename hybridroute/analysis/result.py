@@ -52,7 +52,7 @@ class SimulationResult:
         crossing_before_impact: the first time in (0, t_i⁻) at which γ crosses S against the guard
             direction (not an impact), or None. Its mirror image Φ(γ(−t)) crosses S in the impact
             direction, so the flow from Δ(s⁻) has another impact before it reaches γ*: the period
-            theorem's conclusion does not follow (MATH.md §4 with a directional guard).
+            theorem's conclusion does not follow (docs/math.md §4 with a directional guard).
         not_periodic: why the orbit from γ* is not periodic (a crossing before the impact, s⁻ not a
             fixed point of P, the orbit not closing); empty when none of these was measured. When
             not empty the spectrum's verdict is ``not-periodic``: its eigenvalues are those of DP at
@@ -101,6 +101,12 @@ class SimulationResult:
         """The simulation ran to its end (no failure outcome) and the spectrum was computed, or
         withheld for a stated reason (``spectrum_withheld``)."""
         return self.outcome is None and (self.spectrum is not None or self.spectrum_withheld is not None)
+
+    @property
+    def periodic(self) -> bool:
+        """The run found a periodic orbit: ``period`` is measured (None otherwise: the run stopped,
+        or the orbit did not return). The one definition the renderers, plots and report use."""
+        return self.period is not None
 
     @property
     def closure_error(self) -> float | None:

@@ -116,7 +116,7 @@ def simulate(system: ReducedSystem | NumericModel, periods: int | None = None, t
                      if hs.direction is Direction.either else
                      f"only crossings in the '{hs.direction}' direction are impacts; a post-reset state on S "
                      "moving away is not")
-            warnings.append(f"The reset lands on the guard (Delta(S) is in S, MATH.md §2): {which}.")
+            warnings.append(f"The reset lands on the guard (Delta(S) is in S, docs/math.md §2): {which}.")
         for k in range(1, options.periods + 1):
             seg = run.segment_at(2 * k * t_i)
             if seg is None:
@@ -161,7 +161,7 @@ def simulate(system: ReducedSystem | NumericModel, periods: int | None = None, t
     if early is not None:
         warnings.append(f"gamma crosses S against the '{hs.direction}' direction at t = {early:.10g}, before the "
                         "impact: its mirror image under Phi is an impact of the flow from Delta(s-), which therefore "
-                        "does not return to gamma* as the period theorem needs (MATH.md §4).")
+                        "does not return to gamma* as the period theorem needs (docs/math.md §4).")
         if bounds.Lambda1_min is not None:
             bounds = replace(bounds, Lambda1_min=None, Lambda1_reason="gamma crosses S before the impact: the "
                              "orbits from Fix(Phi) near gamma* are not the theorem's periodic orbits")

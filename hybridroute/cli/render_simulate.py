@@ -30,7 +30,7 @@ def plural(count: int, word: str) -> str:
 
 def is_periodic(r: SimulationResult) -> bool:
     """The run found a periodic orbit: it ran to its end and nothing showed that the orbit does not close."""
-    return r.outcome is None and not r.not_periodic and r.period is not None
+    return r.periodic
 
 
 def outcome_row(r: SimulationResult) -> str:

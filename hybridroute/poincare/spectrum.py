@@ -36,7 +36,7 @@ TAU_MIN, TAU_MAX = 1e-6, 0.1  #: ... clipped to [TAU_MIN, TAU_MAX]
 
 @dataclass(frozen=True)
 class PoincareSpectrum:
-    """DP at s⁻ and what is read from it (MATH.md §5).
+    """DP at s⁻ and what is read from it (docs/math.md §5).
 
     Attributes:
         DP: DP in the chart U of S, from the variational equations and the saltation matrix.

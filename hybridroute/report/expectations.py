@@ -54,6 +54,8 @@ def has_period(sim: Result) -> bool:
     """Whether the ``simulate --json`` object ``sim`` describes a periodic orbit: the flow ran to its
     end (no outcome), nothing showed that the orbit does not close, and a period was measured.
     Only then is its ``period`` a period; otherwise it is only the 2 t_i the theorem would give."""
+    # SimulationResult.periodic is `period is not None`; the outcome and not_periodic are read too, so
+    # that a results.json of a version that still wrote 2 t_i as the period is not taken for a period
     return (isinstance(sim, dict) and sim.get("outcome") is None and not sim.get("not_periodic")
             and sim.get("period") is not None)
 
