@@ -118,3 +118,16 @@ def test_plot_title_of_a_zeno_run_has_no_period():
     res = simulate(reduce_spec(load_spec(SPECS / "bouncing_ball.yaml")))
     t_i = (2 * 1.0 / 9.81) ** 0.5
     assert res.outcome is not None and f"{2 * t_i:.6g}" not in _title(res) and f"{t_i:.6g}" in _title(res)
+
+
+def test_the_monodromy_names_a_trivial_multiplier_only_on_a_closed_orbit(tmp_path):
+    """M = Y(T) Xi has the trivial multiplier 1 (eigenvector f-) only when s- is a fixed point of P.
+    specs/slip.yaml closes (docs/math.md §5); the same SLIP with a falling guard does not (its s- is
+    0.48 from P(s-), tests/test_simulate_periodicity.py), so its M has no trivial 1 to name."""
+    closed = invoke(ROOT / "specs" / "slip.yaml")
+    assert "the trivial multiplier 1" in closed.output
+    text = (ROOT / "specs" / "slip.yaml").read_text().replace("direction: rising", "direction: falling")
+    falling = tmp_path / "falling.yaml"
+    falling.write_text(text.split("\nexpect:")[0] + "\n")
+    opened = invoke(falling)
+    assert "monodromy at s-" in opened.output and "the trivial multiplier 1" not in opened.output

@@ -89,7 +89,12 @@ def print_simulation(r: SimulationResult, written: list[Path] | None = None) -> 
         mono = ", ".join(f"{v.real:+.6f}{v.imag:+.6f}i" for v in sp.monodromy)
         b = r.bounds
         lines = Text()
-        lines.append(f"monodromy (2n = {len(sp.monodromy)}, the trivial 1 included): {mono}\n")
+        if len(sp.monodromy) and r.periodic:
+            lines.append(f"monodromy (2n = {len(sp.monodromy)}: the trivial multiplier 1, along the flow, "
+                         f"and those of DP): {mono}\n")
+        elif len(sp.monodromy):  # s- is not on a periodic orbit: M has no trivial multiplier to name
+            lines.append(f"monodromy at s- (2n = {len(sp.monodromy)}; the orbit is not closed, so none of them "
+                         f"is the trivial 1): {mono}\n")
         lines.append(f"finite differences (step {sp.fd_step:.2e}): |DP - DP_fd| = {sp.fd_disagreement:.2e}, "
                      f"eigenvalues within {sp.eigen_disagreement:.2e}\n")
         lines.append(f"tau = {sp.tolerance:.2e} ({sp.tolerance_source})   Lambda0 = {sp.Lambda0}   "
