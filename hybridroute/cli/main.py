@@ -87,6 +87,22 @@ def _debug() -> bool:
     return os.environ.get("HYBRIDROUTE_DEBUG", "") not in ("", "0")
 
 
+def _print_version(value: bool) -> None:
+    if value:
+        from hybridroute import __version__  # the one source of the version (pyproject reads it too)
+
+        print(f"hybridroute {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _options(
+    version: bool = typer.Option(False, "--version", is_eager=True, callback=_print_version,
+                                 help="Print hybridroute's version and exit."),
+) -> None:
+    pass
+
+
 # Each command lives in its own module and registers itself on ``app`` when imported.
 from . import cmd_check, cmd_reduce, cmd_report, cmd_schema, cmd_simulate  # noqa: E402,F401
 
