@@ -132,6 +132,14 @@ def test_stored_certification_is_keyed_by_code_and_options(cache_home, monkeypat
     assert code == 0 and out["from_cache"] is False
 
 
+def test_other_version_is_a_miss(cache_home, monkeypatch):
+    where, spec = cache_home
+    cache.reduce_file(spec)
+    monkeypatch.setattr(cache, "__version__", cache.__version__ + ".post1")
+    cache.reduce_file(spec)
+    assert len(list(where.glob("*.pickle"))) == 2
+
+
 def test_certification_that_can_depend_on_speed_or_fails_is_not_stored(cache_home):
     where, spec = cache_home
     # --timeout 0: the proofs ran out of time and numbers decided, which depends on the machine

@@ -22,11 +22,13 @@ import subprocess
 import sys
 import threading
 import xml.etree.ElementTree as ET
+from importlib.metadata import version
 from pathlib import Path
 
 import pytest
 from typer.testing import CliRunner
 
+import hybridroute
 from hybridroute.checks import CHECK_IDS
 from hybridroute.cli.main import app
 from hybridroute.report import run_report
@@ -107,6 +109,11 @@ def test_results_json_rows(batch):
     statuses = {c["id"]: c["status"] for c in tilted["check"]["checks"]}
     assert tilted["check"]["ok"] is False
     assert statuses["routhian_invariant"] == "fail" and statuses["vector_field_reversible"] == "fail"
+
+
+def test_results_json_names_the_version_that_wrote_it(batch):
+    doc = json.loads((batch["out"] / "results.json").read_text())
+    assert doc["hybridroute"] == hybridroute.__version__ == version("hybridroute")
 
 
 def test_junit_testcases_and_failures(batch):
