@@ -1,5 +1,5 @@
-"""Release metadata: one version everywhere (``--version``, ``__version__``, the installed metadata),
-and the license declared where packaging tools read it.
+"""Release metadata: one version everywhere (``--version``, ``__version__``, the installed metadata,
+CHANGELOG.md), and the license declared where packaging tools read it.
 
 The built wheel itself is checked by ``.ci/package-check`` (installed outside the source tree)."""
 
@@ -54,6 +54,14 @@ def test_version_is_written_once() -> None:
                 if re.search(r"^__version__\s*=", p.read_text(encoding="utf-8"), re.M)]
     assert assigned == [ROOT / "hybridroute" / "__init__.py"]
     assert importlib.metadata.version("hybridroute") == hybridroute.__version__
+
+
+def test_changelog_has_a_section_for_this_version() -> None:
+    text = (ROOT / "CHANGELOG.md").read_text(encoding="utf-8")
+    versions = re.findall(r"^## \[([^\]]+)\]", text, re.M)
+    assert versions[0] == "Unreleased"
+    assert versions[1] == hybridroute.__version__  # the newest release is the one being built
+    assert re.search(rf"^## \[{re.escape(hybridroute.__version__)}\] - \d{{4}}-\d{{2}}-\d{{2}}$", text, re.M)
 
 
 def test_license_is_declared_in_the_installed_metadata() -> None:
