@@ -1,5 +1,5 @@
 """Release metadata: one version everywhere (``--version``, ``__version__``, the installed metadata,
-CHANGELOG.md), and the license declared where packaging tools read it.
+CITATION.cff, CHANGELOG.md), and the license declared where packaging tools read it.
 
 The built wheel itself is checked by ``.ci/package-check`` (installed outside the source tree)."""
 
@@ -13,6 +13,7 @@ import sys
 from pathlib import Path
 
 import pytest
+import yaml
 
 import hybridroute
 
@@ -54,6 +55,16 @@ def test_version_is_written_once() -> None:
                 if re.search(r"^__version__\s*=", p.read_text(encoding="utf-8"), re.M)]
     assert assigned == [ROOT / "hybridroute" / "__init__.py"]
     assert importlib.metadata.version("hybridroute") == hybridroute.__version__
+
+
+def test_citation_names_the_software_its_version_and_the_paper() -> None:
+    cff = yaml.safe_load((ROOT / "CITATION.cff").read_text(encoding="utf-8"))
+    assert cff["cff-version"] == "1.2.0" and cff["type"] == "software" and cff["title"] == "hybridroute"
+    assert cff["version"] == hybridroute.__version__
+    assert cff["license"] == "BSD-3-Clause"
+    (paper,) = [r for r in cff["references"] if r["type"] == "article"]
+    assert paper["title"] == "Symmetries and periodic orbits in simple hybrid Routhian systems"
+    assert [a["family-names"] for a in paper["authors"]] == ["Colombo", "Eyrea Irazú"]
 
 
 def test_changelog_has_a_section_for_this_version() -> None:
