@@ -236,3 +236,23 @@ def test_step_budget_bounds_simulate_and_check(monkeypatch):
     cert = certify_spec(parse_spec(text, "far.yaml"))
     assert not cert.ok
     assert "by t = " in cert.check("guard_transversal").detail
+
+
+def test_a_guard_out_of_reach_reports_the_closest_approach_and_that_time_will_not_help():
+    """Spring pendulum with mu = 1 from r0 = 1 (its largest radius, spring_impact_time's closed form:
+    r^2 = A + B cos 2wt <= r0^2) inside a wall at r_w = 1.2: h = r - r_w never exceeds 1 - 1.2 = -0.2,
+    reached at t = 0 and again every pi/w. The flow runs to t_max and says more time will not help."""
+    ns = numeric(SPRING.format(r_w=1.2, r0=1.0))
+    out = first_impact(ns, np.array(ns.model.fixed_point), ns.model.mu0, options=SimulationOptions(t_max=20.0))
+    assert isinstance(out, FlowFailure) and out.kind is FlowFailureKind.guard_not_reached
+    assert_allclose(out.closest_h, -0.2, atol=1e-9)  # rtol 1e-10 integration of a bounded orbit
+    assert out.stalled is True
+
+
+def test_a_guard_still_approached_at_t_max_is_not_called_out_of_reach():
+    """x = t towards a wall at x = 10 with t_max = 5: h = x - 10 is still rising at the end (-5)."""
+    ns = numeric(FREE.format(h="x - 10", direction="rising", t_max=5.0))
+    out = first_impact(ns, np.array(ns.model.fixed_point), ns.model.mu0, options=SimulationOptions(t_max=5.0))
+    assert isinstance(out, FlowFailure) and out.kind is FlowFailureKind.guard_not_reached
+    assert_allclose(out.closest_h, -5.0, rtol=1e-12)
+    assert out.stalled is False

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -227,10 +228,12 @@ def flow_to_guard(system: HybridSystem, s0: Array, mu: float, options: Simulatio
                     t0, y0)
     storage = _Storage(t0, keep_trajectory)
     prev: events.Sample = (t0, events.start_value(h0, lie0, eps_h), lie0)
+    approach = _Approach(direction or system.direction, t0, h0)
     while True:
         if stepper.steps >= MAX_STEPS:
-            return fail(FlowFailureKind.guard_not_reached, _budget_detail(stepper.steps, stepper.t - t0, options.t_max),
-                        stepper.t, stepper.y)
+            out = fail(FlowFailureKind.guard_not_reached, _budget_detail(stepper.steps, stepper.t - t0, options.t_max)
+                       + " " + approach.detail(stepper.t), stepper.t, stepper.y)
+            return replace(out, closest_h=approach.h_best, stalled=approach.stalled(stepper.t))
         t_prev = prev[0]
         try:
             failed = stepper.step(s0)
@@ -261,10 +264,12 @@ def flow_to_guard(system: HybridSystem, s0: Array, mu: float, options: Simulatio
                         touch, dense(touch))
         if bracket is not None:
             return _impact(system, mu, bracket, dense, guard, storage, stepper, fail)
+        approach.add(points)
         if stepper.finished:
-            return fail(FlowFailureKind.guard_not_reached,
-                        f"before t_max (t_max = {options.t_max:g}; h = {points[-1][1]:.3g} at the "
-                        "end). Try increasing simulation.t_max, or check guard.h and guard.direction.", t_new, y_new)
+            out = fail(FlowFailureKind.guard_not_reached,
+                       f"before t_max (t_max = {options.t_max:g}; h = {points[-1][1]:.3g} at the end). "
+                       + approach.detail(t_new), t_new, y_new)
+            return replace(out, closest_h=approach.h_best, stalled=approach.stalled(t_new))
         prev = points[-1]
 
 
@@ -290,6 +295,58 @@ def _impact(system: HybridSystem, mu: float, bracket: tuple[events.Sample, event
                     f"|grad h| |X| = {scale:.3g})", t_star, s_star)
     return Crossing(float(t_star), s_star, float(lie), np.array(y_star[d:]), stepper.steps,
                     storage.up_to(t_star, dense), stepper.first_accepted)
+
+
+class _Approach:
+    """How close a flow without an impact came to S, for the ``guard_not_reached`` message.
+
+    The approach is h for a rising guard (h climbs towards 0 from below), −h for a falling one,
+    −|h| for 'either'; its largest value over the step samples is tracked with the time it was
+    last improved by more than :data:`APPROACH_GAIN` of its size. When that was in the first
+    half of the run, the flow has spent the second half no closer to S: the motion appears
+    bounded away from the guard, and a longer t_max is not the remedy.
+    """
+
+    def __init__(self, direction: Direction | str, t0: float, h0: float):
+        self.direction = Direction(direction)
+        self.t0 = t0
+        self.best = self.measure(h0)
+        self.h_best = h0
+        self.t_best = self.t_improved = t0
+
+    def measure(self, h: float) -> float:
+        if self.direction is Direction.rising:
+            return h
+        if self.direction is Direction.falling:
+            return -h
+        return -abs(h)
+
+    def add(self, points: list[events.Sample]) -> None:
+        for t, h, _ in points:
+            a = self.measure(h)
+            if a > self.best:
+                if a - self.best > APPROACH_GAIN * (abs(self.best) + abs(a)):
+                    self.t_improved = t
+                self.best, self.h_best, self.t_best = a, h, t
+
+    def stalled(self, t_end: float) -> bool:
+        """h came no closer to S in the second half of the flow."""
+        elapsed = t_end - self.t0
+        return elapsed > 0 and self.t_improved - self.t0 < 0.5 * elapsed
+
+    def detail(self, t_end: float) -> str:
+        closest = f"The closest approach to S was h = {self.h_best:.6g} at t = {self.t_best:.6g}"
+        if self.stalled(t_end):
+            return (f"{closest}, and h came no closer in the {t_end - self.t_improved:.4g} time units after "
+                    f"t = {self.t_improved:.6g}: the motion appears bounded away from the guard, so a longer "
+                    "simulation.t_max is unlikely to help. Check guard.h, guard.direction and the fixed point "
+                    "(the reachable values of h may not include 0).")
+        return (f"{closest}, still approaching: try a larger simulation.t_max, or check guard.h and "
+                "guard.direction.")
+
+
+#: an improvement of the closest approach counts when it exceeds this fraction of the values compared
+APPROACH_GAIN = 1e-3
 
 
 def _budget_detail(steps: int, elapsed: float, t_max: float) -> str:

@@ -35,12 +35,17 @@ class FlowFailure:
         message: the message for the user, with the figures of this case.
         t: the time reached.
         state: the last good state s (None when there is none).
+        closest_h: for ``guard_not_reached``, the h of the closest approach to S.
+        stalled: for ``guard_not_reached``, whether h came no closer to S in the second half of
+            the flow (the motion appears bounded away from the guard: more time will not help).
     """
 
     kind: FlowFailureKind
     message: str
     t: float
     state: Array | None = None
+    closest_h: float | None = None
+    stalled: bool | None = None
 
     ok = False
 
