@@ -11,7 +11,7 @@ import typer
 
 from hybridroute.errors import EXIT_FAILED, EXIT_INPUT, EXIT_OK, SpecError
 
-from .main import app, exit_on_error, print_errors
+from .app import exit_on_error, print_errors
 
 if TYPE_CHECKING:
     from hybridroute.checks.result import Certification
@@ -19,7 +19,6 @@ if TYPE_CHECKING:
     from hybridroute.symbolic.routh import ReducedSystem
 
 
-@app.command()
 @exit_on_error
 def check(
     specs: Annotated[list[Path], typer.Argument(help="One or more spec files (YAML).", metavar="SPEC",

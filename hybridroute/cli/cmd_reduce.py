@@ -8,10 +8,9 @@ from typing import Annotated
 
 import typer
 
-from .main import app, exit_on_error
+from .app import exit_on_error
 
 
-@app.command()
 @exit_on_error
 def reduce(
     spec: Annotated[Path, typer.Argument(help="A spec file (YAML).", metavar="SPEC", show_default=False)],

@@ -10,10 +10,9 @@ import typer
 
 from hybridroute.errors import EXIT_FAILED, EXIT_OK
 
-from .main import app, exit_on_error
+from .app import exit_on_error
 
 
-@app.command()
 @exit_on_error
 def report(
     paths: Annotated[list[Path], typer.Argument(help="Spec files, or folders searched recursively for *.yaml and "

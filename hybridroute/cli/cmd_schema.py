@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import json
 
-from .main import app, exit_on_error
+from .app import exit_on_error
 
 
-@app.command()
 @exit_on_error
 def schema() -> None:
     """Print the JSON Schema of the spec format (version 1).

@@ -10,10 +10,9 @@ import typer
 
 from hybridroute.errors import EXIT_FAILED, EXIT_OK
 
-from .main import app, exit_on_error
+from .app import exit_on_error
 
 
-@app.command()
 @exit_on_error
 def simulate(
     spec: Annotated[Path, typer.Argument(help="A spec file (YAML).", metavar="SPEC", show_default=False)],
