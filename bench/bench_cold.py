@@ -65,7 +65,7 @@ if cert is not None:
     print("symbolic(stored-certification)", t2 - t1)
 else:
     import numpy, scipy.integrate, hybridroute.cli.render_check, hybridroute.flow, hybridroute.numeric
-    from hybridroute.checks.certify import certify
+    from hybridroute.checks import certify
     t3 = clock()
     spent = {"compilation": 0.0, "integration": 0.0}
 

@@ -52,7 +52,10 @@ def outputs() -> dict[str, str]:
     found: dict[str, str] = {}
     for spec in sorted((ROOT / "specs").glob("*.yaml")):
         code, text = run(spec, "--json")
-        data = without_seconds(json.loads(text))
+        try:
+            data: Any = without_seconds(json.loads(text))
+        except json.JSONDecodeError:  # not JSON (a crash): compare the text, which then differs
+            data = text
         found[f"{spec.stem}.json"] = json.dumps({"exit_code": code, "output": data}, indent=2, sort_keys=True)
         code, text = run(spec)
         found[f"{spec.stem}.txt"] = f"exit code {code}\n" + SECONDS.sub("#.## s", text)

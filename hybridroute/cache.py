@@ -18,8 +18,9 @@ uses the cache.
 
 * A corrupt, truncated or incompatible entry is ignored and rewritten; writes are atomic.
 * Only successful reductions are stored: a spec with errors is read and refused every time.
-* ``HYBRIDROUTE_NO_CACHE=1`` disables the cache. The entries are pickles: like any cache of
-  your own tools, keep the directory private (it is created 0700).
+* ``HYBRIDROUTE_NO_CACHE=1`` disables the cache. Reductions are pickles: like any cache of
+  your own tools, keep the directory private (it is created 0700). Certifications are JSON (the
+  ``check --json`` object), so that showing a stored one needs no sympy.
 """
 
 from __future__ import annotations
@@ -205,26 +206,36 @@ def _certification_entry(path: Path, raw: bytes, overrides: tuple[object, ...]) 
         libraries = [f"{name} {library_version(name)}" for name in ("mpmath", "numpy", "scipy")]
     except PackageNotFoundError:
         return None
-    return cache_dir() / f"{_key(path, raw, 'certification', *libraries, repr(overrides))}.check.pickle"
+    return cache_dir() / f"{_key(path, raw, 'certification', *libraries, repr(overrides))}.check.json"
 
 
 def cached_certification(path: str | os.PathLike[str], raw: bytes | None,
                          overrides: tuple[object, ...]) -> Certification | None:
     """The stored certification of the spec whose bytes are ``raw``, checked with the option
-    ``overrides`` (the command line's), or None (nothing stored, the cache disabled, ``raw`` None)."""
+    ``overrides`` (the command line's), or None (nothing stored, the cache disabled, ``raw`` None,
+    or an entry that is not a certification). The entry is JSON: reading it imports no sympy."""
+    import json
+
     from .checks.result import Certification
 
     if raw is None or not enabled():
         return None
     entry = _certification_entry(Path(path), raw, overrides)
-    cert: Certification | None = None if entry is None else _load(entry, Certification)
-    return cert
+    if entry is None:
+        return None
+    try:
+        return Certification.from_dict(json.loads(entry.read_text(encoding="utf-8")))
+    except Exception:  # noqa: BLE001 - a missing, corrupt or stale entry: recompute
+        return None
 
 
 def store_certification(path: str | os.PathLike[str], raw: bytes | None, overrides: tuple[object, ...],
                         cert: Certification, system: ReducedSystem | SpecError, timeout: float) -> bool:
-    """Store ``cert`` when it cannot depend on the machine's speed (see the module docstring);
-    ``timeout`` is the ``check.timeout`` it ran with. Returns whether it was stored."""
+    """Store ``cert`` (as the JSON of :meth:`~hybridroute.checks.result.Certification.to_dict`) when
+    it cannot depend on the machine's speed (see the module docstring); ``timeout`` is the
+    ``check.timeout`` it ran with. Returns whether it was stored."""
+    import json
+
     if raw is None or not enabled() or isinstance(system, SpecError):
         return False
     if not (cert.ok and system.complete and not any(c.timed_out for c in cert.checks)
@@ -232,7 +243,7 @@ def store_certification(path: str | os.PathLike[str], raw: bytes | None, overrid
         return False
     entry = _certification_entry(Path(path), raw, overrides)
     if entry is not None:
-        _store(entry, cert)
+        _write(entry, json.dumps(cert.to_dict()).encode("utf-8"))
     return entry is not None
 
 

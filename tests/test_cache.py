@@ -113,7 +113,7 @@ def test_check_reduces_and_certifies_through_the_cache_as_without_it(cache_home)
     assert [code for code, _ in runs] == [0, 0]
     assert [out["from_cache"] for _, out in runs] == [False, True]
     # the reduction that simulate reads, and the certification
-    assert len(list(where.glob("*.check.pickle"))) == 1 and len(list(where.glob("*.pickle"))) == 2
+    assert len(list(where.glob("*.check.json"))) == 1 and len(list(where.glob("*.pickle"))) == 1
     # the reference: the certification of a fresh reduction, no cache involved
     fresh = _without_timings(certify_spec(load_spec(spec)).to_dict())
     for _, out in runs:
@@ -153,13 +153,13 @@ def test_certification_that_can_depend_on_speed_or_fails_is_not_stored(cache_hom
     for _ in range(2):
         code, out = _check("--json", str(failing))
         assert code == 1 and out["from_cache"] is False
-    assert not list(where.glob("*.check.pickle"))
+    assert not list(where.glob("*.check.json"))
 
 
 def test_corrupt_certification_is_recomputed_and_no_cache_disables_it(cache_home, monkeypatch):
     where, spec = cache_home
     _check("--json", str(spec))
-    (entry,) = where.glob("*.check.pickle")
+    (entry,) = where.glob("*.check.json")
     entry.write_bytes(b"\x80garbage")
     code, out = _check("--json", str(spec))
     assert code == 0 and out["from_cache"] is False and out["ok"] is True

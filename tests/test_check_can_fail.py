@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import pytest
 
-from hybridroute.checks.certify import certify_spec
+from hybridroute.checks import certify_spec
 from hybridroute.spec import parse_spec
 
 BASE = """hybridroute: 1

@@ -9,7 +9,7 @@ from numpy.testing import assert_allclose
 from reference_systems import leg_length_event, slip_rhs
 from scipy.integrate import solve_ivp
 
-from hybridroute.checks.certify import certify_spec
+from hybridroute.checks import certify_spec
 from hybridroute.spec import parse_spec
 
 SLIP = (ROOT / "specs" / "slip.yaml").read_text()

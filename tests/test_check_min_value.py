@@ -10,7 +10,7 @@ from __future__ import annotations
 from conftest import ROOT
 from numpy.testing import assert_allclose
 
-from hybridroute.checks.certify import certify
+from hybridroute.checks import certify
 from hybridroute.checks.context import build_context
 from hybridroute.checks.impact import find_impact
 from hybridroute.spec import load_spec

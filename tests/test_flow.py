@@ -226,7 +226,7 @@ def test_step_budget_bounds_simulate_and_check(monkeypatch):
     """The same bound stops simulate and check: both report guard_not_reached with the time reached."""
     import hybridroute.flow.integrate as flow
     from hybridroute.analysis.simulate import simulate
-    from hybridroute.checks.certify import certify_spec
+    from hybridroute.checks import certify_spec
 
     monkeypatch.setattr(flow, "MAX_STEPS", 300)
     text = SPRING.format(r0=0.5, r_w=1.2) + "simulation: {t_max: 1.0e7}\n"

@@ -13,7 +13,7 @@ from numpy.testing import assert_allclose
 from test_flow import FREE, numeric
 
 from hybridroute.analysis.simulate import simulate
-from hybridroute.checks.certify import certify_spec
+from hybridroute.checks import certify_spec
 from hybridroute.flow import SAMPLES_PER_STEP, Crossing, crossing_against_direction, flow_to_guard
 from hybridroute.options import SimulationOptions
 from hybridroute.spec import parse_spec

@@ -15,9 +15,10 @@ from hybridroute.options import CheckOptions
 from hybridroute.spec import Spec
 from hybridroute.symbolic.routh import ReducedSystem
 from hybridroute.symbolic.tools import as_sympy
+from hybridroute.vocab import CheckStatus, Evidence
 
 from .domain import Domain, box_points, build_domain, half_widths
-from .evidence import Evidence, Pair, Point, decide
+from .evidence import Decision, Pair, Point, decide
 from .result import CheckResult
 
 
@@ -61,14 +62,14 @@ class Context:
         """γ* as a substitution of the state symbols (exact)."""
         return dict(zip(self.spec.state, self.spec.fixed_point if self.system is None else self.system.fixed_point, strict=True))
 
-    def on_tp(self, pairs: Sequence[Pair]) -> Evidence:
+    def on_tp(self, pairs: Sequence[Pair]) -> Decision:
         d = self.domain
         return decide(pairs, d.variables, d.tp, d.names, self.digits, self.seconds)
 
-    def on_tq(self, pairs: Sequence[Pair]) -> Evidence:
+    def on_tq(self, pairs: Sequence[Pair]) -> Decision:
         return decide(pairs, self.tq_variables, self.tq, self.tq_names, self.digits, self.seconds)
 
-    def on_surface(self, pairs: Sequence[Pair]) -> Evidence:
+    def on_surface(self, pairs: Sequence[Pair]) -> Decision:
         d = self.domain
         restrict = None if d.chart is None else d.chart.restrict
         return decide(pairs, d.variables, d.surface, d.names, self.digits, self.seconds,
@@ -110,15 +111,15 @@ def build_context(spec: Spec, system: ReducedSystem | None, options: CheckOption
                    tq, domain)
 
 
-def result(check_id: str, ev: Evidence, holds: str, fails: str, undecided: str = "",
-           fail_status: str = "fail") -> CheckResult:
+def result(check_id: str, ev: Decision, holds: str, fails: str, undecided: str = "",
+           fail_status: CheckStatus = CheckStatus.failed) -> CheckResult:
     """A :class:`CheckResult` from evidence: ``holds``/``fails`` describe the two outcomes."""
     if ev.holds is True:
-        status, text = "pass", holds
+        status, text = CheckStatus.passed, holds
     elif ev.holds is False:
         status, text = fail_status, fails
     else:
-        status, text = "undecided", undecided or f"could not decide whether {holds[0].lower() + holds[1:]}"
+        status, text = CheckStatus.undecided, undecided or f"could not decide whether {holds[0].lower() + holds[1:]}"
     note = ev.note
     detail = f"{text} ({note})" if note else text
     n = ev.numeric
@@ -128,5 +129,5 @@ def result(check_id: str, ev: Evidence, holds: str, fails: str, undecided: str =
 
 def not_checked(check_id: str, why: str) -> CheckResult:
     """A check that could not be run (the reduction failed, or its input is missing)."""
-    return CheckResult(check_id, "undecided", "none", why)
+    return CheckResult(check_id, CheckStatus.undecided, Evidence.none, why)
 

@@ -27,6 +27,7 @@ import sympy
 from hybridroute.errors import SymbolicTimeout
 from hybridroute.symbolic.tools import as_sympy
 from hybridroute.timebox import timeboxed
+from hybridroute.vocab import Evidence
 
 from .result import Counterexample
 
@@ -78,11 +79,12 @@ def numeric_seconds(seconds: float) -> float:
 
 
 @dataclass(frozen=True)
-class Evidence:
-    """Symbolic and numeric evidence combined. ``holds`` is True, False or None (undecided)."""
+class Decision:
+    """Symbolic and numeric evidence combined. ``holds`` is True, False or None (undecided);
+    ``method`` is the kind of evidence that decided it."""
 
     holds: bool | None
-    method: str
+    method: Evidence
     symbolic: Symbolic
     numeric: Numeric
 
@@ -201,7 +203,7 @@ def residuals(pairs: Sequence[Pair], variables: Sequence[sympy.Symbol], points: 
 
 def decide(pairs: Sequence[Pair], variables: Sequence[sympy.Symbol], points: Sequence[Point],
            names: Sequence[str], digits: int, seconds: float, on_surface: bool = False,
-           restrict: Callable[[sympy.Expr], sympy.Expr] | None = None) -> Evidence:
+           restrict: Callable[[sympy.Expr], sympy.Expr] | None = None) -> Decision:
     """Decide ``lhs = rhs`` for every pair, on the set the ``points`` sample.
 
     Args:
@@ -224,9 +226,9 @@ def decide(pairs: Sequence[Pair], variables: Sequence[sympy.Symbol], points: Seq
     except SymbolicTimeout:  # an expression mpmath takes forever on: no numeric evidence
         numeric = Numeric(0, len(points), 0.0, None, timed_out=True)
     if numeric.counterexample is not None:
-        return Evidence(False, "numeric", symbolic, numeric)
+        return Decision(False, Evidence.numeric, symbolic, numeric)
     if numeric.points:
-        return Evidence(True, "symbolic+numeric" if symbolic.proven else "numeric", symbolic, numeric)
+        return Decision(True, Evidence.both if symbolic.proven else Evidence.numeric, symbolic, numeric)
     if symbolic.proven:
-        return Evidence(True, "symbolic", symbolic, numeric)
-    return Evidence(None, "none", symbolic, numeric)
+        return Decision(True, Evidence.symbolic, symbolic, numeric)
+    return Decision(None, Evidence.none, symbolic, numeric)

@@ -7,6 +7,7 @@ import sympy
 
 from hybridroute.errors import SymbolicTimeout
 from hybridroute.timebox import timeboxed
+from hybridroute.vocab import CheckStatus, Evidence
 
 from .context import Context, result
 from .evidence import Pair, compile_mpmath, evaluate
@@ -35,7 +36,7 @@ def momentum_preserved(ctx: Context) -> CheckResult:
     assert system is not None
     th = system.spec.cyclic
     if system.mu_plus is None:
-        return CheckResult("momentum_preserved", "pass", "symbolic",
+        return CheckResult("momentum_preserved", CheckStatus.passed, Evidence.symbolic,
                            f"the reset is given on TP: {th}_dot after it is Theta(Delta(s); mu), so p_{th} = mu "
                            "by construction")
     ev = ctx.on_surface([Pair(f"p_{th}(Delta(s))", ctx.num(system.mu_plus), ctx.num(system.mu))])
@@ -68,7 +69,7 @@ def guard_regular(ctx: Context) -> CheckResult:
     # symbolic: a constant non-zero component, or no common zero of h and ∇h
     if any(g.is_number and g != 0 for g in grad):
         k = next(str(s) for s, g in zip(state, grad, strict=True) if g.is_number and g != 0)
-        return CheckResult("guard_regular", "pass", "symbolic+numeric" if used else "symbolic",
+        return CheckResult("guard_regular", CheckStatus.passed, Evidence.both if used else Evidence.symbolic,
                            f"dh/d{k} is a non-zero constant; {near}", None, used, skipped, min_value=smallest)
     try:
         sols = timeboxed(lambda: sympy.solve([h] + grad, list(d.variables), dict=True), ctx.seconds,
@@ -81,19 +82,19 @@ def guard_regular(ctx: Context) -> CheckResult:
     if sols is not None:
         real = [s for s in sols if all(v.is_real is not False for v in s.values())]
         if not real:
-            return CheckResult("guard_regular", "pass", "symbolic+numeric" if used else "symbolic",
+            return CheckResult("guard_regular", CheckStatus.passed, Evidence.both if used else Evidence.symbolic,
                                f"h = 0 and grad h = 0 have no common solution; {near}", None, used, skipped, min_value=smallest)
         point = {str(k): float(sympy.N(v)) for k, v in real[0].items() if v.is_number}
-        return CheckResult("guard_regular", "fail", "symbolic",
+        return CheckResult("guard_regular", CheckStatus.failed, Evidence.symbolic,
                            f"grad h = 0 on S at {real[0]}: S is not a regular surface there",
                            Counterexample(point, 0.0, "grad h"))
     if smallest is None:
-        return CheckResult("guard_regular", "undecided", "none", "no point of S could be sampled", None, 0, skipped,
+        return CheckResult("guard_regular", CheckStatus.undecided, Evidence.none, "no point of S could be sampled", None, 0, skipped,
                            None, timed_out)
     if smallest <= 10.0 ** (-(ctx.digits // 2)):
         assert where is not None
-        return CheckResult("guard_regular", "fail", "numeric", f"grad h vanishes on S; {near}",
+        return CheckResult("guard_regular", CheckStatus.failed, Evidence.numeric, f"grad h vanishes on S; {near}",
                            Counterexample(ctx.point_names(where), smallest, "grad h"), used, skipped,
                            timed_out=timed_out, min_value=smallest)
-    return CheckResult("guard_regular", "pass", "numeric", near + (" (symbolic solve ran out of time)" if timed_out
+    return CheckResult("guard_regular", CheckStatus.passed, Evidence.numeric, near + (" (symbolic solve ran out of time)" if timed_out
                                                                    else ""), None, used, skipped, timed_out=timed_out, min_value=smallest)

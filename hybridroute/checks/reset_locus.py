@@ -17,10 +17,11 @@ import sympy
 
 from hybridroute.errors import SymbolicTimeout
 from hybridroute.timebox import timeboxed
+from hybridroute.vocab import CheckStatus, Evidence
 
 from .context import Context
 from .domain import Chart, find_chart
-from .evidence import Evidence, Pair, compile_mpmath, evaluate
+from .evidence import Decision, Pair, compile_mpmath, evaluate
 from .impact import IMPACT_SLACK, ImpactPoint
 from .result import CheckResult, Counterexample
 
@@ -38,7 +39,7 @@ class Locus:
 
     kind: str
     description: str | None
-    evidence: Evidence
+    evidence: Decision
     proven: bool  # the kind was decided symbolically
 
 
@@ -153,21 +154,21 @@ def reset_matches_phi(ctx: Context, locus: Locus, impact: ImpactPoint) -> CheckR
     """The check's result: pass on all of S; on a locus, warn if s⁻ lands on it and fail if not."""
     ev = locus.evidence
     n = ev.numeric
-    method = ev.method if locus.kind == "all" else ("symbolic+numeric" if locus.proven else "numeric")
+    method = ev.method if locus.kind == "all" else (Evidence.both if locus.proven else Evidence.numeric)
 
-    def out(status: str, detail: str, ce: Counterexample | None = None) -> CheckResult:
+    def out(status: CheckStatus, detail: str, ce: Counterexample | None = None) -> CheckResult:
         return CheckResult("reset_matches_Phi", status, method, f"{detail} ({ev.note})", ce, n.points, n.skipped,
                            n.max_residual if n.points else None, ev.symbolic.timed_out)
 
     if locus.kind == "all":
-        return out("pass", "Delta = Phi on all of S: every gamma* whose first crossing of S is an impact gives a "
+        return out(CheckStatus.passed, "Delta = Phi on all of S: every gamma* whose first crossing of S is an impact gives a "
                    "periodic orbit" + _this_orbit(impact))
     at = impact_residual(ctx, impact)
     star = impact.state
     at_impact = None if at is None or star is None else \
         Counterexample(dict(zip(ctx.spec.state_names, star, strict=True)), at[0], at[1])
     if locus.kind == "nowhere":
-        return out("fail", "Delta = Phi nowhere on S: the reset condition of the theorem cannot hold",
+        return out(CheckStatus.failed, "Delta = Phi nowhere on S: the reset condition of the theorem cannot hold",
                    at_impact or n.counterexample)
     if locus.kind == "locus":
         found = f"Delta = Phi only on {locus.description}"
@@ -176,13 +177,13 @@ def reset_matches_phi(ctx: Context, locus: Locus, impact: ImpactPoint) -> CheckR
     else:
         found = "whether Delta = Phi on all of S is undecided"
     if at_impact is None:
-        return out("undecided", f"{found}; without an impact point it is not known whether Delta(s-) = Phi(s-) "
+        return out(CheckStatus.undecided, f"{found}; without an impact point it is not known whether Delta(s-) = Phi(s-) "
                    "for the orbit from gamma*", n.counterexample)
     tol = IMPACT_SLACK * impact.error
     if at_impact.residual <= tol:
-        return out("warn", f"{found}; at the impact of gamma*, |Delta(s-) - Phi(s-)| = {at_impact.residual:.2e} "
+        return out(CheckStatus.warn, f"{found}; at the impact of gamma*, |Delta(s-) - Phi(s-)| = {at_impact.residual:.2e} "
                    f"<= {tol:.1e}: this orbit is periodic if its impact is its first crossing of S, but only the gamma* "
                    "whose impact lands where Delta = Phi give periodic orbits" + _this_orbit(impact))
-    return out("fail", f"{found}; the impact of gamma* misses it (|Delta(s-) - Phi(s-)| = {at_impact.residual:.3g} "
+    return out(CheckStatus.failed, f"{found}; the impact of gamma* misses it (|Delta(s-) - Phi(s-)| = {at_impact.residual:.3g} "
                f"in {at_impact.component}): no periodic orbit from this gamma* by the theorem; only the gamma* "
                "whose impact lands where Delta = Phi give periodic orbits", at_impact)

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import sympy
 
+from hybridroute.vocab import CheckStatus, Evidence
+
 from .context import Context, result
 from .evidence import Pair
 from .result import CheckResult, Counterexample
@@ -66,11 +68,11 @@ def routhian_invariant(ctx: Context, reversible: CheckResult) -> CheckResult:
     phi = tuple(ctx.num(e) for e in system.phi)
     R_phi = _compose((R,), phi, system.state)[0]
     ev = ctx.on_tp([Pair("R(Phi(s)) - R(s)", R_phi, R)])
-    soft = reversible.status == "pass"
+    soft = reversible.status == CheckStatus.passed
     fails = ("R(Phi(s)) differs from R(s): the paper's sufficient condition fails"
              + ("; X is reversible all the same (e.g. a gyroscopic term that is a total derivative), "
                 "which is what the theorem needs" if soft else "; X is not reversible either"))
-    return result("routhian_invariant", ev, "R(Phi(s)) = R(s)", fails, fail_status="warn" if soft else "fail")
+    return result("routhian_invariant", ev, "R(Phi(s)) = R(s)", fails, fail_status=CheckStatus.warn if soft else CheckStatus.failed)
 
 
 def fixed_point_valid(ctx: Context) -> CheckResult:
@@ -85,7 +87,7 @@ def fixed_point_valid(ctx: Context) -> CheckResult:
         if r > worst:
             worst, worst_name = r, n
     if worst > 10.0 ** (-(ctx.digits // 2)):
-        return CheckResult("fixed_point_valid", "fail", "symbolic",
+        return CheckResult("fixed_point_valid", CheckStatus.failed, Evidence.symbolic,
                            f"Phi(gamma*) differs from gamma* by {worst:.3g} in {worst_name}: gamma* is not in Fix(Phi)",
                            Counterexample(names, worst, worst_name))
     extra = ""
@@ -94,14 +96,14 @@ def fixed_point_valid(ctx: Context) -> CheckResult:
         for n, e in zip(system.state_names, system.vector_field, strict=True):
             v = sympy.N(ctx.num(e).subs(star), 30)
             if not (v.is_real and v.is_finite):
-                return CheckResult("fixed_point_valid", "fail", "symbolic",
+                return CheckResult("fixed_point_valid", CheckStatus.failed, Evidence.symbolic,
                                    f"the vector field is not defined at gamma* (component {n} = {v})",
                                    Counterexample(names, float("inf"), n))
         h = sympy.N(ctx.num(system.guard).subs(star).subs(spec.theta, 0), 30)
         if h.is_real and h == 0:
-            return CheckResult("fixed_point_valid", "warn", "symbolic",
+            return CheckResult("fixed_point_valid", CheckStatus.warn, Evidence.symbolic,
                                "gamma* is in Fix(Phi) but lies on S (h(gamma*) = 0): the first crossing is "
                                "decided by the guard direction", None)
         extra = f"; X(gamma*) is finite, h(gamma*) = {float(h):.6g}"
-    return CheckResult("fixed_point_valid", "pass", "symbolic",
+    return CheckResult("fixed_point_valid", CheckStatus.passed, Evidence.symbolic,
                        "Phi(gamma*) = gamma* exactly" + extra, None)

@@ -84,7 +84,7 @@ def check(
         if as_json:
             objects.append({**cert.to_dict(), "from_cache": from_cache})
         else:
-            from .render import console
+            from .console import console
             from .render_check import print_certification
 
             print_certification(cert)
@@ -100,7 +100,7 @@ def _certify(spec: Spec, system: ReducedSystem | SpecError, timeout: float | Non
              samples: int | None) -> Certification:
     """``certify_spec(spec, options)`` with the reduction already done (``system``, or the error
     the reduction refused the spec with)."""
-    from hybridroute.checks.certify import certify, certify_unreduced
+    from hybridroute.checks.certification import certify, certify_unreduced
 
     options = spec.check
     if timeout is not None:

@@ -127,8 +127,7 @@ def _run(path: str, facts: dict[str, Any], want_plots: bool) -> None:
     facts.update(name=spec.name, description=spec.description, expect=spec.expect, stage="reduce")
 
     from hybridroute.analysis.simulate import simulate
-    from hybridroute.checks import certify
-    from hybridroute.checks.certify import certify_spec
+    from hybridroute.checks import certify, certify_spec
 
     try:
         system = reduce_spec(spec)

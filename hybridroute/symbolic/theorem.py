@@ -1,12 +1,14 @@
-"""The period theorem's lower bounds on the Poincaré spectrum (docs/math.md §5).
+"""The period theorem's lower bounds on the Poincaré spectrum (docs/math.md §5), and the rule that
+decides which of them apply to an orbit.
 
 Shared by ``check`` (which reports them) and ``simulate`` (which compares the computed spectrum
-with them). Plain Python: no sympy.
+with them): both describe the orbit from γ* by its :class:`OrbitFacts` and call
+:func:`bounds_for`, so a bound is withheld for the same reasons in both. Plain Python: no sympy.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 
 @dataclass(frozen=True)
@@ -29,7 +31,8 @@ class Bounds:
 
 
 def theorem_bounds(n: int, r: int | None, beta: int | None, reset_holds_near_impact: bool | None) -> Bounds:
-    """The bounds of docs/math.md §5 for a system with n shape coordinates.
+    """The bounds of docs/math.md §5 for a system with n shape coordinates, from r, β and the reset
+    condition alone (:func:`bounds_for` adds the facts of the orbit).
 
     Args:
         n: shape coordinates (dim S = 2n − 1).
@@ -51,3 +54,58 @@ def theorem_bounds(n: int, r: int | None, beta: int | None, reset_holds_near_imp
     else:
         l1, l1_reason = None, "undecided whether Delta = Phi holds near the impact point"
     return Bounds(l0, l1, l0_reason, l1_reason)
+
+
+#: why the bounds are withheld when the orbit from γ* has no impact
+NO_IMPACT = "no impact point from gamma*, so there is no Poincare map"
+#: why Λ₁ ≥ r is withheld when γ crosses S against the guard direction before its impact
+CROSSES_FIRST = ("gamma crosses S against the guard direction before its impact: the orbits from Fix(Phi) near "
+                 "gamma* are not the theorem's periodic orbits")
+#: why Λ₁ ≥ r is withheld when the reset changes p_θ (or may change it)
+MOMENTUM_CHANGES = ("the reset changes the momentum p_theta, which the theorem holds fixed: the orbits from "
+                    "Fix(Phi) near gamma* need not be periodic")
+MOMENTUM_UNKNOWN = "undecided whether the reset preserves the momentum p_theta, which the theorem holds fixed"
+
+
+@dataclass(frozen=True)
+class OrbitFacts:
+    """What the bounds depend on, as established for the orbit from one γ*.
+
+    Attributes:
+        n: shape coordinates (dim S = 2n − 1).
+        r: dim Fix(Φ) at γ*, or None if unknown.
+        beta: rank(DΔ|TS) at s⁻, or None if unknown.
+        reset_holds_near_impact: whether Δ = Φ on a neighbourhood of s⁻ in S (None: unknown).
+        impact: whether the orbit from γ* reaches an impact s⁻ (without one there is no Poincaré map).
+        crosses_before_impact: whether γ crosses S against the guard direction before its impact.
+        momentum_conserved: whether the reset preserves p_θ = μ on S (None: unknown).
+    """
+
+    n: int
+    r: int | None
+    beta: int | None
+    reset_holds_near_impact: bool | None
+    impact: bool
+    crosses_before_impact: bool
+    momentum_conserved: bool | None
+
+
+def bounds_for(facts: OrbitFacts) -> Bounds:
+    """The bounds of docs/math.md §5 that apply to the orbit ``facts`` describe, with the reasons.
+
+    Λ₀ ≥ (2n − 1) − β needs β. Λ₁ ≥ r needs r, Δ = Φ near s⁻, p_θ conserved by the reset (the
+    theorem's orbits all have the one μ), and no crossing of S before the impact (else the orbits
+    from Fix(Φ) near γ* are not the theorem's periodic orbits); the first hypothesis that fails,
+    in that order, is the reason given. Without an impact neither bound has anything to bound.
+    """
+    if not facts.impact:
+        return Bounds(None, None, NO_IMPACT, NO_IMPACT)
+    bounds = theorem_bounds(facts.n, facts.r, facts.beta, facts.reset_holds_near_impact)
+    if bounds.Lambda1_min is None:
+        return bounds
+    if facts.momentum_conserved is not True:
+        why = MOMENTUM_CHANGES if facts.momentum_conserved is False else MOMENTUM_UNKNOWN
+        return replace(bounds, Lambda1_min=None, Lambda1_reason=why)
+    if facts.crosses_before_impact:
+        return replace(bounds, Lambda1_min=None, Lambda1_reason=CROSSES_FIRST)
+    return bounds
