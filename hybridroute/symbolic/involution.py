@@ -7,7 +7,9 @@ Shared by the spec reader (which completes γ*), ``check`` (which reports r = di
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import functools
+import math
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -24,49 +26,158 @@ FIX_SOLVE_SECONDS = 5.0  #: time bound for completing γ* from Φ(s) = s
 
 
 @dataclass(frozen=True)
-class FixedSet:
-    """Fix(Φ) near γ*: its dimension r and the equations that cut it out.
+class Parametrisation:
+    """Fix(Φ) near γ* as the graph of a map: the free coordinates' values → the point s ∈ Fix(Φ).
 
-    ``equations`` are the non-trivial components of ``Φ(s) − s = 0`` (numbers substituted for the
-    parameters), as strings ``"expr = 0"`` or ``"name = value"`` when solved for one name.
+    Plain data (strings only), so it pickles and crosses process boundaries; calling it needs no
+    sympy. ``source`` is a Python function of the free values (in the order of ``free``) that
+    returns s in the order of ``state_names``; it is generated from sympy expressions rewritten in
+    the names ``v0, v1, ...`` with numbers for the parameters, so it holds no spec text.
+    """
+
+    free: tuple[str, ...]
+    state_names: tuple[str, ...]
+    source: str
+
+    def __call__(self, *values: float) -> tuple[float, ...]:
+        """The point of Fix(Φ) whose free coordinates are ``values`` (state order).
+
+        Raises:
+            ValueError: for a wrong number of values.
+        """
+        if len(values) != len(self.free):
+            raise ValueError(f"expected values of {', '.join(self.free)}, got {len(values)}")
+        return _compiled(self.source)(*(float(v) for v in values))  # type: ignore[no-any-return]
+
+    def complete(self, free_values: Mapping[str, float]) -> dict[str, float]:
+        """The completed state, by name, for the free coordinates' values given by name.
+
+        Raises:
+            KeyError: a free coordinate is missing from ``free_values``.
+        """
+        point = self(*(free_values[name] for name in self.free))
+        return dict(zip(self.state_names, point, strict=True))
+
+
+@functools.lru_cache(maxsize=64)
+def _compiled(source: str) -> Callable[..., tuple[float, ...]]:
+    namespace: dict[str, object] = {"math": math, "__builtins__": {"float": float}}
+    exec(compile(source, "<Fix(Phi) parametrisation>", "exec"), namespace)  # our generated code: numbers, math.*, v0..vk
+    return namespace["complete"]  # type: ignore[return-value]
+
+
+@dataclass(frozen=True)
+class FixedSet:
+    """Fix(Φ) near γ*: its dimension r, a minimal set of equations, and a parametrisation.
+
+    Attributes:
+        dimension: r = dim Fix(Φ) at γ*.
+        equations: 2n − r components of Φ(s) − s (numbers for the parameters) whose gradients at
+            γ* are independent: near γ* they cut out Fix(Φ) (implicit function theorem), and no
+            fewer do.
+        free: r state components that may be varied on Fix(Φ) near γ* (the others, ``dependent``,
+            are functions of them there). Components the spec's ``fixed_point`` gives are
+            preferred, so that for the SLIP they are ξ and φ̇.
+        dependent: the other 2n − r components.
+        solution: every state component as an expression in the free ones (state order), or
+            None when the equations could not be solved for ``dependent`` in time.
+        parametrisation: the same as plain data and a sympy-free callable, or None with ``solution``.
+        description: the user-facing text: ``{dependent = expression of the free ones, ...}`` when
+            solved, else the equations ``{expr = 0, ...}``.
     """
 
     dimension: int
-    equations: tuple[str, ...]
+    equations: tuple[sympy.Expr, ...]
+    free: tuple[str, ...]
+    dependent: tuple[str, ...]
+    solution: tuple[sympy.Expr, ...] | None
+    parametrisation: Parametrisation | None
+    description: str
 
-    @property
-    def description(self) -> str:
-        if not self.equations:
-            return "all of TP (Phi = id)"
-        return "{" + ", ".join(self.equations) + "}"
 
-
-def fixed_set(system: ReducedSystem) -> FixedSet:
-    """Compute r = dim Fix(Φ) at γ*, exactly.
+def fixed_set(system: ReducedSystem, seconds: float = FIX_SOLVE_SECONDS) -> FixedSet:
+    """Fix(Φ) near γ*, exactly.
 
     Φ is an involution, so at its fixed point γ* the derivative DΦ(γ*) is a linear involution and,
     by Bochner's linearization, Fix(Φ) is near γ* a manifold tangent to the +1 eigenspace of
-    DΦ(γ*). Hence ``r = rank(I + DΦ(γ*))`` — computed with exact arithmetic, not assumed to be n.
+    DΦ(γ*). Hence ``r = rank(I + DΦ(γ*))`` — computed with exact arithmetic, not assumed to be n —
+    and the Jacobian ``DΦ(γ*) − I`` of Φ(s) − s has rank 2n − r: the rows kept in ``equations`` are
+    a maximal independent set of its rows, and ``dependent`` a set of columns on which those rows
+    are invertible, so the equations can be solved for them (symbolically, once, within
+    ``seconds``; among several branches, the one through γ*).
     """
     spec = system.spec
-    state = sympy.Matrix(spec.state)
-    phi = sympy.Matrix([system.numeric(e) for e in system.phi])
-    at_star = dict(zip(spec.state, system.fixed_point, strict=True))
-    D = phi.jacobian(state).subs(at_star)
-    r = int((sympy.eye(len(spec.state)) + D).rank(simplify=True))
-    equations: list[str] = []
-    for s, e in zip(spec.state, phi, strict=True):
-        residual = sympy.expand(e - s)
-        if residual == 0:
+    state = list(spec.state)
+    names = [str(s) for s in state]
+    phi = [system.numeric(e) for e in system.phi]
+    at_star = dict(zip(state, system.fixed_point, strict=True))
+    D = sympy.Matrix(phi).jacobian(sympy.Matrix(state)).subs(at_star)
+    size = len(state)
+    r = int((sympy.eye(size) + D).rank(simplify=True))
+    residual = [sympy.expand(e - s) for e, s in zip(phi, state, strict=True)]
+    J = D - sympy.eye(size)
+    rows: list[int] = []
+    for i in range(size):
+        if residual[i] != 0 and J[rows + [i], :].rank(simplify=True) > len(rows):
+            rows.append(i)
+    equations = tuple(residual[i] for i in rows)
+    # dependent components: columns that keep J[rows, cols] invertible, the components the user
+    # did not give first (they were solved for), each group from the last state component back
+    given = spec.fixed_point_given
+    order = [j for j in reversed(range(size)) if names[j] not in given] + \
+            [j for j in reversed(range(size)) if names[j] in given]
+    cols: list[int] = []
+    for j in order:
+        if len(cols) < len(rows) and J[rows, cols + [j]].rank(simplify=True) > len(cols):
+            cols.append(j)
+    cols.sort()
+    dependent = tuple(names[j] for j in cols)
+    free = tuple(n for n in names if n not in dependent)
+    solution = _solve(equations, [state[j] for j in cols], state, at_star, seconds) if rows else tuple(state)
+    if solution is None:
+        description = "{" + ", ".join(f"{e} = 0" for e in equations) + "}"
+        return FixedSet(r, equations, free, dependent, None, None, description)
+    described = [f"{names[j]} = {solution[j]}" for j in cols]
+    description = "{" + ", ".join(described) + "}" if described else "all of TP (Phi = id)"
+    free_symbols = [s for s in state if str(s) in free]
+    return FixedSet(r, equations, free, dependent, solution,
+                    Parametrisation(free, tuple(names), _source(solution, free_symbols)), description)
+
+
+def _solve(equations: tuple[sympy.Expr, ...], unknowns: list[sympy.Symbol], state: list[sympy.Symbol],
+           at_star: Mapping[sympy.Symbol, sympy.Expr], seconds: float) -> tuple[sympy.Expr, ...] | None:
+    """Each state component in terms of the free ones, on the branch of the solution through γ*."""
+    try:
+        solutions = timeboxed(lambda: sympy.solve(list(equations), unknowns, dict=True), seconds, "solving Phi(s) = s")
+    except SymbolicTimeout:
+        return None
+    except Exception:  # noqa: BLE001 - sympy's solvers raise many types for what they cannot do
+        return None
+    free_at_star = {s: v for s, v in at_star.items() if s not in unknowns}
+    for sol in solutions:
+        if set(sol) != set(unknowns) or any(e.free_symbols & set(unknowns) for e in sol.values()):
             continue
-        if residual.is_polynomial(*spec.state) and sympy.degree(residual, s) == 1 and \
-                (residual - sympy.diff(residual, s) * s).free_symbols.isdisjoint(spec.state):
-            value = sympy.solve(residual, s)
-            if len(value) == 1:
-                equations.append(f"{s} = {value[0]}")
-                continue
-        equations.append(f"{residual} = 0")
-    return FixedSet(r, tuple(equations))
+        if all(sympy.simplify(sol[u].subs(free_at_star) - at_star[u]) == 0 for u in unknowns):
+            return tuple(sol.get(s, s) for s in state)
+    return None
+
+
+def _source(solution: tuple[sympy.Expr, ...], free: list[sympy.Symbol]) -> str:
+    """Python source of ``complete(v0, v1, ...)`` returning ``solution`` as floats (math only)."""
+    from sympy.printing.pycode import PythonCodePrinter
+
+    dummies = [sympy.Symbol(f"v{i}") for i in range(len(free))]
+    sub = dict(zip(free, dummies, strict=True))
+    printer = PythonCodePrinter({"fully_qualified_modules": True, "standard": "python3"})
+    parts = []
+    for e in solution:
+        rewritten = e.xreplace(sub)
+        stray = rewritten.free_symbols - set(dummies)
+        if stray:
+            raise ValueError(f"Fix(Phi) depends on {sorted(map(str, stray))}, which are not state components")
+        parts.append(f"float({printer.doprint(rewritten)})")
+    args = ", ".join(str(d) for d in dummies)
+    return f"def complete({args}):\n    return ({', '.join(parts)},)\n"
 
 
 def complete_fixed_point(

@@ -1,0 +1,104 @@
+"""Fix(Φ) as a minimal set of equations and a parametrisation, against hand derivations."""
+
+from __future__ import annotations
+
+import pickle
+
+import pytest
+import sympy
+from conftest import SPECS
+
+from hybridroute.spec import load_spec, parse_spec
+from hybridroute.symbolic.involution import fixed_set
+from hybridroute.symbolic.routh import reduce_spec
+
+
+def two_dof(involution: str, fixed_point: str) -> str:
+    """Two shape coordinates x1, x2 and a cyclic theta; only F and gamma* matter for Fix(Phi)."""
+    return f"""hybridroute: 1
+name: two
+coordinates: [x1, x2, theta]
+cyclic: theta
+lagrangian: (x1_dot**2 + x2_dot**2 + theta_dot**2)/2 - (x1**2 + x2**2)/2
+momentum: 1.0
+guard: {{h: x1 - 2, direction: rising}}
+reset: {{x1_dot: -x1_dot}}
+involution: {{{involution}}}
+fixed_point: {{{fixed_point}}}
+"""
+
+
+def fix(text: str):
+    """Fix(Phi) of the spec, and its state symbols (x1, x2, x1_dot, x2_dot)."""
+    system = reduce_spec(parse_spec(text, "two.yaml"))
+    return fixed_set(system), system.spec.state
+
+
+def assert_minimal(f, state: list[sympy.Symbol], on_set: dict[sympy.Symbol, sympy.Expr], star: dict) -> None:
+    """The equations vanish on the hand-derived set, and their gradients at γ* are independent."""
+    assert len(f.equations) == len(state) - f.dimension
+    assert all(sympy.simplify(e.subs(on_set)) == 0 for e in f.equations)
+    J = sympy.Matrix(f.equations).jacobian(sympy.Matrix(state)).subs(star)
+    assert J.rank() == len(f.equations)
+
+
+def test_slip() -> None:
+    # F(xi, phi) = (xi, -phi): Phi = (xi, -phi, -xi_dot, phi_dot), Fix(Phi) = {phi = 0, xi_dot = 0}
+    # (MATH.md §3): r = 2, free xi and phi_dot, the components the spec gives
+    system = reduce_spec(load_spec(SPECS / "slip.yaml"))
+    f = fixed_set(system)
+    xi, phi, xi_dot, phi_dot = system.spec.state
+    assert (f.dimension, f.free, f.dependent) == (2, ("xi", "phi_dot"), ("phi", "xi_dot"))
+    assert f.description == "{phi = 0, xi_dot = 0}"
+    assert_minimal(f, [xi, phi, xi_dot, phi_dot], {phi: 0, xi_dot: 0}, {xi: 1, phi: 0, xi_dot: 0, phi_dot: 1})
+    assert f.parametrisation is not None
+    assert f.parametrisation(0.8, -1.5) == (0.8, 0.0, 0.0, -1.5)
+
+
+def test_swap_has_two_equations_not_four() -> None:
+    # F(x1, x2) = (x2, x1): DF = [[0, 1], [1, 0]], Phi = (x2, x1, -x2_dot, -x1_dot). Phi(s) = s gives
+    # x1 = x2 (twice) and x1_dot = -x2_dot (twice): Fix(Phi) = {x2 = x1, x2_dot = -x1_dot}, r = 2.
+    f, (x1, x2, x1d, x2d) = fix(two_dof("x1: x2, x2: x1", "x1: 0.5, x1_dot: 1.0"))
+    assert (f.dimension, f.free, f.dependent) == (2, ("x1", "x1_dot"), ("x2", "x2_dot"))
+    assert f.description == "{x2 = x1, x2_dot = -x1_dot}"
+    assert_minimal(f, [x1, x2, x1d, x2d], {x2: x1, x2d: -x1d}, {x1: 0.5, x2: 0.5, x1d: 1, x2d: -1})
+    assert f.parametrisation is not None
+    assert f.parametrisation(0.25, 3.0) == (0.25, 0.25, 3.0, -3.0)
+    assert f.parametrisation.complete({"x1": 1.0, "x1_dot": 2.0}) == {"x1": 1.0, "x2": 1.0, "x1_dot": 2.0,
+                                                                       "x2_dot": -2.0}
+
+
+def test_identity_involution() -> None:
+    # F = id: Phi(x, x_dot) = (x, -x_dot), Fix(Phi) = {x1_dot = 0, x2_dot = 0}: r = n = 2, the
+    # positions are free (Phi = id is impossible: it would need DF = I and -DF = I)
+    f, (x1, x2, x1d, x2d) = fix(two_dof("x1: x1, x2: x2", "x1: 0.3, x2: 0.4"))
+    assert (f.dimension, f.free, f.dependent) == (2, ("x1", "x2"), ("x1_dot", "x2_dot"))
+    assert f.description == "{x1_dot = 0, x2_dot = 0}"
+    assert_minimal(f, [x1, x2, x1d, x2d], {x1d: 0, x2d: 0}, {x1: 0.3, x2: 0.4, x1d: 0, x2d: 0})
+    assert f.parametrisation is not None and f.parametrisation(-1.0, 2.0) == (-1.0, 2.0, 0.0, 0.0)
+
+
+def test_nonlinear_involution() -> None:
+    # F(x1, x2) = (x1, x1**2 - x2) is an involution: F(F(x)) = (x1, x1**2 - (x1**2 - x2)) = x.
+    # DF = [[1, 0], [2 x1, -1]], so -DF x_dot = (-x1_dot, -2 x1 x1_dot + x2_dot). Phi(s) = s:
+    # x2 = x1**2 - x2, -x1_dot = x1_dot, -2 x1 x1_dot = 0 (implied): Fix(Phi) = {x2 = x1**2/2, x1_dot = 0},
+    # r = 2, free x1 and x2_dot (given in the spec); at gamma* = (1, 1/2, 0, 1/2).
+    f, (x1, x2, x1d, x2d) = fix(two_dof("x1: x1, x2: x1**2 - x2", "x1: 1.0, x2_dot: 0.5"))
+    assert (f.dimension, f.free, f.dependent) == (2, ("x1", "x2_dot"), ("x2", "x1_dot"))
+    assert f.description == "{x2 = x1**2/2, x1_dot = 0}"
+    assert_minimal(f, [x1, x2, x1d, x2d], {x2: x1**2 / 2, x1d: 0},
+                   {x1: 1, x2: sympy.Rational(1, 2), x1d: 0, x2d: sympy.Rational(1, 2)})
+    assert f.parametrisation is not None
+    assert f.parametrisation(3.0, -0.5) == pytest.approx((3.0, 4.5, 0.0, -0.5), rel=1e-15)
+
+
+def test_parametrisation_is_plain_data() -> None:
+    f, _ = fix(two_dof("x1: x2, x2: x1", "x1: 0.5, x1_dot: 1.0"))
+    p = f.parametrisation
+    assert p is not None
+    back = pickle.loads(pickle.dumps(p))
+    assert back == p and back(0.5, 1.0) == (0.5, 0.5, 1.0, -1.0)
+    assert pickle.loads(pickle.dumps(f)).free == f.free
+    assert "x1" not in p.source and "x2" not in p.source  # generated in v0, v1: no spec text in code
+    with pytest.raises(ValueError, match="expected values of x1, x1_dot"):
+        p(1.0)
