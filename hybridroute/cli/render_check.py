@@ -6,6 +6,7 @@ from rich.table import Table
 from rich.text import Text
 
 from hybridroute.checks import Certification, CheckResult
+from hybridroute.vocab import CheckStatus
 
 from .console import console
 
@@ -13,7 +14,8 @@ from .console import console
 #: the widest id (24) + status (9) + method (16), 3 columns of padding and rule each, a rule, 40
 EVIDENCE_MIN = 40
 WIDE_TABLE = 24 + 9 + 16 + 4 * 3 + 1 + EVIDENCE_MIN
-STYLES = {"pass": "green", "fail": "bold red", "warn": "yellow", "undecided": "magenta"}
+STYLES = {CheckStatus.passed: "green", CheckStatus.failed: "bold red", CheckStatus.warn: "yellow",
+          CheckStatus.undecided: "magenta"}
 
 
 def _evidence(c: CheckResult) -> Text:
@@ -40,11 +42,11 @@ def print_certification(cert: Certification) -> None:
         table.add_column("method", no_wrap=True)
     table.add_column("evidence" if wide else "method: evidence", ratio=1, min_width=EVIDENCE_MIN)
     for c in cert.checks:
-        status = Text(c.status, style=STYLES[c.status])
+        status = Text(c.status.value, style=STYLES[c.status])
         if wide:
-            table.add_row(c.id, status, c.method, _evidence(c))
+            table.add_row(c.id, status, c.method.value, _evidence(c))
         else:
-            table.add_row(c.id, status, Text(f"{c.method}: ", style="italic").append_text(_evidence(c)))
+            table.add_row(c.id, status, Text(f"{c.method.value}: ", style="italic").append_text(_evidence(c)))
     out.print(table)
     b = cert.bounds
     lines = Text()
@@ -67,7 +69,7 @@ def print_certification(cert: Certification) -> None:
     for w in cert.warnings:
         out.print(Text(f"warning: {w}", style="yellow"))
     verdict = Text("certified" if cert.ok else "NOT certified", style="bold green" if cert.ok else "bold red")
-    failing = [c.id for c in cert.checks if c.status in ("fail", "undecided")]
+    failing = [c.id for c in cert.checks if c.status in (CheckStatus.failed, CheckStatus.undecided)]
     tail = "" if cert.ok else f": {', '.join(failing)}"
     out.print(Text(f"{cert.spec}: ").append(verdict).append(tail + f"   ({cert.seconds:.2f} s)"))
     out.print()

@@ -11,6 +11,8 @@ import re
 from dataclasses import dataclass
 from typing import Any
 
+from hybridroute.vocab import CheckStatus
+
 from .expectations import format_value, has_period, outcome_text
 from .judge import counterexample_text
 from .outcome import ERROR, FAILED, PASSED, SKIPPED, Plot, Report, SpecResult
@@ -76,7 +78,8 @@ class Figures:
 Block = Heading | Para | Table | Code | Math | Items | Figures
 
 _STATUS_TONE = {PASSED: OK, FAILED: BAD, ERROR: BAD, SKIPPED: WARN}
-_CHECK_TONE = {"pass": OK, "fail": BAD, "warn": WARN, "undecided": WARN}
+_CHECK_TONE: dict[str, str] = {CheckStatus.passed: OK, CheckStatus.failed: BAD, CheckStatus.warn: WARN,
+                              CheckStatus.undecided: WARN}
 _VERDICT_TONE = {"asymptotically-stable": OK, "neutrally-stable": OK, "unstable": WARN, "not-periodic": WARN}
 
 
@@ -197,7 +200,7 @@ def _checks(result: SpecResult) -> list[Block]:
         case = by_id.get(cid)
         if case is not None and case.expected and case.expected != status:
             expected = f" (expected {case.expected})"
-        elif case is not None and case.expected == status and status != "pass":
+        elif case is not None and case.expected == status and status != CheckStatus.passed:
             expected = " (as expected)"
         else:
             expected = ""

@@ -22,6 +22,7 @@ from __future__ import annotations
 from typing import Any
 
 from hybridroute.spec import Expectations
+from hybridroute.vocab import CheckStatus
 
 from .expectations import evaluate_expectations, format_value, has_period, simulation_outcome
 from .outcome import ERROR, FAILED, PASSED, SKIPPED, Case
@@ -64,13 +65,13 @@ def _check_cases(check: dict[str, Any], expect: Expectations | None) -> list[Cas
             out.append(Case("check", cid, PASSED if good else FAILED,
                             "" if good else f"expected {wanted[cid]}, got {status}: {first_line(detail)}",
                             wanted[cid], status, detail, declared=True))
-        elif status == "fail":  # the default, not an expectation the spec wrote
+        elif status == CheckStatus.failed:  # the default, not an expectation the spec wrote
             out.append(Case("check", cid, FAILED, f"failed (no check may fail unless expect: checks lists it): "
-                            f"{first_line(detail)}", "pass", status, detail))
-        elif status == "undecided":
+                            f"{first_line(detail)}", CheckStatus.passed.value, status, detail))
+        elif status == CheckStatus.undecided:
             out.append(Case("check", cid, SKIPPED, f"undecided: {first_line(detail)}", None, status, detail))
         else:
-            out.append(Case("check", cid, PASSED, f"warning: {first_line(detail)}" if status == "warn" else "",
+            out.append(Case("check", cid, PASSED, f"warning: {first_line(detail)}" if status == CheckStatus.warn else "",
                             None, status, detail))
     return out
 
@@ -86,7 +87,7 @@ def _certified_case(check: dict[str, Any], expect: Expectations | None) -> Case:
     by_status: dict[str, list[str]] = {}
     for item in check.get("checks", []):
         by_status.setdefault(str(item.get("status")), []).append(str(item.get("id")))
-    why = "; ".join(f"{s}: {', '.join(ids)}" for s, ids in sorted(by_status.items()) if s in ("fail", "undecided"))
+    why = "; ".join(f"{s}: {', '.join(ids)}" for s, ids in sorted(by_status.items()) if s in (CheckStatus.failed, CheckStatus.undecided))
     why = f" ({why})" if why else ""
     if not declared:  # say that this is the default, not an expectation the spec wrote
         return Case("certified", "certified", FAILED, f"not certified{why}; a spec must be certified unless its "
