@@ -157,9 +157,20 @@ def _solve(equations: tuple[sympy.Expr, ...], unknowns: list[sympy.Symbol], stat
     for sol in solutions:
         if set(sol) != set(unknowns) or any(e.free_symbols & set(unknowns) for e in sol.values()):
             continue
-        if all(sympy.simplify(sol[u].subs(free_at_star) - at_star[u]) == 0 for u in unknowns):
+        if all(_vanishes(sol[u].subs(free_at_star) - at_star[u]) for u in unknowns):
             return tuple(sol.get(s, s) for s in state)
     return None
+
+
+def _vanishes(e: sympy.Expr) -> bool:
+    """Whether a number is 0: exactly, or to 30 digits (a branch of sqrt at exact γ*). Not
+    ``simplify``, which has no time bound."""
+    if e == 0:
+        return True
+    try:
+        return abs(complex(sympy.N(e, 30))) < 1e-25
+    except (TypeError, ValueError):
+        return False
 
 
 def _source(solution: tuple[sympy.Expr, ...], free: list[sympy.Symbol]) -> str:
