@@ -11,13 +11,15 @@ import contextlib
 import signal
 import time
 from collections.abc import Iterator
+from dataclasses import dataclass, replace
 from typing import Any
 
 from hybridroute.errors import HybridRouteError
+from hybridroute.spec import Expectations
 from hybridroute.timebox import can_bound
 
 from .judge import first_line, judge
-from .outcome import SpecResult
+from .outcome import Plot, SpecResult
 
 
 class OutOfTime(BaseException):
@@ -73,9 +75,57 @@ def routhian_latex(system: Any) -> str:
     return "R^{\\mu} = " + sympy.latex(system.routhian, symbol_names=names)
 
 
+#: the stages of a spec, in order; ``timeout`` is not one (it is where a spec that ran out of time stopped)
+STAGES = ("load", "reduce", "check", "simulate", "plot")
 #: where the failure of a stage goes in the facts of a spec
-_ERROR_KEY = {"load": "spec_error", "reduce": "spec_error", "check": "check_error",
-              "simulate": "simulation_error", "plot": "plot_note"}
+_ERROR_FIELD = {"load": "spec_error", "reduce": "spec_error", "check": "check_error",
+                "simulate": "simulation_error", "plot": "plot_note"}
+
+
+@dataclass(frozen=True)
+class SpecFacts:
+    """What the stages established about one spec, before it is judged.
+
+    Attributes:
+        name, description, expect: from the spec (name: the file's stem until it is read).
+        stage: the stage running or last run (one of :data:`STAGES`).
+        spec_error, spec_stage: why the spec could not be read (``load``) or reduced (``reduce``).
+        routhian, routhian_latex, routhian_mathml: R^μ as text, LaTeX and MathML, when the reduction worked.
+        check, check_error: the ``check --json`` object, or why certification did not finish.
+        simulation, simulation_error: the ``simulate --json`` object, or why it did not finish.
+        plots, plot_note: the figures, or why there are none.
+    """
+
+    name: str
+    stage: str = "load"
+    description: str = ""
+    expect: Expectations | None = None
+    spec_error: str | None = None
+    spec_stage: str | None = None
+    routhian: str | None = None
+    routhian_latex: str | None = None
+    routhian_mathml: str | None = None
+    check: dict[str, Any] | None = None
+    check_error: str | None = None
+    simulation: dict[str, Any] | None = None
+    simulation_error: str | None = None
+    plots: tuple[Plot, ...] = ()
+    plot_note: str = ""
+
+    def failed(self, message: str) -> SpecFacts:
+        """These facts with ``message`` as the failure of the current stage."""
+        changes: dict[str, Any] = {_ERROR_FIELD[self.stage]: message}
+        return replace(self, **changes)
+
+
+class _Progress:
+    """The facts so far of a spec whose stages are running: an exception leaves what was done."""
+
+    def __init__(self, facts: SpecFacts) -> None:
+        self.facts = facts
+
+    def update(self, **changes: Any) -> None:
+        self.facts = replace(self.facts, **changes)
 
 
 def evaluate_spec(path: str, timeout: float | None = None, plots: bool = True) -> SpecResult:
@@ -93,27 +143,27 @@ def evaluate_spec(path: str, timeout: float | None = None, plots: bool = True) -
     from pathlib import Path
 
     started = time.monotonic()
-    facts: dict[str, Any] = {"name": Path(path).stem, "stage": "load"}
+    progress = _Progress(SpecFacts(name=Path(path).stem))
     out_of_time = False
     try:
         with wall_clock_limit(timeout):
-            _run(path, facts, plots)
+            _run(path, progress, plots)
     except OutOfTime:
         out_of_time = True
     except Exception as exc:  # a bug in a stage: the batch goes on, the row says what happened
-        facts[_ERROR_KEY[facts["stage"]]] = _describe(exc)
+        progress.facts = progress.facts.failed(_describe(exc))
+    facts = progress.facts
     # A symbolic step that our bound cut short reports its own timeout and the stage may then end
     # normally (e.g. "could not complete gamma* in time"): the elapsed time says what really happened.
     if out_of_time or (timeout and time.monotonic() - started >= timeout):
-        stage = facts["stage"]
-        facts[_ERROR_KEY[stage]] = f"did not finish within {timeout:g} s (the time bound of a spec, --timeout)"
-        if stage == "check":
-            facts["simulation_error"] = "not run: the spec ran out of time during the certification"
+        facts = facts.failed(f"did not finish within {timeout:g} s (the time bound of a spec, --timeout)")
+        if facts.stage == "check":
+            facts = replace(facts, simulation_error="not run: the spec ran out of time during the certification")
     return _result(path, facts, time.monotonic() - started)
 
 
-def _run(path: str, facts: dict[str, Any], want_plots: bool) -> None:
-    """Fill ``facts`` stage by stage; an exception leaves what was done so far."""
+def _run(path: str, progress: _Progress, want_plots: bool) -> None:
+    """Fill ``progress`` stage by stage; an exception leaves what was done so far."""
     from hybridroute.errors import SpecError
     from hybridroute.spec import load_spec
     from hybridroute.symbolic.mathml import routhian_mathml
@@ -122,9 +172,9 @@ def _run(path: str, facts: dict[str, Any], want_plots: bool) -> None:
     try:
         spec = load_spec(path)
     except SpecError as exc:
-        facts.update(spec_error=str(exc), spec_stage="load")
+        progress.update(spec_error=str(exc), spec_stage="load")
         return
-    facts.update(name=spec.name, description=spec.description, expect=spec.expect, stage="reduce")
+    progress.update(name=spec.name, description=spec.description or "", expect=spec.expect, stage="reduce")
 
     from hybridroute.analysis.simulate import simulate
     from hybridroute.checks import certify, certify_spec
@@ -132,52 +182,50 @@ def _run(path: str, facts: dict[str, Any], want_plots: bool) -> None:
     try:
         system = reduce_spec(spec)
     except SpecError as exc:
-        facts.update(spec_error=str(exc), spec_stage="reduce", stage="check")
+        progress.update(spec_error=str(exc), spec_stage="reduce", stage="check")
         # the checks that need only the spec still say which hypothesis the reduction refused
-        facts["check"] = certify_spec(spec).to_dict()
+        progress.update(check=certify_spec(spec).to_dict())
         return
-    facts["routhian"] = str(system.routhian)
-    facts["routhian_latex"] = routhian_latex(system)
-    facts["routhian_mathml"] = routhian_mathml(system)
+    progress.update(routhian=str(system.routhian), routhian_latex=routhian_latex(system),
+                    routhian_mathml=routhian_mathml(system))
 
-    facts["stage"] = "check"
+    progress.update(stage="check")
     try:
-        facts["check"] = certify(system).to_dict()
+        progress.update(check=certify(system).to_dict())
     except Exception as exc:  # reported in the row, and the simulation still runs
-        facts["check_error"] = _describe(exc)
-    facts["stage"] = "simulate"
+        progress.update(check_error=_describe(exc))
+    progress.update(stage="simulate")
     result = simulate(system)
-    facts["simulation"] = result.to_dict()
+    progress.update(simulation=result.to_dict())
     if want_plots:
-        facts["stage"] = "plot"
+        progress.update(stage="plot")
         from .figures import draw
 
-        facts["plots"], facts["plot_note"] = draw(result, system)
+        drawn, note = draw(result, system)
+        progress.update(plots=drawn, plot_note=note)
 
 
-def _result(path: str, facts: dict[str, Any], seconds: float) -> SpecResult:
+def _result(path: str, facts: SpecFacts, seconds: float) -> SpecResult:
     """The judged result; ``error`` is the first stage that did not give a usable result."""
-    sim = facts.get("simulation")
+    sim = facts.simulation
     error, stage = None, None
-    for key, where in (("spec_error", facts.get("spec_stage", facts["stage"])), ("check_error", "check"),
-                       ("simulation_error", "simulate")):
-        if facts.get(key):
-            error, stage = facts[key], where
+    for message, where in ((facts.spec_error, facts.spec_stage or facts.stage), (facts.check_error, "check"),
+                           (facts.simulation_error, "simulate")):
+        if message:
+            error, stage = message, where
             break
-    cases = judge(expect=facts.get("expect"), spec_error=facts.get("spec_error"), check=facts.get("check"),
-                  check_error=facts.get("check_error"), simulation=sim,
-                  simulation_error=facts.get("simulation_error"))
+    cases = judge(expect=facts.expect, spec_error=facts.spec_error, check=facts.check,
+                  check_error=facts.check_error, simulation=sim, simulation_error=facts.simulation_error)
     sim_case = next((c for c in cases if c.kind == "simulation"), None)
     if error is None and sim_case is not None and sim_case.bad and isinstance(sim, dict):
         # a failed simulation is the row's error; one that stopped as the spec expects is its result
         error, stage = sim.get("error") or "the simulation did not confirm the periodic orbit", "simulate"
     return SpecResult(
-        path=path, name=str(facts.get("name")), description=str(facts.get("description") or ""),
-        stage=stage, error=error, routhian=facts.get("routhian"), routhian_latex=facts.get("routhian_latex"),
-        routhian_mathml=facts.get("routhian_mathml"),
-        check=facts.get("check"), simulation=sim, cases=cases, plots=tuple(facts.get("plots", ())),
-        plot_note=str(facts.get("plot_note") or ""), seconds=seconds,
+        path=path, name=facts.name, description=facts.description, stage=stage, error=error,
+        routhian=facts.routhian, routhian_latex=facts.routhian_latex, routhian_mathml=facts.routhian_mathml,
+        check=facts.check, simulation=sim,
+        cases=cases, plots=facts.plots, plot_note=facts.plot_note, seconds=seconds,
     )
 
 
-__all__ = ["OutOfTime", "evaluate_spec", "first_line", "routhian_latex", "wall_clock_limit"]
+__all__ = ["STAGES", "OutOfTime", "SpecFacts", "evaluate_spec", "first_line", "routhian_latex", "wall_clock_limit"]
