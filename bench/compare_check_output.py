@@ -6,9 +6,10 @@ table for each ``specs/*.yaml`` with ``HYBRIDROUTE_NO_CACHE=1``, and either save
 compares them with saved ones. Only wall times differ between runs of the same code: the JSON
 ``"seconds"`` fields are dropped, and in the table the ``(0.12 s)`` figures are blanked.
 
-Run on the old revision, then on the new one:
+Run on the old revision (a copy of it: ``git archive REV | tar -x -C DIR``, then copy this script
+into DIR/bench), then on the new one:
 
-    python bench/compare_check_output.py --save /tmp/check-before
+    python DIR/bench/compare_check_output.py --save /tmp/check-before
     python bench/compare_check_output.py --against /tmp/check-before
 
 Exit code 0 when every output is identical, 1 otherwise (the differences are printed).
@@ -27,7 +28,9 @@ from pathlib import Path
 from typing import Any
 
 ROOT = Path(__file__).resolve().parent.parent
-HYBRIDROUTE = str(Path(sys.executable).with_name("hybridroute"))
+#: the command of the revision this script is in: ``python -c`` imports hybridroute from the working
+#: directory (ROOT) first, so a copy of another revision (``git archive REV | tar -x -C DIR``) runs its own code
+HYBRIDROUTE = [sys.executable, "-c", "from hybridroute.cli.main import main; main()"]
 SECONDS = re.compile(r"\d+\.\d+ s\b")
 
 
@@ -42,7 +45,7 @@ def without_seconds(obj: Any) -> Any:
 
 def run(spec: Path, *flags: str) -> tuple[int, str]:
     env = {**os.environ, "HYBRIDROUTE_NO_CACHE": "1", "COLUMNS": "160", "NO_COLOR": "1", "TERM": "dumb"}
-    out = subprocess.run([HYBRIDROUTE, "check", str(spec.relative_to(ROOT)), *flags], cwd=ROOT, env=env,
+    out = subprocess.run([*HYBRIDROUTE, "check", str(spec.relative_to(ROOT)), *flags], cwd=ROOT, env=env,
                          capture_output=True, text=True, check=False)
     return out.returncode, out.stdout + out.stderr
 
