@@ -2,14 +2,19 @@
 
 from __future__ import annotations
 
+import json
 import pickle
+import subprocess
+import sys
 
 import pytest
 import sympy
-from conftest import SPECS
+from conftest import ROOT, SPECS
 
+from hybridroute.numeric.model import GeneratedCodeError
 from hybridroute.spec import load_spec, parse_spec
 from hybridroute.symbolic.involution import fixed_set
+from hybridroute.symbolic.parametrisation import Parametrisation
 from hybridroute.symbolic.routh import reduce_spec
 
 
@@ -102,3 +107,26 @@ def test_parametrisation_is_plain_data() -> None:
     assert "x1" not in p.source and "x2" not in p.source  # generated in v0, v1: no spec text in code
     with pytest.raises(ValueError, match="expected values of x1, x1_dot"):
         p(1.0)
+    assert Parametrisation.from_dict(json.loads(json.dumps(p.to_dict()))) == p
+
+
+def test_parametrisation_is_evaluated_without_sympy() -> None:
+    """Numeric code (a sweep over Fix(Phi)) reads the plain data and samples it; sympy stays unloaded."""
+    f, _ = fix(two_dof("x1: x1, x2: x1**2 - x2", "x1: 1.0, x2_dot: 0.5"))
+    assert f.parametrisation is not None
+    code = ("import json, sys\n"
+            "from hybridroute.symbolic.parametrisation import Parametrisation\n"
+            "p = Parametrisation.from_dict(json.loads(sys.argv[1]))\n"
+            "print(json.dumps([p(2.0, 1.0), 'sympy' in sys.modules]))\n")
+    out = subprocess.run([sys.executable, "-c", code, json.dumps(f.parametrisation.to_dict())], capture_output=True,
+                         text=True, timeout=120, cwd=ROOT)
+    assert out.returncode == 0, out.stderr
+    point, sympy_loaded = json.loads(out.stdout)
+    assert point == [2.0, 2.0, 0.0, 1.0] and sympy_loaded is False  # x2 = x1**2/2 = 2 by hand
+
+
+def test_tampered_source_is_refused() -> None:
+    # the source may come from a cache file: only the generator's constructs pass
+    bad = Parametrisation(("a",), ("a", "b"), "def complete(v):\n    return (__import__('os').getcwd(), 0)\n")
+    with pytest.raises(GeneratedCodeError):
+        bad(1.0)

@@ -7,9 +7,7 @@ Shared by the spec reader (which completes γ*), ``check`` (which reports r = di
 
 from __future__ import annotations
 
-import functools
-import math
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -19,51 +17,12 @@ from hybridroute.errors import SymbolicTimeout
 from hybridroute.spec.expr import number
 from hybridroute.timebox import timeboxed
 
+from .parametrisation import Parametrisation
+
 if TYPE_CHECKING:
     from .routh import ReducedSystem
 
 FIX_SOLVE_SECONDS = 5.0  #: time bound for completing γ* from Φ(s) = s
-
-
-@dataclass(frozen=True)
-class Parametrisation:
-    """Fix(Φ) near γ* as the graph of a map: the free coordinates' values → the point s ∈ Fix(Φ).
-
-    Plain data (strings only), so it pickles and crosses process boundaries; calling it needs no
-    sympy. ``source`` is a Python function of the free values (in the order of ``free``) that
-    returns s in the order of ``state_names``; it is generated from sympy expressions rewritten in
-    the names ``v0, v1, ...`` with numbers for the parameters, so it holds no spec text.
-    """
-
-    free: tuple[str, ...]
-    state_names: tuple[str, ...]
-    source: str
-
-    def __call__(self, *values: float) -> tuple[float, ...]:
-        """The point of Fix(Φ) whose free coordinates are ``values`` (state order).
-
-        Raises:
-            ValueError: for a wrong number of values.
-        """
-        if len(values) != len(self.free):
-            raise ValueError(f"expected values of {', '.join(self.free)}, got {len(values)}")
-        return _compiled(self.source)(*(float(v) for v in values))  # type: ignore[no-any-return]
-
-    def complete(self, free_values: Mapping[str, float]) -> dict[str, float]:
-        """The completed state, by name, for the free coordinates' values given by name.
-
-        Raises:
-            KeyError: a free coordinate is missing from ``free_values``.
-        """
-        point = self(*(free_values[name] for name in self.free))
-        return dict(zip(self.state_names, point, strict=True))
-
-
-@functools.lru_cache(maxsize=64)
-def _compiled(source: str) -> Callable[..., tuple[float, ...]]:
-    namespace: dict[str, object] = {"math": math, "__builtins__": {"float": float}}
-    exec(compile(source, "<Fix(Phi) parametrisation>", "exec"), namespace)  # our generated code: numbers, math.*, v0..vk
-    return namespace["complete"]  # type: ignore[return-value]
 
 
 @dataclass(frozen=True)
@@ -174,21 +133,17 @@ def _vanishes(e: sympy.Expr) -> bool:
 
 
 def _source(solution: tuple[sympy.Expr, ...], free: list[sympy.Symbol]) -> str:
-    """Python source of ``complete(v0, v1, ...)`` returning ``solution`` as floats (math only)."""
-    from sympy.printing.pycode import PythonCodePrinter
+    """Python source of ``complete(v)`` returning ``solution`` for the free values ``v``."""
+    from hybridroute.numeric.codegen import Function, generate
 
-    dummies = [sympy.Symbol(f"v{i}") for i in range(len(free))]
+    dummies = tuple(sympy.Dummy(f"v{i}") for i in range(len(free)))
     sub = dict(zip(free, dummies, strict=True))
-    printer = PythonCodePrinter({"fully_qualified_modules": True, "standard": "python3"})
-    parts = []
-    for e in solution:
-        rewritten = e.xreplace(sub)
-        stray = rewritten.free_symbols - set(dummies)
-        if stray:
-            raise ValueError(f"Fix(Phi) depends on {sorted(map(str, stray))}, which are not state components")
-        parts.append(f"float({printer.doprint(rewritten)})")
-    args = ", ".join(str(d) for d in dummies)
-    return f"def complete({args}):\n    return ({', '.join(parts)},)\n"
+    rewritten = tuple(e.xreplace(sub) for e in solution)
+    stray = set().union(*(e.free_symbols for e in rewritten)) - set(dummies)
+    if stray:
+        raise ValueError(f"Fix(Phi) depends on {sorted(map(str, stray))}, which are not state components")
+    return generate([Function("complete", (("v", dummies),), rewritten, "tuple")], cse=False,
+                    header="Fix(Phi) near gamma*: the free components -> the point")
 
 
 def complete_fixed_point(
