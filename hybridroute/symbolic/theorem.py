@@ -62,8 +62,7 @@ NO_IMPACT = "no impact point from gamma*, so there is no Poincare map"
 CROSSES_FIRST = ("gamma crosses S against the guard direction before its impact: the orbits from Fix(Phi) near "
                  "gamma* are not the theorem's periodic orbits")
 #: why Λ₁ ≥ r is withheld when the reset changes p_θ (or may change it)
-MOMENTUM_CHANGES = ("the reset changes the momentum p_theta, which the theorem holds fixed: the orbits from "
-                    "Fix(Phi) near gamma* need not be periodic")
+MOMENTUM_CHANGES = "the reset changes p_theta (mu+ != mu): the period theorem and its bound assume p_theta conserved"
 MOMENTUM_UNKNOWN = "undecided whether the reset preserves the momentum p_theta, which the theorem holds fixed"
 
 
