@@ -36,8 +36,8 @@ def test_every_hypothesis_holds_both_bounds_apply() -> None:
     ({"momentum_conserved": False}, MOMENTUM_CHANGES),
     ({"momentum_conserved": None}, MOMENTUM_UNKNOWN),
     ({"crosses_before_impact": True}, CROSSES_FIRST),
-    # the momentum is the earlier hypothesis: it is the reason when both fail
-    ({"crosses_before_impact": True, "momentum_conserved": False}, MOMENTUM_CHANGES),
+    # the crossing is the earlier hypothesis: it is the reason when both fail
+    ({"crosses_before_impact": True, "momentum_conserved": False}, CROSSES_FIRST),
 ])
 def test_lambda1_is_withheld_without_its_hypotheses(change: dict[str, object], reason: str) -> None:
     b = bounds_for(facts(**change))

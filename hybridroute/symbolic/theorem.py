@@ -92,19 +92,20 @@ class OrbitFacts:
 def bounds_for(facts: OrbitFacts) -> Bounds:
     """The bounds of docs/math.md §5 that apply to the orbit ``facts`` describe, with the reasons.
 
-    Λ₀ ≥ (2n − 1) − β needs β. Λ₁ ≥ r needs r, Δ = Φ near s⁻, p_θ conserved by the reset (the
-    theorem's orbits all have the one μ), and no crossing of S before the impact (else the orbits
-    from Fix(Φ) near γ* are not the theorem's periodic orbits); the first hypothesis that fails,
-    in that order, is the reason given. Without an impact neither bound has anything to bound.
+    Λ₀ ≥ (2n − 1) − β needs β. Λ₁ ≥ r needs r, Δ = Φ near s⁻, no crossing of S before the
+    impact (else the orbits from Fix(Φ) near γ* are not the theorem's periodic orbits) and p_θ
+    conserved by the reset (the theorem's orbits all have the one μ); the first hypothesis that
+    fails, in that order, is the reason given (the order ``simulate`` has used). Without an impact
+    neither bound has anything to bound.
     """
     if not facts.impact:
         return Bounds(None, None, NO_IMPACT, NO_IMPACT)
     bounds = theorem_bounds(facts.n, facts.r, facts.beta, facts.reset_holds_near_impact)
     if bounds.Lambda1_min is None:
         return bounds
+    if facts.crosses_before_impact:
+        return replace(bounds, Lambda1_min=None, Lambda1_reason=CROSSES_FIRST)
     if facts.momentum_conserved is not True:
         why = MOMENTUM_CHANGES if facts.momentum_conserved is False else MOMENTUM_UNKNOWN
         return replace(bounds, Lambda1_min=None, Lambda1_reason=why)
-    if facts.crosses_before_impact:
-        return replace(bounds, Lambda1_min=None, Lambda1_reason=CROSSES_FIRST)
     return bounds
