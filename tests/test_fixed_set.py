@@ -49,7 +49,7 @@ def assert_minimal(f, state: list[sympy.Symbol], on_set: dict[sympy.Symbol, symp
 
 def test_slip() -> None:
     # F(xi, phi) = (xi, -phi): Phi = (xi, -phi, -xi_dot, phi_dot), Fix(Phi) = {phi = 0, xi_dot = 0}
-    # (MATH.md §3): r = 2, free xi and phi_dot, the components the spec gives
+    # (docs/math.md §3): r = 2, free xi and phi_dot, the components the spec gives
     system = reduce_spec(load_spec(SPECS / "slip.yaml"))
     f = fixed_set(system)
     xi, phi, xi_dot, phi_dot = system.spec.state

@@ -1,4 +1,4 @@
-"""The rule that decides which of the theorem's bounds apply (MATH.md §5), from the facts of an orbit."""
+"""The rule that decides which of the theorem's bounds apply (docs/math.md §5), from the facts of an orbit."""
 
 from __future__ import annotations
 

@@ -1,5 +1,5 @@
 """Certify the hypotheses of the period theorem for one system: run every check, then compute
-r = dim Fix(Φ), β = rank(DΔ|TS) at s⁻ and the bounds the theorem predicts (MATH.md §2–5)."""
+r = dim Fix(Φ), β = rank(DΔ|TS) at s⁻ and the bounds the theorem predicts (docs/math.md §2–5)."""
 
 from __future__ import annotations
 

@@ -1,5 +1,5 @@
 """Fix(Φ) near γ* as the graph of a map from r free state components to the point s ∈ Fix(Φ),
-as plain data (MATH.md §3).
+as plain data (docs/math.md §3).
 
 :func:`hybridroute.symbolic.involution.fixed_set` solves Φ(s) = s once, symbolically, and prints
 the solution as generated Python source (:mod:`hybridroute.numeric.codegen`); this module holds
