@@ -67,3 +67,24 @@ def test_check_withholds_lambda1_for_a_retro_reflecting_reset() -> None:
     assert momentum.counterexample.residual == pytest.approx(6.0, rel=1e-12)  # |-mu - mu| = 2 mu
     assert cert.bounds["Lambda1_min"] is None and cert.bounds["Lambda1_reason"] == MOMENTUM_CHANGES
     assert cert.bounds["Lambda0_min"] == 0 and cert.fix_dim == 1
+
+
+def test_the_check_texts_of_a_momentum_changing_reset_agree_with_what_the_orbit_does() -> None:
+    """Issue: reset_matches_Phi promised a periodic orbit from every gamma* while momentum_preserved said
+    the orbit cannot close; both false for a retro-reflection. What is true (docs/math.md §8): Delta = Phi
+    holds, the period theorem does not apply (mu+ = -mu), and the orbit does close after two impacts
+    (tests/test_simulate_periodicity.py shows it against the closed form). So neither text may promise
+    the theorem's orbit, and the momentum check may not say the orbit cannot close."""
+    from hybridroute.analysis.simulate import simulate
+    from hybridroute.symbolic.routh import reduce_spec
+
+    text = (SPECS / "spring_pendulum.yaml").read_text(encoding="utf-8").split("\nexpect:")[0] + "\n"
+    retro = text.replace("reset:\n  r_dot: -r_dot\n", "reset:\n  r_dot: -r_dot\n  theta_dot: -theta_dot\n")
+    spec = parse_spec(retro, "retro.yaml")
+    checks = {c.id: c for c in certify_spec(spec).checks}
+    assert checks["momentum_preserved"].status == "fail"
+    assert checks["reset_matches_Phi"].status == "pass"
+    assert "every gamma*" not in checks["reset_matches_Phi"].detail
+    assert "no periodic orbit" in checks["reset_matches_Phi"].detail
+    assert "cannot close" not in checks["momentum_preserved"].detail
+    assert simulate(reduce_spec(spec)).period_multiple == 2  # it does close, after two impacts

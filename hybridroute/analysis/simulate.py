@@ -31,7 +31,7 @@ from hybridroute.numeric.system import Array, HybridSystem
 from hybridroute.options import SimulationOptions
 from hybridroute.poincare.impact import reset_condition, reset_rank
 from hybridroute.poincare.spectrum import poincare_spectrum
-from hybridroute.symbolic.theorem import theorem_bounds
+from hybridroute.symbolic.theorem import OrbitFacts, bounds_for
 from hybridroute.vocab import Direction, Verdict
 
 from .notes import REVERSIBILITY_POINTS
@@ -156,18 +156,16 @@ def simulate(system: ReducedSystem | NumericModel, periods: int | None = None, t
     timings["spectrum"] = time.perf_counter() - clock
 
     returned = _return_time(hs, run, start, mu0)
-    bounds = theorem_bounds(hs.n, fix_dim, beta, None if rc is None else rc.holds_near_impact)
     early = _crossing_before_impact(hs, run, options.atol)
     if early is not None:
         warnings.append(f"gamma crosses S against the '{hs.direction}' direction at t = {early:.10g}, before the "
                         "impact: its mirror image under Phi is an impact of the flow from Delta(s-), which therefore "
                         "does not return to gamma* as the period theorem needs (docs/math.md §4).")
-        if bounds.Lambda1_min is not None:
-            bounds = replace(bounds, Lambda1_min=None, Lambda1_reason="gamma crosses S before the impact: the "
-                             "orbits from Fix(Phi) near gamma* are not the theorem's periodic orbits")
-    if mu_changes and bounds.Lambda1_min is not None:
-        bounds = replace(bounds, Lambda1_min=None, Lambda1_reason="the reset changes p_theta (mu+ != mu): the "
-                         "period theorem and its bound assume p_theta conserved")
+    # the one rule that check uses too: which of the theorem's bounds apply to this orbit, and why not
+    bounds = bounds_for(OrbitFacts(n=hs.n, r=fix_dim, beta=beta,
+                                   reset_holds_near_impact=None if rc is None else rc.holds_near_impact,
+                                   impact=s_minus is not None, crosses_before_impact=early is not None,
+                                   momentum_conserved=not mu_changes))
     why = not_periodic(options, start, early, None if spectrum is None else spectrum.return_residual, s_minus,
                        closure, multiple)
     if why and spectrum is not None:

@@ -41,8 +41,10 @@ def momentum_preserved(ctx: Context) -> CheckResult:
                            "by construction")
     ev = ctx.on_surface([Pair(f"p_{th}(Delta(s))", ctx.num(system.mu_plus), ctx.num(system.mu))])
     return result("momentum_preserved", ev, f"p_{th}(Delta(s)) = mu on S: the momentum map is preserved",
-                  f"p_{th}(Delta(s)) differs from mu on S: the reset changes the momentum, so the next flow has "
-                  "another Routhian and the orbit cannot close")
+                  f"p_{th}(Delta(s)) differs from mu on S: the reset changes the momentum, so the flow after an "
+                  "impact has another Routhian R^{mu+} and the period theorem does not apply; an orbit closes only "
+                  "if mu returns as well (a sign flip mu+ = -mu of a Routhian even in mu can, after two impacts), "
+                  "which simulate measures")
 
 
 def guard_regular(ctx: Context) -> CheckResult:

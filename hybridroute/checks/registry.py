@@ -205,8 +205,10 @@ register(Check("vector_field_reversible", 100, lambda run: reversal.vector_field
 register(Check("routhian_invariant", 90,
                lambda run: reversal.routhian_invariant(run.ctx, run.result("vector_field_reversible")), _SYSTEM,
                reads=("vector_field_reversible",)))
-register(Check("reset_matches_Phi", 110, lambda run: reset_matches_phi(run.ctx, run.locus, run.impact),
-               _IMPACT | {Input.locus}, charged=frozenset({Input.locus})))
+# what Delta = Phi gives depends on p_theta being conserved (the theorem's orbits have one mu)
+register(Check("reset_matches_Phi", 110,
+               lambda run: reset_matches_phi(run.ctx, run.locus, run.impact, run.result("momentum_preserved")),
+               _IMPACT | {Input.locus}, charged=frozenset({Input.locus}), reads=("momentum_preserved",)))
 register(Check("guard_regular", 120, lambda run: hybrid.guard_regular(run.ctx), _SYSTEM))
 register(Check("guard_transversal", 130, lambda run: impact.guard_transversal(run.ctx, run.impact), _IMPACT,
                charged=frozenset({Input.impact})))

@@ -150,8 +150,15 @@ def _this_orbit(impact: ImpactPoint) -> str:
     return ""
 
 
-def reset_matches_phi(ctx: Context, locus: Locus, impact: ImpactPoint) -> CheckResult:
-    """The check's result: pass on all of S; on a locus, warn if s⁻ lands on it and fail if not."""
+def reset_matches_phi(ctx: Context, locus: Locus, impact: ImpactPoint,
+                      momentum: CheckResult | None = None) -> CheckResult:
+    """The check's result: pass on all of S; on a locus, warn if s⁻ lands on it and fail if not.
+
+    What the condition gives is said only as far as it is true: the period theorem also needs
+    p_θ conserved by the reset (``momentum`` is the result of ``momentum_preserved``); when it is
+    not, Δ = Φ still holds as stated, but it promises no periodic orbit (docs/math.md §8).
+    """
+    conserved = momentum is None or momentum.status is not CheckStatus.failed
     ev = locus.evidence
     n = ev.numeric
     method = ev.method if locus.kind == "all" else (Evidence.both if locus.proven else Evidence.numeric)
@@ -161,6 +168,10 @@ def reset_matches_phi(ctx: Context, locus: Locus, impact: ImpactPoint) -> CheckR
                            n.max_residual if n.points else None, ev.symbolic.timed_out)
 
     if locus.kind == "all":
+        if not conserved:
+            return out(CheckStatus.passed, "Delta = Phi on all of S, but the reset changes p_theta "
+                       "(momentum_preserved), so the period theorem gives no periodic orbit: after an impact the flow "
+                       "has another Routhian, and an orbit closes only if mu returns too (simulate measures it)")
         return out(CheckStatus.passed, "Delta = Phi on all of S: every gamma* whose first crossing of S is an impact gives a "
                    "periodic orbit" + _this_orbit(impact))
     at = impact_residual(ctx, impact)
@@ -181,6 +192,10 @@ def reset_matches_phi(ctx: Context, locus: Locus, impact: ImpactPoint) -> CheckR
                    "for the orbit from gamma*", n.counterexample)
     tol = IMPACT_SLACK * impact.error
     if at_impact.residual <= tol:
+        if not conserved:
+            return out(CheckStatus.warn, f"{found}; at the impact of gamma*, |Delta(s-) - Phi(s-)| = "
+                       f"{at_impact.residual:.2e} <= {tol:.1e}, but the reset changes p_theta (momentum_preserved), so "
+                       "the period theorem gives no periodic orbit from it")
         return out(CheckStatus.warn, f"{found}; at the impact of gamma*, |Delta(s-) - Phi(s-)| = {at_impact.residual:.2e} "
                    f"<= {tol:.1e}: this orbit is periodic if its impact is its first crossing of S, but only the gamma* "
                    "whose impact lands where Delta = Phi give periodic orbits" + _this_orbit(impact))
