@@ -27,6 +27,7 @@ against :class:`ScipyEngine` member by member.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol, runtime_checkable
@@ -138,8 +139,146 @@ class ScipyEngine:
         return None
 
 
-def _model(data: Mapping[str, Any] | NumericModel) -> NumericModel:
-    return data if isinstance(data, NumericModel) else NumericModel.from_data(data)
+_MODELS: dict[str, NumericModel] = {}  #: per worker process: models rebuilt from plain data, by content
 
 
-__all__ = ["Engine", "Impact", "OnImpact", "OnMember", "Point", "ScipyEngine", "first_impact"]
+def _model(data: Mapping[str, Any]) -> NumericModel:
+    """The model of ``data`` in this worker, rebuilt (and its code compiled) once per content."""
+    import json
+
+    key = json.dumps(data, sort_keys=True)
+    model = _MODELS.get(key)
+    if model is None:
+        model = _MODELS[key] = NumericModel.from_data(data)
+    return model
+
+
+def evaluate_chunk(data: Mapping[str, Any], points: Sequence[Point], options: SimulationOptions,
+                   tolerance: float | None) -> list[MemberResult]:
+    """In a worker: the members of ``points`` (a module-level function, so that it pickles)."""
+    model = _model(data)
+    return [evaluate_member(model, p, options, tolerance) for p in points]
+
+
+def chunks(count: int, workers: int, most: int = 16) -> list[range]:
+    """Index ranges of at most ``most`` points, about four per worker (progress stays live, and
+    one slow member does not hold a whole share of the grid)."""
+    size = max(1, min(most, count // max(1, 4 * workers)))
+    return [range(i, min(count, i + size)) for i in range(0, count, size)]
+
+
+class PoolEngine:
+    """The reference in ``jobs`` local worker processes (the pool of :mod:`hybridroute.report.runner`:
+    a forkserver with the modules preloaded, workers that exit when the caller dies). Each
+    worker receives the model as plain data (``to_data()``) and needs no sympy."""
+
+    name = "pool"
+
+    def __init__(self, jobs: int):
+        self.jobs = max(1, int(jobs))
+
+    def evaluate(self, model: NumericModel, points: Sequence[Point], options: SimulationOptions, *,
+                 tolerance: float | None = None, on_result: OnMember | None = None) -> list[MemberResult]:
+        if self.jobs == 1 or len(points) <= 1:
+            return ScipyEngine().evaluate(model, points, options, tolerance=tolerance, on_result=on_result)
+        from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+
+        from hybridroute.report.runner import _context, _exit_with
+
+        data = model.to_data()
+        out: list[MemberResult | None] = [None] * len(points)
+        with ProcessPoolExecutor(max_workers=min(self.jobs, len(points)), mp_context=_context(),
+                                 initializer=_exit_with, initargs=(os.getpid(),)) as pool:
+            pending: dict[Future[list[MemberResult]], range] = {
+                pool.submit(evaluate_chunk, data, [points[i] for i in r], options, tolerance): r
+                for r in chunks(len(points), self.jobs)}
+            try:
+                while pending:
+                    finished, _ = wait(pending, return_when=FIRST_COMPLETED)
+                    for fut in finished:
+                        r = pending.pop(fut)
+                        for i, m in zip(r, fut.result(), strict=True):
+                            out[i] = m
+                            if on_result is not None:
+                                on_result(i, m)
+            except BaseException:
+                pool.shutdown(wait=False, cancel_futures=True)
+                raise
+        return [m for m in out if m is not None]
+
+    def impacts(self, model: NumericModel, points: Sequence[Point], options: SimulationOptions) -> list[Impact]:
+        # the solve asks for 1 + k points at a time: less than a process round trip is worth
+        return ScipyEngine().impacts(model, points, options)
+
+    def close(self) -> None:
+        return None
+
+
+class DaskEngine:
+    """The reference on a Dask distributed cluster at ``address`` (the ``distributed`` extra).
+
+    The model goes to the cluster once as plain data (scattered); each task is a chunk of
+    points evaluated by :func:`evaluate_chunk`, the same code as the local engines.
+
+    Raises:
+        FamilyInputError: when ``distributed`` is not installed or the scheduler cannot be reached.
+    """
+
+    name = "dask"
+
+    def __init__(self, address: str, timeout: float = 10.0):
+        from .grid import FamilyInputError
+
+        try:
+            from distributed import Client
+        except ImportError:
+            raise FamilyInputError("--scheduler: Dask distributed is not installed (pip install "
+                                   "'hybridroute[distributed]')") from None
+        try:
+            self.client = Client(address, timeout=timeout)
+        except (OSError, TimeoutError) as exc:
+            raise FamilyInputError(f"--scheduler: cannot reach a Dask scheduler at {address!r}: {exc}") from None
+
+    def evaluate(self, model: NumericModel, points: Sequence[Point], options: SimulationOptions, *,
+                 tolerance: float | None = None, on_result: OnMember | None = None) -> list[MemberResult]:
+        from distributed import as_completed
+
+        if not points:
+            return []
+        workers = max(1, len(self.client.scheduler_info().get("workers", {})))
+        data = self.client.scatter(model.to_data(), broadcast=True)
+        futures = {}
+        for r in chunks(len(points), workers):
+            fut = self.client.submit(evaluate_chunk, data, [dict(points[i]) for i in r], options, tolerance,
+                                     pure=False)
+            futures[fut] = r
+        out: list[MemberResult | None] = [None] * len(points)
+        for fut in as_completed(futures):
+            r = futures[fut]
+            for i, m in zip(r, fut.result(), strict=True):
+                out[i] = m
+                if on_result is not None:
+                    on_result(i, m)
+        return [m for m in out if m is not None]
+
+    def impacts(self, model: NumericModel, points: Sequence[Point], options: SimulationOptions) -> list[Impact]:
+        return ScipyEngine().impacts(model, points, options)
+
+    def close(self) -> None:
+        self.client.close()
+
+
+def make_engine(jobs: int | None = None, scheduler: str | None = None) -> Engine:
+    """The engine for ``--jobs`` / ``--scheduler``: Dask when a scheduler is given, else a local
+    pool of ``jobs`` processes (None: the cores this process may use), in-process for 1."""
+    if scheduler:
+        return DaskEngine(scheduler)
+    if jobs is None:
+        from hybridroute.report.runner import default_jobs
+
+        jobs = default_jobs()
+    return ScipyEngine() if jobs <= 1 else PoolEngine(jobs)
+
+
+__all__ = ["DaskEngine", "Engine", "Impact", "OnImpact", "OnMember", "Point", "PoolEngine", "ScipyEngine",
+           "evaluate_chunk", "first_impact", "make_engine"]
