@@ -122,9 +122,11 @@ def unpinned(m: MemberResult, pinned: Sequence[Pinned]) -> list[complex]:
     return rest
 
 
-def outside(m: MemberResult, pinned: Sequence[Pinned]) -> int:
-    """How many unpinned eigenvalues lie outside the unit circle by more than τ."""
-    return sum(1 for z in unpinned(m, pinned) if abs(z) > 1 + _tau(m))
+def outside(m: MemberResult, pinned: Sequence[Pinned], margin: bool = True) -> int:
+    """How many unpinned eigenvalues lie outside the unit circle: by more than τ (``margin``: the
+    grid's test, which a member on the circle to within its accuracy does not trip), or at all
+    (the bisection's test, which locates |λ| = 1 itself, not |λ| = 1 + τ)."""
+    return sum(1 for z in unpinned(m, pinned) if abs(z) > 1 + (_tau(m) if margin else 0.0))
 
 
 def kind_of(z: complex, tau: float) -> BoundaryKind:
@@ -153,7 +155,7 @@ def locate(axis: str, a_value: float, a: MemberResult, b_value: float, b: Member
     """Bisect between two neighbours whose counts of unpinned eigenvalues outside the circle
     differ, until the bracket is at most ``tolerance`` wide (or a member in it has no spectrum)."""
     lo_v, lo, hi_v, hi = a_value, a, b_value, b
-    n_lo = outside(lo, pinned)
+    n_lo = outside(lo, pinned, margin=False)
     note = ""
     while abs(hi_v - lo_v) > tolerance:
         mid_v = 0.5 * (lo_v + hi_v)
@@ -163,7 +165,7 @@ def locate(axis: str, a_value: float, a: MemberResult, b_value: float, b: Member
         if not has_spectrum(mid):
             note = f"the member at {axis} = {mid_v:.10g} has no spectrum ({mid.outcome}); the bracket stops there"
             break
-        if outside(mid, pinned) == n_lo:
+        if outside(mid, pinned, margin=False) == n_lo:
             lo_v, lo = mid_v, mid
         else:
             hi_v, hi = mid_v, mid
