@@ -9,12 +9,13 @@ from __future__ import annotations
 
 import gc
 
-from . import cmd_check, cmd_reduce, cmd_report, cmd_schema, cmd_simulate
+from . import cmd_check, cmd_family, cmd_reduce, cmd_report, cmd_schema, cmd_simulate
 from .app import app
 
 __all__ = ["app", "main"]
 
-for _command in (cmd_check.check, cmd_reduce.reduce, cmd_report.report, cmd_schema.schema, cmd_simulate.simulate):
+for _command in (cmd_check.check, cmd_reduce.reduce, cmd_report.report, cmd_schema.schema, cmd_simulate.simulate,
+                 cmd_family.family):
     app.command()(_command)
 
 
