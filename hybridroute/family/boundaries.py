@@ -13,6 +13,7 @@ doubling), or as a complex pair e^{±iω}. It is located by bisection on that ax
 from __future__ import annotations
 
 import enum
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -157,6 +158,15 @@ def locate(axis: str, a_value: float, a: MemberResult, b_value: float, b: Member
     lo_v, lo, hi_v, hi = a_value, a, b_value, b
     n_lo = outside(lo, pinned, margin=False)
     note = ""
+    if outside(hi, pinned, margin=False) == n_lo:
+        # the counts differ only by the τ margin: the crossing is at one of the two members, to
+        # within its accuracy (a grid point on the boundary); report that member
+        near = min((a_value, a), (b_value, b), key=lambda vm: min(
+            (abs(abs(z) - 1) for z in unpinned(vm[1], pinned)), default=math.inf))
+        z = crossing_eigenvalue(near[1], near[1], pinned) or 0j
+        return Boundary(axis=axis, at=near[0], kind=kind_of(z, _tau(near[1])), between=(a_value, b_value),
+                        where=dict(where or {}), bracket=(near[0], near[0]), tolerance=tolerance,
+                        eigenvalue=(z.real, z.imag), note="on the grid member itself (|lambda| = 1 to within tau)")
     while abs(hi_v - lo_v) > tolerance:
         mid_v = 0.5 * (lo_v + hi_v)
         if mid_v in (lo_v, hi_v):
