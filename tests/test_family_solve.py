@@ -16,6 +16,7 @@ References, written here with plain ``solve_ivp`` on the SLIP by hand (tests/ref
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -91,3 +92,25 @@ def test_the_count_of_solved_names_must_match_the_codimension() -> None:
     slip = load_model("specs/slip.yaml")
     with pytest.raises(FamilyInputError, match="nothing to solve"):
         run_family(slip, [parse_vary("xi=0.85:0.9:2")], ["phi_dot"])
+
+
+def test_simulate_suggests_the_family_solve_command(tmp_path) -> None:
+    # the spec with xi* = 0.85: the impact misses the locus phi = phi0 (by 0.04 in phi); simulate
+    # prints the family command, and that command's solution lifts off at phi0 by the reference
+    from typer.testing import CliRunner
+
+    from hybridroute.cli.main import app
+
+    text = Path("specs/slip_touchdown.yaml").read_text().replace("  xi: 0.9\n", "  xi: 0.85\n")
+    spec = tmp_path / "td85.yaml"
+    spec.write_text(text.split("expect:")[0])
+    r = CliRunner().invoke(app, ["simulate", str(spec), "--periods", "1"])
+    hint = f"hybridroute family {spec} --vary xi=0.85:0.85:1 --solve phi_dot"
+    assert hint in r.stdout.replace("\n", " "), r.stdout
+    f = CliRunner().invoke(app, [*hint.split()[1:], "--json", "--jobs", "1"])
+    import json
+
+    (member,) = json.loads(f.stdout)["members"]
+    assert member["outcome"] == "periodic"
+    # |phi(s-) - phi0| <= 1e-8 by the solve; the reference flow (rtol 1e-12) agrees to ~1e-9
+    assert abs(lift_off_angle(0.85, member["solved"]["phi_dot"]) - PHI0) <= 1e-7

@@ -76,5 +76,10 @@ def simulate(
     else:
         from .render_simulate import print_simulation
 
-        print_simulation(result, written)
+        hint = None
+        if result.reset is not None and not result.reset.holds_at_impact and result.impact_state is not None:
+            from hybridroute.family.suggest import solve_command
+
+            hint = solve_command(model, [float(v) for v in result.impact_state], str(spec))
+        print_simulation(result, written, hint)
     raise typer.Exit(code=EXIT_OK if result.ok else EXIT_FAILED)

@@ -40,8 +40,9 @@ def outcome_row(r: SimulationResult) -> str:
     return "not periodic: " + "; ".join(r.not_periodic)
 
 
-def print_simulation(r: SimulationResult, written: list[Path] | None = None) -> None:
-    """Print the simulation summary, the spectrum and the bounds."""
+def print_simulation(r: SimulationResult, written: list[Path] | None = None, solve_hint: str | None = None) -> None:
+    """Print the simulation summary, the spectrum and the bounds; ``solve_hint``: a ``family --solve``
+    command that finds the gamma* whose impact lies on the locus Delta = Phi (when it fails at s-)."""
     out = console()
     if r.outcome is not None:
         out.print(Text(f"FAILED: {r.outcome.message}", style="bold red"))
@@ -75,6 +76,10 @@ def print_simulation(r: SimulationResult, written: list[Path] | None = None) -> 
     for w in r.warnings:
         out.print(Text(f"warning: {w}", style="yellow"))
     out.print(Text(r.certified_note, style="italic"))
+    if solve_hint:
+        out.print(Text("Delta = Phi fails at s- but D(Delta - Phi) is rank-deficient on TS: it may hold on a locus of "
+                       "S (docs/math.md §5, §9). To find the gamma* whose impact lands there:", style="yellow"))
+        out.print(Text(f"  {solve_hint}"), soft_wrap=True)
 
     sp = r.spectrum
     if sp is not None:
