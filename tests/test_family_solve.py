@@ -114,3 +114,28 @@ def test_simulate_suggests_the_family_solve_command(tmp_path) -> None:
     assert member["outcome"] == "periodic"
     # |phi(s-) - phi0| <= 1e-8 by the solve; the reference flow (rtol 1e-12) agrees to ~1e-9
     assert abs(lift_off_angle(0.85, member["solved"]["phi_dot"]) - PHI0) <= 1e-7
+
+
+def test_a_fold_of_the_locus_is_an_outcome() -> None:
+    # tests/specs/gain_oscillators.yaml solving the frequency w for the locus x2(t_i) = c0:
+    # x2* cos(w pi/2) = c0, so w = (2/pi) arccos(c0/x2*) (c0 = 0.1). As x2* falls to c0 the solution
+    # reaches w = 0, where dR/dw = -x2* (pi/2) sin(w pi/2) vanishes: a turning point in x2*, and for
+    # x2* < c0 there is no solution at all
+    from conftest import ROOT
+
+    model = load_model(ROOT / "tests" / "specs" / "gain_oscillators.yaml")
+    r = run_family(model, [parse_vary("x2=0.15:0.09:7")], ["w"])
+    *regular, at_fold, past = r.members
+    for m in regular:
+        # Newton to a residual <= 10 (rtol (1 + |s-|) + atol) ~ 1e-9 with dR/dw ~ 0.02..0.1: w to ~1e-7
+        assert_allclose(m.solved["w"], (2 / np.pi) * np.arccos(0.1 / m.point["x2"]), atol=1e-7)
+        assert m.outcome == "periodic"
+    # at x2* = c0 (to rounding) the residual is quadratic in w: R ~ c0 (w pi/2)^2 / 2 <= 1e-9 holds for
+    # |w| <= (2/pi) sqrt(2e-9/c0) ~ 1e-4; the solve stops inside that
+    assert abs(at_fold.solved["w"]) <= 1e-3
+    assert past.outcome == "fold" and past.error.startswith("fold:")
+    # |R| = |1 - a| |x2(t_i) - c0| >= 0.7 (c0 - x2*) = 0.007 (the best w is 0)
+    assert past.residual is not None and past.residual >= 0.007 - 1e-9
+    (fold,) = r.folds
+    assert fold.axis == "x2"
+    assert_allclose(fold.between, (0.1, 0.09), atol=1e-12)
