@@ -153,11 +153,24 @@ def _model(data: Mapping[str, Any]) -> NumericModel:
     return model
 
 
-def evaluate_chunk(data: Mapping[str, Any], points: Sequence[Point], options: SimulationOptions,
+def evaluate_chunk(data: Mapping[str, Any] | None, points: Sequence[Point], options: SimulationOptions,
                    tolerance: float | None) -> list[MemberResult]:
-    """In a worker: the members of ``points`` (a module-level function, so that it pickles)."""
-    model = _model(data)
+    """In a worker: the members of ``points`` (a module-level function, so that it pickles).
+    ``data`` None: the model the pool's initializer installed (:func:`_pool_worker`)."""
+    model = _model(data) if data is not None else _POOL_MODEL[0]
     return [evaluate_member(model, p, options, tolerance) for p in points]
+
+
+_POOL_MODEL: list[NumericModel] = []  #: in a pool worker: the model, installed once by the initializer
+
+
+def _pool_worker(caller: int, data: Mapping[str, Any]) -> None:
+    """A pool worker's initializer: exit with the caller (as report's workers do), and rebuild the
+    model from plain data once, so that chunks carry only their points."""
+    from hybridroute.report.runner import _exit_with
+
+    _exit_with(caller)
+    _POOL_MODEL[:] = [NumericModel.from_data(data)]
 
 
 def chunks(count: int, workers: int, most: int = 16) -> list[range]:
@@ -183,14 +196,13 @@ class PoolEngine:
             return ScipyEngine().evaluate(model, points, options, tolerance=tolerance, on_result=on_result)
         from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 
-        from hybridroute.report.runner import _context, _exit_with
+        from hybridroute.report.runner import _context
 
-        data = model.to_data()
         out: list[MemberResult | None] = [None] * len(points)
         with ProcessPoolExecutor(max_workers=min(self.jobs, len(points)), mp_context=_context(),
-                                 initializer=_exit_with, initargs=(os.getpid(),)) as pool:
+                                 initializer=_pool_worker, initargs=(os.getpid(), model.to_data())) as pool:
             pending: dict[Future[list[MemberResult]], range] = {
-                pool.submit(evaluate_chunk, data, [points[i] for i in r], options, tolerance): r
+                pool.submit(evaluate_chunk, None, [points[i] for i in r], options, tolerance): r
                 for r in chunks(len(points), self.jobs)}
             try:
                 while pending:
