@@ -39,3 +39,11 @@ def test_dask_cluster_gives_the_local_members() -> None:
 def test_an_unreachable_scheduler_is_an_input_error() -> None:
     with pytest.raises(FamilyInputError, match="cannot reach a Dask scheduler"):
         DaskEngine("tcp://127.0.0.1:1", timeout=0.5)
+
+
+def test_without_distributed_the_scheduler_option_says_what_to_install(monkeypatch) -> None:
+    import sys
+
+    monkeypatch.setitem(sys.modules, "distributed", None)  # import distributed -> ImportError
+    with pytest.raises(FamilyInputError, match=r"pip install 'hybridroute\[distributed\]'"):
+        DaskEngine("tcp://127.0.0.1:8786")

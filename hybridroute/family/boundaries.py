@@ -87,9 +87,10 @@ def has_spectrum(m: MemberResult) -> bool:
 
 
 def pinned_eigenvalues(members: Sequence[MemberResult]) -> list[Pinned]:
-    """The multipliers pinned over the family (see the module's docstring), with their reason."""
+    """The multipliers pinned over the family (see the module's docstring), with their reason.
+    None from fewer than two members with a spectrum: one member shows no behaviour over a family."""
     spectra = [m for m in members if has_spectrum(m)]
-    if not spectra:
+    if len(spectra) < 2:
         return []
     out: list[Pinned] = []
     all_pm1 = all(all(min(abs(complex(*e) - 1), abs(complex(*e) + 1)) <= _tau(m) for e in m.eigenvalues)

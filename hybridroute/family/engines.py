@@ -180,6 +180,9 @@ def chunks(count: int, workers: int, most: int = 16) -> list[range]:
     return [range(i, min(count, i + size)) for i in range(0, count, size)]
 
 
+IN_PROCESS_BELOW = 4  #: fewer members than this run in this process: starting workers costs more than they save
+
+
 class PoolEngine:
     """The reference in ``jobs`` local worker processes (the pool of :mod:`hybridroute.report.runner`:
     a forkserver with the modules preloaded, workers that exit when the caller dies). Each
@@ -192,7 +195,7 @@ class PoolEngine:
 
     def evaluate(self, model: NumericModel, points: Sequence[Point], options: SimulationOptions, *,
                  tolerance: float | None = None, on_result: OnMember | None = None) -> list[MemberResult]:
-        if self.jobs == 1 or len(points) <= 1:
+        if self.jobs == 1 or len(points) < IN_PROCESS_BELOW:
             return ScipyEngine().evaluate(model, points, options, tolerance=tolerance, on_result=on_result)
         from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 
