@@ -19,10 +19,11 @@ def family(
     spec: Annotated[Path, typer.Argument(help="A spec file (YAML).", metavar="SPEC", show_default=False)],
     vary: Annotated[list[str], typer.Option(
         "--vary", help="An axis NAME=START:STOP:COUNT (COUNT values from START to STOP); NAME is a free "
-        "component of gamma*, mu, or a parameter. Repeat for a grid.", show_default=False)],
+        "component of gamma*, mu, or a parameter. Repeat for a grid.", metavar="NAME=START:STOP:COUNT",
+        show_default=False)],
     solve: Annotated[list[str] | None, typer.Option(
         "--solve", help="Solve this name (a free component of gamma*, mu or a parameter) member by member so "
-        "that Delta(s-) = Phi(s-); repeat for as many as the locus's codimension in S.", show_default=False)] = None,
+        "that Delta(s-) = Phi(s-); repeat for as many as the locus's codimension in S.", metavar="NAME", show_default=False)] = None,
     jobs: Annotated[int | None, typer.Option(
         "--jobs", "-j", min=1, help="Worker processes (default: the cores available; 1: in this process).",
         show_default=False)] = None,
