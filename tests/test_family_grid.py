@@ -46,3 +46,15 @@ def test_axis_values_and_grid_order() -> None:
     g = Grid((parse_vary("a=0:1:2"), parse_vary("b=0:2:3")))
     assert list(g.indices()) == [(0, 0), (0, 1), (0, 2), (1, 0), (1, 1), (1, 2)]
     assert g.point((1, 2)) == {"a": 1.0, "b": 2.0} and g.size == 6
+
+
+def test_pool_workers_need_no_sympy() -> None:
+    # the pool's forkserver imports hybridroute.family.engines (and the worker rebuilds the model from
+    # plain data): neither may pull in sympy, which costs ~1 s per process and is not needed
+    import subprocess
+    import sys
+
+    code = ("import sys, hybridroute.family.engines, hybridroute.processes; "
+            "from hybridroute.numeric.model import NumericModel; print('sympy' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"

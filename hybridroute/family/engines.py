@@ -167,9 +167,9 @@ _POOL_MODEL: list[NumericModel] = []  #: in a pool worker: the model, installed 
 def _pool_worker(caller: int, data: Mapping[str, Any]) -> None:
     """A pool worker's initializer: exit with the caller (as report's workers do), and rebuild the
     model from plain data once, so that chunks carry only their points."""
-    from hybridroute.report.runner import _exit_with
+    from hybridroute.processes import exit_with
 
-    _exit_with(caller)
+    exit_with(caller)
     _POOL_MODEL[:] = [NumericModel.from_data(data)]
 
 
@@ -184,8 +184,8 @@ IN_PROCESS_BELOW = 4  #: fewer members than this run in this process: starting w
 
 
 class PoolEngine:
-    """The reference in ``jobs`` local worker processes (the pool of :mod:`hybridroute.report.runner`:
-    a forkserver with the modules preloaded, workers that exit when the caller dies). Each
+    """The reference in ``jobs`` local worker processes (:mod:`hybridroute.processes`, as ``report``'s:
+    a forkserver that has imported this module, workers that exit when the caller dies). Each
     worker receives the model as plain data (``to_data()``) and needs no sympy."""
 
     name = "pool"
@@ -199,10 +199,10 @@ class PoolEngine:
             return ScipyEngine().evaluate(model, points, options, tolerance=tolerance, on_result=on_result)
         from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 
-        from hybridroute.report.runner import _context
+        from hybridroute.processes import context
 
         out: list[MemberResult | None] = [None] * len(points)
-        with ProcessPoolExecutor(max_workers=min(self.jobs, len(points)), mp_context=_context(),
+        with ProcessPoolExecutor(max_workers=min(self.jobs, len(points)), mp_context=context(["hybridroute.family.engines"]),
                                  initializer=_pool_worker, initargs=(os.getpid(), model.to_data())) as pool:
             pending: dict[Future[list[MemberResult]], range] = {
                 pool.submit(evaluate_chunk, None, [points[i] for i in r], options, tolerance): r
@@ -289,7 +289,7 @@ def make_engine(jobs: int | None = None, scheduler: str | None = None) -> Engine
     if scheduler:
         return DaskEngine(scheduler)
     if jobs is None:
-        from hybridroute.report.runner import default_jobs
+        from hybridroute.processes import default_jobs
 
         jobs = default_jobs()
     return ScipyEngine() if jobs <= 1 else PoolEngine(jobs)

@@ -15,11 +15,11 @@ from __future__ import annotations
 
 import multiprocessing
 import os
-import threading
-import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
+
+from hybridroute.processes import context, default_jobs, exit_with
 
 from .judge import judge
 from .outcome import Report, SpecResult
@@ -29,51 +29,11 @@ from .worker import evaluate_spec
 OnResult = Callable[[SpecResult, int, int], None]
 
 
-def default_jobs() -> int:
-    """The number of cores this process may use."""
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # not Linux
-        return max(1, os.cpu_count() or 1)
-
-
 def _context() -> multiprocessing.context.BaseContext:
-    if "forkserver" in multiprocessing.get_all_start_methods():
-        ctx = multiprocessing.get_context("forkserver")
-        ctx.set_forkserver_preload(["hybridroute.report.preload"])
-        return ctx
-    return multiprocessing.get_context("spawn")
+    return context(["hybridroute.report.preload"])
 
 
-def _running(pid: int) -> bool:
-    """Whether process ``pid`` exists and has not exited (a zombie has)."""
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    try:
-        with open(f"/proc/{pid}/stat") as fh:
-            return fh.read().rsplit(")", 1)[1].split()[0] != "Z"
-    except (OSError, IndexError):
-        return True  # no /proc: os.kill said it exists
-
-
-def _exit_with(caller: int) -> None:
-    """In a worker: exit when ``caller`` (the process running the report) is gone, e.g. killed with
-    SIGKILL, instead of waiting forever for work that will never come.
-
-    The caller is watched by pid, not as the parent: a forkserver's workers are its children, and
-    they hold the pipe whose closing would end the forkserver, so neither would ever notice.
-    """
-
-    def watch() -> None:
-        while _running(caller):
-            time.sleep(0.5)
-        os._exit(1)
-
-    threading.Thread(target=watch, name="hybridroute-caller-watch", daemon=True).start()
+_exit_with = exit_with  # the worker initializer (hybridroute.processes)
 
 
 def _crashed(path: str, why: str) -> SpecResult:
