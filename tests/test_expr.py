@@ -143,10 +143,11 @@ def test_parser_limits_are_clean_errors() -> None:
     ("1" * 41, "integer literal is too long", 0),
     ("1" * 5000, "integer literal is too long", 0),  # CPython's own 4300-digit cap, reworded
     ("0x" + "f" * 2000, "integer literal is too long", 0),  # str() of this int would raise
-    ("log(0)*x", "expression is not finite (division by zero?)", 0),
-    ("sqrt(-1)*x", "expression is not real (the root or log of a negative number?)", 0),
-    ("x*asin(2)", "expression is not real", 0),
-    ("x + (-8)**(1/3)", "expression is not real", 0),
+    ("log(0)*x", "'log(0)' is not finite", 0),
+    # refused where the non-real value is built, at its own column
+    ("sqrt(-1)*x", "'sqrt(-1)' is not real", 0),
+    ("x*asin(2)", "'asin(2)' is not real", 2),
+    ("x + (-8)**(1/3)", "'(-8)**(1/3)' is not real", 4),
     ("x + \u03be", "character 'ξ' (U+03BE) is not allowed", 4),
     ("\U0001d465", "character '𝑥' (U+1D465) is not allowed", 0),  # NFKC would read it as x
     ("x\x00", "control character U+0000 is not allowed", 1),

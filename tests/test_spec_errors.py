@@ -151,7 +151,7 @@ CASES: list[tuple[str, dict[int, str], list[str]]] = [
     ("parameter-uses-later-one", {6: "  m: k/4"},
      ["6:6: parameters.m: 'k' cannot appear here ('k' is not a parameter declared before this one)"]),
     ("parameter-not-finite", {6: "  m: log(0)"},
-     ["6:6: parameters.m: expression is not finite (division by zero?) (a finite expression)"]),
+     ["6:6: parameters.m: 'log(0)' is not finite (division by zero, or log(0)?) (a finite real number)"]),
     ("exp-overflow", {6: "  m: sin(exp(exp(9)))"},  # exp(exp(9)) ~ 1e3519 is a number larger than 700
      ["6:10: parameters.m: exp() of a number larger than 700 overflows (|argument| <= 700)"]),
     # sin(e^70000) would need 30000 digits of pi: exp(700)**100 (offset 14) is refused first

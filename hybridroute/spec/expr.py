@@ -19,6 +19,12 @@ later numeric stage).
 Numbers are exact: a literal ``0.1`` is the rational ``1/10`` read from the text as typed (not
 from the nearest double), so parameters stay exact through the symbolic stage. Only ASCII is
 accepted: Python's parser would silently NFKC-normalise names (``𝑥`` is read as ``x``).
+
+Every intermediate value that is a number is checked where it is built, and refused at its own
+column when it is not a finite real number that a double can hold: ``sqrt(-1)``, ``asin(2)``,
+``atan2(0, 0)``, ``log(0)``, ``1e200*1e200`` and ``1e-300*1e-300`` never reach sympy's later
+stages (``Max(x, sqrt(-1))`` is refused at ``sqrt``, not by sympy's comparison). The whole
+translation of one expression is bounded by :data:`PARSE_SECONDS` of CPU time.
 """
 
 from __future__ import annotations
@@ -28,12 +34,14 @@ import keyword
 import math
 import re
 import sys
+import warnings
 from collections.abc import Mapping
 from typing import Any, NoReturn
 
 import sympy
 
-from hybridroute.errors import ExpressionError
+from hybridroute.errors import ExpressionError, SymbolicTimeout
+from hybridroute.timebox import budget_seconds, timeboxed
 
 MAX_LENGTH = 8000  #: characters in one expression
 MAX_NODES = 4000  #: ast nodes in one expression
@@ -42,6 +50,13 @@ MAX_LITERAL_DIGITS = 40  #: significant digits of a number literal
 MAX_EXPONENT = 100  #: |n| for a numeric exponent n
 MAX_POWER_DIGITS = 200  #: decimal digits of number**number
 MAX_EXP_ARGUMENT = 700  #: |a| for exp(a), sinh(a), cosh(a) of a number a (e**709 is the largest double)
+#: CPU seconds for translating one expression (HYBRIDROUTE_BUDGET_PARSE overrides it); the largest
+#: allowed Lagrangian (MAX_NODES terms) takes well under a second
+PARSE_SECONDS = 5.0
+DOUBLE_MAX = sys.float_info.max  #: the largest double, 1.8e308
+DOUBLE_MIN = sys.float_info.min  #: the smallest normal double, 2.2e-308
+#: module names users carry over from numpy / math code: ``np.sin`` is ``sin`` here
+_MODULE_PREFIXES = frozenset({"np", "numpy", "math", "cmath", "sympy", "sp", "mp", "mpmath", "scipy"})
 
 #: name -> (sympy constructor, arity)
 FUNCTIONS: dict[str, tuple[Any, int]] = {
@@ -126,6 +141,25 @@ def name_problem(name: object) -> str | None:
     return None
 
 
+def shown(value: object, limit: int = 60) -> str:
+    """``value`` as text for a message, at most about ``limit`` characters: an integer of 4 700
+    digits is never converted to text (Python refuses to), nor a 3 000-character line printed."""
+    if isinstance(value, sympy.Integer):
+        value = int(value)
+    if isinstance(value, int) and not isinstance(value, bool):
+        digits = len(str(abs(value))) if value.bit_length() < 200 else int(value.bit_length() * math.log10(2)) + 1
+        if digits > 30:
+            return f"an integer of about {digits} digits"
+        return str(value)
+    if isinstance(value, sympy.Rational) and not isinstance(value, sympy.Integer):
+        if max(value.p.bit_length(), value.q.bit_length()) > 100:
+            return f"a fraction of about {int(max(value.p.bit_length(), value.q.bit_length()) * math.log10(2))} digits"
+    if isinstance(value, sympy.Basic) and sympy.count_ops(value, visual=False) > 200:
+        return "an expression of more than 200 operations"
+    text = str(value)
+    return text if len(text) <= limit else text[:limit] + "..."
+
+
 #: a decimal literal as typed: Python's (no sign) or YAML 1.1's (sign, underscores, ``.5``, ``1.``)
 _DECIMAL = re.compile(r"(?P<sign>[-+]?)(?P<int>[0-9_]*)(?:\.(?P<frac>[0-9_]*))?(?:[eE](?P<exp>[-+]?[0-9_]+))?\Z")
 
@@ -204,12 +238,21 @@ _EXP_LIKE = frozenset({"exp", "sinh", "cosh"})
 
 
 class _Translator:
-    def __init__(self, names: Mapping[str, sympy.Symbol], source: str):
+    def __init__(self, names: Mapping[str, sympy.Expr], source: str):
         self.names = names
         self.source = source
         self.count = 0
 
     def visit(self, node: ast.AST, depth: int) -> sympy.Expr:
+        return _checked(self.build(node, depth), node, self.text(node))
+
+    def text(self, node: ast.AST) -> str:
+        """The source of ``node``, shortened for a message."""
+        start, end = _col(node), getattr(node, "end_col_offset", None) or len(self.source)
+        part = self.source[start:end]
+        return "'" + (part if len(part) <= 40 else part[:37] + "...") + "'"
+
+    def build(self, node: ast.AST, depth: int) -> sympy.Expr:
         self.count += 1
         if self.count > MAX_NODES:
             raise ExpressionError("expression is too large", 0, f"at most {MAX_NODES} terms")
@@ -229,6 +272,12 @@ class _Translator:
             return self.binop(node, depth)
         if isinstance(node, ast.Call):
             return self.call(node, depth)
+        if (isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name)
+                and node.value.id in _MODULE_PREFIXES):
+            prefix = node.value.id
+            wanted = node.attr if node.attr in FUNCTIONS or node.attr in CONSTANTS else None
+            hint = f"write '{wanted}', without '{prefix}.'" if wanted else f"drop '{prefix}.': " + _ALLOWED_SUMMARY
+            raise ExpressionError(f"'{prefix}.{node.attr}': attribute access is not allowed", _col(node), hint)
         message = _REFUSED_NODES.get(type(node), f"'{type(node).__name__}' is not allowed")
         raise ExpressionError(message, _col(node), _ALLOWED_SUMMARY)
 
@@ -301,7 +350,9 @@ class _Translator:
                 if value == 0:
                     raise ExpressionError("division by zero", _col(operand), "a non-zero divisor")
                 terms.append(1 / value if value.is_Number else sympy.Pow(value, -1))
-        return sympy.Add(*terms) if group is _ADDITIVE else sympy.Mul(*terms)
+        if group is _ADDITIVE:
+            return _built(lambda: sympy.Add(*terms), "+", node)
+        return _built(lambda: sympy.Mul(*terms), "*", node)
 
     def power(self, base: sympy.Expr, exponent: sympy.Expr, node: ast.AST) -> sympy.Expr:
         """``base**exponent``; ``node`` is the exponent's, where a refusal points."""
@@ -310,7 +361,7 @@ class _Translator:
                 raise ExpressionError("exponent is too large", _col(node), f"|exponent| <= {MAX_EXPONENT}")
             if base.is_Number and base != 0:
                 # digits of base**exponent, estimated from logarithms, before computing anything
-                digits = abs(float(exponent)) * abs(math.log10(abs(float(base)))) if abs(base) != 1 else 0.0
+                digits = abs(float(exponent)) * abs(_log10(base)) if abs(base) != 1 else 0.0
                 if digits > MAX_POWER_DIGITS:
                     raise ExpressionError("power of numbers is too large", _col(node), f"a result of at most {MAX_POWER_DIGITS} digits")
             elif base.is_number and not base.is_Number:
@@ -326,10 +377,15 @@ class _Translator:
                                           "a result between 1e-308 and 1e308")
             if base == 0 and exponent.is_negative:
                 raise ExpressionError("division by zero", _col(node), "a non-zero base")
-        return sympy.Pow(base, exponent)
+        elif exponent.is_number and base.is_number and base == 0:
+            raise ExpressionError("0 to a power that is not a plain number is not allowed", _col(node), "a non-zero base")
+        return _built(lambda: sympy.Pow(base, exponent), "**", node)
 
     def call(self, node: ast.Call, depth: int) -> sympy.Expr:
         if not isinstance(node.func, ast.Name):
+            if (isinstance(node.func, ast.Attribute) and isinstance(node.func.value, ast.Name)
+                    and node.func.value.id in _MODULE_PREFIXES):
+                self.build(node.func, depth + 1)  # np.sin(x): says to drop 'np.'
             raise ExpressionError("only the allowed functions may be called", _col(node), ", ".join(FUNCTIONS))
         fname = node.func.id
         if fname not in FUNCTIONS:
@@ -353,7 +409,85 @@ class _Translator:
             if big:
                 raise ExpressionError(f"{fname}() of a number larger than {MAX_EXP_ARGUMENT} overflows",
                                       _col(node), f"|argument| <= {MAX_EXP_ARGUMENT}")
-        return func(*args)
+        return _built(lambda: func(*args), f"{fname}()", node)
+
+
+def _log10(value: sympy.Rational) -> float:
+    """log10 |value| of a non-zero rational, from its integers (float() of 1e-600 is 0)."""
+    return math.log10(abs(int(value.p))) - math.log10(int(value.q))
+
+
+def _built(make: Any, what: str, node: ast.AST) -> sympy.Expr:
+    """``make()``, with sympy's own refusals (``Max`` of numbers it cannot compare, a NaN
+    comparison, an overflow) turned into a located :class:`ExpressionError`."""
+    try:
+        return make()
+    except (ValueError, TypeError, AttributeError, ArithmeticError, RecursionError, MemoryError) as exc:
+        raise ExpressionError(f"{what} cannot be evaluated here ({type(exc).__name__})", _col(node),
+                              "finite real arguments") from None
+
+
+def _not_double(text: str, node: ast.AST) -> NoReturn:
+    raise ExpressionError(text, _col(node), f"a magnitude between {DOUBLE_MIN:.3g} and {DOUBLE_MAX:.3g}, or 0")
+
+
+def _checked(value: sympy.Expr, node: ast.AST, text: str) -> sympy.Expr:
+    """``value``, refused at ``node``'s column when it is a number that is not finite, not real,
+    or outside the range of doubles; for a non-number, its numeric coefficients are checked."""
+    if not isinstance(value, sympy.Basic):
+        return value
+    if value.is_Number:
+        _check_rational(value, node, text)
+        return value
+    if value.free_symbols:
+        for a in value.args:
+            if a.is_Number:
+                _check_rational(a, node, f"the coefficient {shown(a)} of {text}")
+        if value.has(sympy.zoo, sympy.nan, sympy.oo, -sympy.oo):
+            raise ExpressionError("this part is not finite (division by zero?)", _col(node), "a finite expression")
+        if value.has(sympy.I):
+            raise ExpressionError("this part is not real (the root or log of a negative number?)", _col(node),
+                                  "a real expression")
+        return value
+    if value.has(sympy.zoo, sympy.nan, sympy.oo, -sympy.oo):
+        raise ExpressionError(f"{text} is not finite (division by zero, or log(0)?)", _col(node),
+                              "a finite real number")
+    try:
+        approx = value.evalf(15)
+        re_part, im_part = approx.as_real_imag()
+        finite = re_part.is_Number and im_part.is_Number
+    except (ValueError, TypeError, AttributeError, ArithmeticError, RecursionError):
+        finite = False
+    if not finite or re_part in (sympy.nan, sympy.zoo) or abs(re_part) == sympy.oo:
+        raise ExpressionError(f"{text} cannot be evaluated to a finite number", _col(node),
+                              "a finite real number")
+    if im_part != 0 and (value.has(sympy.I) or value.is_real is not True):
+        raise ExpressionError(f"{text} is not real: {shown(value)} (the root or log of a negative number?)",
+                              _col(node), "a real number")
+    magnitude = abs(re_part)
+    if magnitude > DOUBLE_MAX:
+        _not_double(f"{text} is about {sympy.Float(re_part, 3)}: no double holds it", node)
+    if magnitude != 0 and magnitude < DOUBLE_MIN:
+        _not_double(f"{text} is about {sympy.Float(re_part, 3)}: a double would round it to 0", node)
+    return value
+
+
+def _check_rational(value: sympy.Expr, node: ast.AST, text: str) -> None:
+    if value in (sympy.zoo, sympy.nan) or value.is_infinite:
+        raise ExpressionError(f"{text} is not finite (division by zero?)", _col(node), "a finite real number")
+    if value.is_Float:
+        return  # sympy Floats come only from sympy itself (never from spec text); their range is a double's
+    if value == 0:
+        return
+    p, q = int(value.p), int(value.q)
+    try:
+        magnitude = abs(p / q)
+    except OverflowError:
+        magnitude = math.inf
+    if magnitude > DOUBLE_MAX:
+        _not_double(f"{text} is about 1e{_log10(value):+.0f}: no double holds it", node)
+    if magnitude < DOUBLE_MIN:
+        _not_double(f"{text} is about 1e{_log10(value):+.0f}: a double would round it to 0", node)
 
 
 def _col(node: ast.AST) -> int:
@@ -390,12 +524,14 @@ def _refuse_characters(text: str) -> None:
             raise ExpressionError(f"control character U+{ord(ch):04X} is not allowed", i, "printable ASCII")
 
 
-def parse_expression(text: str | int | float, names: Mapping[str, sympy.Symbol]) -> sympy.Expr:
+def parse_expression(text: str | int | float, names: Mapping[str, sympy.Expr]) -> sympy.Expr:
     """Translate one expression into sympy.
 
     Args:
         text: the expression (or a number, as YAML may hand over).
-        names: the declared names and the symbols they stand for. Nothing else may appear
+        names: the declared names and what they stand for: their symbols, or (to evaluate a
+            number, or to check an expression at the parameters' values) their values, so that
+            every intermediate value is checked where it is built. Nothing else may appear
             besides ``pi``, ``E`` and the functions in :data:`FUNCTIONS`.
 
     Returns:
@@ -420,13 +556,16 @@ def parse_expression(text: str | int | float, names: Mapping[str, sympy.Symbol])
         raise ExpressionError("expression is empty", 0, "a number or an expression")
     lead = len(source) - len(source.lstrip())
     try:
-        tree = ast.parse(source[lead:], mode="eval")
+        with warnings.catch_warnings():
+            # Python warns (on stderr, unlocated) about "1if x"; as an error it is a located syntax error
+            warnings.simplefilter("error", SyntaxWarning)
+            tree = ast.parse(source[lead:], mode="eval")
     except SyntaxError as exc:
         # offset 0: the text ended too early; point just past its end
         offset = min(exc.offset - 1 + lead, len(text)) if exc.offset else len(text.rstrip())
         if "Exceeds the limit" in str(exc.msg):  # CPython's own cap on decimal integer literals
             raise ExpressionError("integer literal is too long", lead, f"at most {MAX_LITERAL_DIGITS} digits") from None
-        raise ExpressionError(f"syntax error: {exc.msg}", offset, _ALLOWED_SUMMARY) from None
+        raise _syntax_error(source, str(exc.msg), offset) from None
     except (RecursionError, MemoryError):
         raise ExpressionError("expression cannot be parsed: too many terms or levels for Python's parser", 0,
                               f"at most {MAX_DEPTH} levels, or split it with parameters") from None
@@ -436,6 +575,30 @@ def parse_expression(text: str | int | float, names: Mapping[str, sympy.Symbol])
                 node.col_offset += lead  # type: ignore[attr-defined]
                 if getattr(node, "end_col_offset", None) is not None:
                     node.end_col_offset += lead  # type: ignore[attr-defined]
+    seconds = budget_seconds("parse", PARSE_SECONDS)
+    try:
+        return timeboxed(lambda: _translate(tree, names, source), seconds, "reading an expression")
+    except SymbolicTimeout:
+        raise ExpressionError(f"expression could not be read within {seconds:g} s of CPU time", 0,
+                              "a smaller expression (the parse budget, HYBRIDROUTE_BUDGET_PARSE)") from None
+    except RecursionError:
+        raise ExpressionError("expression is nested too deeply for sympy", 0,
+                              f"at most {MAX_DEPTH} levels, or split it with parameters") from None
+
+
+def _syntax_error(source: str, message: str, offset: int) -> ExpressionError:
+    """A located syntax error, with a hint for what users carry over from other notations."""
+    message = re.sub(r" \(detected at line \d+\)", "", message)  # the text is one line: its file line is given
+    prime = re.search(r"([A-Za-z][A-Za-z0-9_]*)\s*'", source)
+    if prime and "'" in source[offset - 1:offset + 1] + source[prime.start():prime.end()]:
+        return ExpressionError(f"syntax error: {message}", prime.end() - 1,
+                               f"a velocity is written {prime.group(1)}_dot, not {prime.group(1)}'")
+    if "'" in source or '"' in source:
+        return ExpressionError(f"syntax error: {message}", offset, "no quotes inside an expression")
+    return ExpressionError(f"syntax error: {message}", offset, _ALLOWED_SUMMARY)
+
+
+def _translate(tree: ast.Expression, names: Mapping[str, sympy.Expr], source: str) -> sympy.Expr:
     result = _Translator(names, source).visit(tree.body, 0)
     if result.has(sympy.zoo, sympy.nan, sympy.oo, -sympy.oo):
         raise ExpressionError("expression is not finite (division by zero?)", 0, "a finite expression")
@@ -447,9 +610,7 @@ def parse_expression(text: str | int | float, names: Mapping[str, sympy.Symbol])
             except (TypeError, OverflowError):
                 big = True
             if big:
-                raise ExpressionError(f"{e} overflows double precision", 0, f"|argument| <= {MAX_EXP_ARGUMENT}")
-    if result.has(sympy.I) or any(
-        e.is_number and e.is_real is False for e in sympy.preorder_traversal(result)  # asin(2), (-8)**(1/3)
-    ):
+                raise ExpressionError(f"{shown(e)} overflows double precision", 0, f"|argument| <= {MAX_EXP_ARGUMENT}")
+    if result.has(sympy.I):
         raise ExpressionError("expression is not real (the root or log of a negative number?)", 0, "a real expression")
     return result
