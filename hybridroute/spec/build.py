@@ -23,7 +23,7 @@ from hybridroute.symbolic.involution import fixed_point_completion
 from hybridroute.timebox import timeboxed
 
 from . import format as fmt
-from .expr import name_problem, parse_expression
+from .expr import name_problem, parse_expression, shown
 from .model import MU, Expectations, Spec, Tolerance
 from .yamlio import MAX_BYTES, Document, Location, Path, dotted, read_yaml
 
@@ -96,15 +96,33 @@ class _Builder:
             self.add(path, message, expected, offset=exc.offset)
             return None
 
+    def at_values(self, path: Path, value: Any, names: Mapping[str, sympy.Symbol],
+                  subs: Mapping[sympy.Symbol, sympy.Expr]) -> bool:
+        """Whether the expression at ``path`` (already read with symbolic parameters) can also be
+        read with every parameter replaced by its value: ``1/(k - 4)`` with k = 4 is refused here,
+        at the column of ``(k - 4)``, and so is a coefficient that only the values make overflow."""
+        if not subs:
+            return True
+        concrete = {n: subs.get(sym, sym) for n, sym in names.items()}
+        try:
+            parse_expression(value, concrete)
+        except ExpressionError as exc:
+            self.add(path, f"{exc.message}, with the parameters' values", exc.expected, offset=exc.offset)
+            return False
+        return True
+
     def value(self, path: Path, value: Any, names: Mapping[str, sympy.Symbol],
               subs: Mapping[sympy.Symbol, sympy.Expr], what: str = "a number") -> sympy.Expr | None:
-        """An expression that must evaluate to a finite real number once ``subs`` is applied."""
-        e = self.expr(path, value, names)
-        if e is None:
+        """An expression that must evaluate to a finite real number once ``subs`` is applied.
+
+        It is read with the parameters' values in place of their names, so that every
+        intermediate value is checked as it is built: ``c: 10**b`` with b = 10**10 is refused at
+        ``b`` (an exponent too large), never computed."""
+        v = self.expr(path, value, {n: subs.get(sym, sym) for n, sym in names.items()})
+        if v is None:
             return None
-        if e.free_symbols & self.failed:
-            return None  # it uses a parameter whose own problem was reported
-        v = e.subs(subs)
+        if v.free_symbols & self.failed:
+            return None  # it uses a parameter whose own problem was reported (it stays a symbol)
         if not v.is_number:
             free = ", ".join(sorted(str(s) for s in v.free_symbols))
             self.add(path, f"must be {what}, but depends on {free}", f"{what}: numbers and parameters only")
@@ -118,7 +136,7 @@ class _Builder:
             self.add(path, "cannot be evaluated to a number", what)
             return None
         if abs(f.imag) > 1e-12 * max(1.0, abs(f.real)) or not sympy.Float(f.real).is_finite:
-            self.add(path, f"must be a finite real number, got {v}", what)
+            self.add(path, f"must be a finite real number, got {shown(v)}", what)
             return None
         return v
 
@@ -166,14 +184,18 @@ class _Builder:
         q_names = {k: v for k, v in symbols.items() if not k.endswith("_ddot") and v is not MU}
 
         lagrangian = self.expr(("lagrangian",), data.get("lagrangian"), q_names) if "lagrangian" in data else None
+        if lagrangian is not None and not self.at_values(("lagrangian",), data["lagrangian"], q_names, values):
+            lagrangian = None
         momentum = (self.value(("momentum",), data["momentum"], param_names, values)
                     if "momentum" in data else None)
         guard = direction = None
         if isinstance(data.get("guard"), dict) and "h" in data["guard"]:
             guard = self.expr(("guard", "h"), data["guard"]["h"], q_names)
+            if guard is not None and not self.at_values(("guard", "h"), data["guard"]["h"], q_names, values):
+                guard = None
             direction = data["guard"].get("direction", "rising")
-        reset = self.reset(data, symbols, coords, q_names)
-        involution = self.involution(data, symbols, shape, cyclic, param_names)
+        reset = self.reset(data, symbols, coords, q_names, values)
+        involution = self.involution(data, symbols, shape, cyclic, param_names, values)
         fixed = given = None
         if involution is not None and "fixed_point" in data and isinstance(data["fixed_point"], dict):
             fixed, given = self.fixed_point(data, symbols, shape, involution, param_names, values)
@@ -274,7 +296,8 @@ class _Builder:
         return out
 
     def reset(self, data: dict[str, Any], symbols: dict[str, sympy.Symbol], coords: list[str],
-              names: Mapping[str, sympy.Symbol]) -> tuple[tuple[str, sympy.Expr], ...] | None:
+              names: Mapping[str, sympy.Symbol],
+              values: Mapping[sympy.Symbol, sympy.Expr]) -> tuple[tuple[str, sympy.Expr], ...] | None:
         raw = data.get("reset")
         if not isinstance(raw, dict):
             return None
@@ -291,7 +314,7 @@ class _Builder:
                 ok = False
                 continue
             e = self.expr(path, text, names)
-            if e is None:
+            if e is None or not self.at_values(path, text, names, values):
                 ok = False
                 continue
             out.append((str(key), e))
@@ -301,7 +324,8 @@ class _Builder:
         return tuple(sorted(out, key=lambda kv: order[kv[0]]))
 
     def involution(self, data: dict[str, Any], symbols: dict[str, sympy.Symbol], shape: list[str], cyclic: str,
-                   params: Mapping[str, sympy.Symbol]) -> tuple[sympy.Expr, ...] | None:
+                   params: Mapping[str, sympy.Symbol],
+                   values: Mapping[sympy.Symbol, sympy.Expr]) -> tuple[sympy.Expr, ...] | None:
         raw = data.get("involution")
         if not isinstance(raw, dict):
             return None
@@ -323,7 +347,7 @@ class _Builder:
                 ok = False
                 continue
             e = self.expr(path, text, names)
-            if e is None:
+            if e is None or not self.at_values(path, text, names, values):
                 ok = False
                 continue
             images[key] = e
@@ -387,14 +411,12 @@ class _Builder:
         x = float(v.evalf(20))
         if f.kind == fmt.INT:
             if not (v.is_integer or x.is_integer()):
-                self.add(path, f"must be an integer, got {v}", "an integer")
+                self.add(path, f"must be an integer, got {shown(v)}", "an integer")
                 return None
             x = int(round(x))
-        if f.minimum is not None and x < f.minimum:
-            self.add(path, f"{x:g} is too small", f"at least {f.minimum:g}")
-            return None
-        if f.exclusive_minimum is not None and x <= f.exclusive_minimum:
-            self.add(path, f"{x:g} is too small", f"greater than {f.exclusive_minimum:g}")
+        problem = fmt.range_problem(f, x)
+        if problem is not None:
+            self.add(path, *problem)
             return None
         return x
 

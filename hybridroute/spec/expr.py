@@ -440,9 +440,11 @@ def _checked(value: sympy.Expr, node: ast.AST, text: str) -> sympy.Expr:
         _check_rational(value, node, text)
         return value
     if value.free_symbols:
+        # its numeric coefficients, two levels down: sympy distributes 5e399*(a + b) into 5e399*a + 5e399*b
         for a in value.args:
-            if a.is_Number:
-                _check_rational(a, node, f"the coefficient {shown(a)} of {text}")
+            for b in (a, *a.args):
+                if b.is_Number:
+                    _check_rational(b, node, f"a coefficient of {text}")
         if value.has(sympy.zoo, sympy.nan, sympy.oo, -sympy.oo):
             raise ExpressionError("this part is not finite (division by zero?)", _col(node), "a finite expression")
         if value.has(sympy.I):
@@ -600,6 +602,8 @@ def _syntax_error(source: str, message: str, offset: int) -> ExpressionError:
 
 def _translate(tree: ast.Expression, names: Mapping[str, sympy.Expr], source: str) -> sympy.Expr:
     result = _Translator(names, source).visit(tree.body, 0)
+    for number in result.atoms(sympy.Number):  # what sympy combined deeper than visit() looks
+        _check_rational(number, tree.body, "a coefficient of the expression")
     if result.has(sympy.zoo, sympy.nan, sympy.oo, -sympy.oo):
         raise ExpressionError("expression is not finite (division by zero?)", 0, "a finite expression")
     for e in sympy.preorder_traversal(result):

@@ -45,6 +45,7 @@ class Field:
     children: tuple[Field, ...] = ()
     minimum: float | None = None
     exclusive_minimum: float | None = None
+    maximum: float | None = None  #: every number field that sets a budget or a size is bounded
     const: Any = None
 
     def child(self, name: str) -> Field | None:
@@ -87,25 +88,28 @@ SPEC = Field(
         Field("fixed_point", EXPR_MAP, "The starting point gamma* in Fix(Phi): some or all of the shape coordinates "
               "and velocities; the rest are completed from Phi(s) = s.", required=True),
         Field("simulation", SECTION, "Numerical settings of the simulation.", children=(
-            Field("periods", INT, "How many periods to simulate.", default=3, minimum=1),
-            Field("rtol", NUMBER, "Relative tolerance of the integrator.", default=1e-10, exclusive_minimum=0),
-            Field("atol", NUMBER, "Absolute tolerance of the integrator.", default=1e-12, exclusive_minimum=0),
+            Field("periods", INT, "How many periods to simulate.", default=3, minimum=1, maximum=1000),
+            Field("rtol", NUMBER, "Relative tolerance of the integrator (scipy raises anything below 100 machine "
+                  "epsilons, 2.2e-14, with a warning).", default=1e-10, minimum=1e-13, maximum=0.1),
+            Field("atol", NUMBER, "Absolute tolerance of the integrator.", default=1e-12, minimum=1e-20, maximum=1),
             Field("t_max", NUMBER, "Give up when no impact has happened after this much time.", default=100,
-                  exclusive_minimum=0),
+                  exclusive_minimum=0, maximum=1e6),
             Field("method", ENUM, "scipy integrator.", default="DOP853", choices=METHODS),
-            Field("max_step", NUMBER, "Largest integrator step. Default: no limit.", exclusive_minimum=0),
-            Field("max_impacts", INT, "Stop (as Zeno) after this many impacts.", default=1000, minimum=1),
+            Field("max_step", NUMBER, "Largest integrator step. Default: no limit.", exclusive_minimum=0, maximum=1e6),
+            Field("max_impacts", INT, "Stop (as Zeno) after this many impacts.", default=1000, minimum=1,
+                  maximum=100000),
             Field("tolerance", NUMBER, "The tolerance tau for counting eigenvalues with |lambda| = 0 or 1. "
-                  "Default: chosen from the achieved accuracy.", exclusive_minimum=0),
+                  "Default: chosen from the achieved accuracy.", exclusive_minimum=0, maximum=0.5),
             Field("fd_step", NUMBER, "Step of the finite-difference cross-check of the Poincare map. "
-                  "Default: chosen from rtol.", exclusive_minimum=0),
+                  "Default: chosen from rtol.", exclusive_minimum=0, maximum=0.1),
         )),
         Field("check", SECTION, "Settings of the certification (hybridroute check).", children=(
-            Field("timeout", NUMBER, "Seconds allowed for each symbolic proof before falling back to numeric evidence.",
-                  default=10, exclusive_minimum=0),
-            Field("samples", INT, "Random points for numeric evidence.", default=64, minimum=1),
-            Field("seed", INT, "Seed of the random points.", default=0, minimum=0),
-            Field("digits", INT, "Decimal digits of the mpmath evaluation of numeric evidence.", default=50, minimum=15),
+            Field("timeout", NUMBER, "CPU seconds allowed for each symbolic proof before falling back to numeric "
+                  "evidence.", default=10, exclusive_minimum=0, maximum=600),
+            Field("samples", INT, "Random points for numeric evidence.", default=64, minimum=1, maximum=2000),
+            Field("seed", INT, "Seed of the random points.", default=0, minimum=0, maximum=2**32 - 1),
+            Field("digits", INT, "Decimal digits of the mpmath evaluation of numeric evidence.", default=50, minimum=15,
+                  maximum=100),
         )),
         Field("expect", SECTION, "Results established by the user; hybridroute report fails when one moves.", children=(
             Field("period", TOLERANCE, "Expected period 2 t_i. " + _TOL_DOC),
@@ -195,6 +199,35 @@ _CHECKERS: dict[str, tuple[Callable[[Any], bool], str]] = {
 }
 
 
+def range_problem(f: Field, value: float) -> tuple[str, str] | None:
+    """(message, expected) when ``value`` is outside the range of field ``f``, else None."""
+    shown = f"{int(value)}" if float(value).is_integer() and abs(value) < 1e15 else f"{value:g}"
+    if f.exclusive_minimum is not None and not value > f.exclusive_minimum:
+        return f"{shown} is too small", f"greater than {f.exclusive_minimum:g}"
+    if f.minimum is not None and not value >= f.minimum:
+        return f"{shown} is too small", f"at least {f.minimum:g}"
+    if f.maximum is not None and not value <= f.maximum:
+        return f"{shown} is too large", f"at most {_bound(f.maximum)}"
+    return None
+
+
+def _bound(value: float) -> str:
+    return f"{int(value)}" if float(value).is_integer() and abs(value) < 1e10 else f"{value:g}"
+
+
+def _equals_const(value: Any, const: Any) -> bool:
+    """Whether ``value`` is ``const``; an expression string (``'1'``) is read, as the kind allows."""
+    if isinstance(value, str):
+        from .expr import parse_expression  # the translator, never eval
+        from hybridroute.errors import ExpressionError
+
+        try:
+            return bool(parse_expression(value, {}) == const)
+        except ExpressionError:
+            return False
+    return _is_number(value) and value == const
+
+
 def _walk(f: Field, value: Any, path: tuple[str | int, ...], w: _Walker) -> None:
     check, expected = _CHECKERS[f.kind]
     if not check(value):
@@ -202,16 +235,12 @@ def _walk(f: Field, value: Any, path: tuple[str | int, ...], w: _Walker) -> None
             expected = "one of: " + ", ".join(f.choices)
         w.add(path, f"expected {expected}, got {_type_name(value)}", expected)
         return
-    if f.const is not None and (isinstance(value, str) or value != f.const):
+    if f.const is not None and not _equals_const(value, f.const):
         w.add(path, f"unsupported value {value!r}", f"{f.const}")
-    if f.kind == INT and _is_number(value):
-        if f.minimum is not None and value < f.minimum:
-            w.add(path, f"{value} is too small", f"at least {f.minimum:g}")
-    if f.kind in (NUMBER,) and _is_number(value):
-        if f.exclusive_minimum is not None and value <= f.exclusive_minimum:
-            w.add(path, f"{value} is too small", f"greater than {f.exclusive_minimum:g}")
-        if f.minimum is not None and value < f.minimum:
-            w.add(path, f"{value} is too small", f"at least {f.minimum:g}")
+    if f.kind in (INT, NUMBER) and _is_number(value):
+        problem = range_problem(f, value)
+        if problem:
+            w.add(path, *problem)
     if f.kind == ENUM and value not in f.choices:
         hint = difflib.get_close_matches(str(value), f.choices, n=1)
         extra = f"; did you mean '{hint[0]}'?" if hint else ""
@@ -273,8 +302,10 @@ def _schema(f: Field) -> dict[str, Any]:
         out = {"anyOf": [{"type": "integer"}, {"type": "string", "minLength": 1}]}
         if f.minimum is not None:
             out["anyOf"][0]["minimum"] = f.minimum
+        if f.maximum is not None:
+            out["anyOf"][0]["maximum"] = f.maximum
         if f.const is not None:
-            out = {"const": f.const}
+            out = {"anyOf": [{"const": f.const}, {"type": "string", "minLength": 1}]}
     elif f.kind == BOOL:
         out = {"type": "boolean"}
     elif f.kind == NAME:
@@ -288,6 +319,8 @@ def _schema(f: Field) -> dict[str, Any]:
             out["anyOf"][0]["exclusiveMinimum"] = f.exclusive_minimum
         if f.minimum is not None:
             out["anyOf"][0]["minimum"] = f.minimum
+        if f.maximum is not None:
+            out["anyOf"][0]["maximum"] = f.maximum
     elif f.kind == ENUM:
         out = {"type": "string", "enum": list(f.choices)}
     elif f.kind == EXPR_MAP:
@@ -362,6 +395,8 @@ def fields_markdown() -> str:
             bounds.append(f"≥ {f.minimum:g}")
         if f.exclusive_minimum is not None:
             bounds.append(f"> {f.exclusive_minimum:g}")
+        if f.maximum is not None:
+            bounds.append(f"≤ {f.maximum:g}")
         if f.const is not None:
             bounds.append(f"= {f.const}")
         if bounds:

@@ -267,6 +267,10 @@ class _Builder:
             return None
         if tag == "tag:yaml.org,2002:bool":
             return _SCALARS.construct_yaml_bool(node)
+        if tag in ("tag:yaml.org,2002:int", "tag:yaml.org,2002:float") and ":" in node.value:
+            self.refuse(path, node.start_mark, f"'{node.value}' is a base-60 number in YAML 1.1 (1:30 is read as 90)",
+                        "a decimal number, or quotes around text")
+            return None
         if tag == "tag:yaml.org,2002:int":
             if _AMBIGUOUS_OCTAL.match(node.value):
                 self.refuse(path, node.start_mark, f"'{node.value}' is ambiguous (YAML 1.1 reads it as octal)",
@@ -298,6 +302,24 @@ def _reader_location(text: str, position: int) -> tuple[int, int]:
     line = text.count("\n", 0, position) + 1
     col = position - (text.rfind("\n", 0, position) + 1) + 1
     return line, col
+
+
+def _yaml_problem(file: str, exc: yaml.MarkedYAMLError) -> SpecProblem:
+    """PyYAML's error, located where a user would fix it, with a hint for the usual causes."""
+    problem = str(exc.problem or "")
+    context = str(exc.context or "")
+    if "quoted scalar" in context and "end of stream" in problem and exc.context_mark is not None:
+        # PyYAML points past the end of the file; the quote that is never closed is where to look
+        return _problem(file, exc.context_mark, "invalid YAML: this quote is never closed", "a closing quote on the same value")
+    if "'\\t'" in problem or "\t" in problem:
+        return _problem(file, exc.problem_mark, f"invalid YAML: {problem}",
+                        "tabs are not allowed in YAML indentation: indent with spaces")
+    if ("mapping values are not allowed" in problem or "expected <block end>" in problem
+            or "could not find expected ':'" in problem or "did not find expected key" in problem):
+        return _problem(file, exc.problem_mark, f"invalid YAML: {problem}",
+                        "check the indentation: keys of one mapping line up, and a value containing ': ' "
+                        "must be quoted")
+    return _problem(file, exc.problem_mark, f"invalid YAML: {problem}", "valid YAML")
 
 
 def read_yaml(text: str | bytes, file: str, *, collect: bool = False) -> Document:
@@ -335,7 +357,7 @@ def read_yaml(text: str | bytes, file: str, *, collect: bool = False) -> Documen
         # get_single_node raises this for a second document.
         raise SpecError([_problem(file, exc.problem_mark, "more than one YAML document", "one document")]) from None
     except yaml.MarkedYAMLError as exc:
-        raise SpecError([_problem(file, exc.problem_mark, f"invalid YAML: {exc.problem}", "valid YAML")]) from None
+        raise SpecError([_yaml_problem(file, exc)]) from None
     except yaml.reader.ReaderError as exc:
         line, col = _reader_location(text, exc.position)
         raise SpecError([SpecProblem(file, line, col, "", f"character U+{exc.character:04X} is not allowed in YAML"

@@ -1,0 +1,3 @@
+# hostile: an empty file
+# exit: 2
+# run: check
