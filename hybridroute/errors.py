@@ -43,8 +43,16 @@ class SpecProblem:
         return f"{where}: {field}: {self.message}{tail}"
 
 
+#: problems listed per spec by the command line and in reports; the rest are counted
+MAX_SHOWN_PROBLEMS = 50
+
+
 class SpecError(HybridRouteError):
-    """A spec that cannot be used. Carries *every* problem found, not just the first."""
+    """A spec that cannot be used. Carries *every* problem found, not just the first.
+
+    ``str()`` lists at most :data:`MAX_SHOWN_PROBLEMS` of them (see :meth:`lines`); ``problems``
+    holds them all.
+    """
 
     exit_code = EXIT_INPUT
 
@@ -52,7 +60,20 @@ class SpecError(HybridRouteError):
         if not problems:
             raise ValueError("SpecError needs at least one problem")
         self.problems: tuple[SpecProblem, ...] = tuple(problems)
-        super().__init__("\n".join(str(p) for p in self.problems))
+        super().__init__("\n".join(self.lines()))
+
+    def lines(self, limit: int = MAX_SHOWN_PROBLEMS) -> list[str]:
+        """One line per problem, the first ``limit`` of them; when there are more, a last line,
+        located at the first one left out, says how many (a spec with 100 000 problems would
+        otherwise make 28 MB of report)."""
+        shown = [str(p) for p in self.problems[:limit]]
+        rest = len(self.problems) - limit
+        if rest > 0:
+            first = self.problems[limit]
+            shown.append(str(SpecProblem(first.file, first.line, first.col, first.field,
+                                         f"and {rest} more problem{'s' if rest > 1 else ''}, not listed",
+                                         "fix the ones above first")))
+        return shown
 
 
 class ExpressionError(HybridRouteError):

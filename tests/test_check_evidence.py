@@ -59,8 +59,15 @@ def test_points_where_an_expression_is_not_real_are_skipped_and_counted() -> Non
     assert negative > 0
 
 
+def _spin(seconds: float) -> None:
+    """Burn CPU for ``seconds`` of wall time: the bounds count CPU time, which a sleep does not use."""
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        pass
+
+
 def test_a_hanging_simplify_is_cut_off(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(sympy, "simplify", lambda e, *a, **k: time.sleep(60))
+    monkeypatch.setattr(sympy, "simplify", lambda e, *a, **k: _spin(60))
     started = time.monotonic()
     out = simplify_to_zero([("a", sympy.sin(x) ** 2 + sympy.cos(x) ** 2 - 1), ("b", sympy.tan(x) - 1)], 0.3)
     # 0.3 s for the whole attempt; 5 s of slack for a loaded 2-core machine
@@ -89,7 +96,7 @@ check: {timeout: 0.2, samples: 16}
 @pytest.mark.slow
 def test_certify_with_a_hanging_simplify_finishes_on_numeric_evidence(monkeypatch: pytest.MonkeyPatch) -> None:
     spec = parse_spec(TRIG, "trig.yaml")
-    monkeypatch.setattr(sympy, "simplify", lambda e, *a, **k: time.sleep(60))
+    monkeypatch.setattr(sympy, "simplify", lambda e, *a, **k: _spin(60))
     started = time.monotonic()
     system = reduce_spec(spec, seconds=0.2)
     cert = certify(system)
@@ -142,7 +149,7 @@ def test_numeric_evidence_that_runs_too_long_is_undecided(monkeypatch: pytest.Mo
     from hybridroute.checks import evidence
 
     monkeypatch.setattr(evidence, "numeric_seconds", lambda seconds: 0.3)
-    monkeypatch.setattr(evidence, "residuals", lambda *a, **k: time.sleep(60))
+    monkeypatch.setattr(evidence, "residuals", lambda *a, **k: _spin(60))
     started = time.monotonic()
     ev = decide([Pair("trig", sympy.sin(x) ** 2, 1 - sympy.cos(x) ** 2)], [x], points(4), ["x"], digits=50,
                 seconds=0)

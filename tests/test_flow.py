@@ -229,10 +229,10 @@ def test_step_budget_bounds_simulate_and_check(monkeypatch):
     from hybridroute.checks import certify_spec
 
     monkeypatch.setattr(flow, "MAX_STEPS", 300)
-    text = SPRING.format(r0=0.5, r_w=1.2) + "simulation: {t_max: 1.0e7}\n"
+    text = SPRING.format(r0=0.5, r_w=1.2) + "simulation: {t_max: 1.0e6}\n"  # the largest t_max allowed
     res = simulate(reduce_spec(parse_spec(text, "far.yaml")))
     assert res.outcome.kind is FlowFailureKind.guard_not_reached
-    assert "by t = " in res.outcome.message and "t_max = 1e+07" in res.outcome.message
+    assert "by t = " in res.outcome.message and "t_max = 1e+06" in res.outcome.message
     cert = certify_spec(parse_spec(text, "far.yaml"))
     assert not cert.ok
     assert "by t = " in cert.check("guard_transversal").detail

@@ -52,7 +52,7 @@ TABLE: list[tuple[str, dict[int, str], str]] = [
     ("bad-name-pattern", {3: "coordinates: [1r, theta]"}, SHAPE),
     ("wrong-enum", {13: "  direction: rizing"}, SHAPE),
     ("wrong-version", {1: "hybridroute: 2"}, SHAPE),
-    ("version-as-string", {1: 'hybridroute: "1"'}, SHAPE),
+    ("version-as-wrong-expression", {1: 'hybridroute: "1 + 1"'}, MEANING),  # '1' is read as the expression 1
     ("missing-field", {10: ""}, SHAPE),
     ("missing-guard-h", {12: ""}, SHAPE),
     ("unknown-field", {2: "nmae: base"}, SHAPE),

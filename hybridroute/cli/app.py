@@ -13,7 +13,7 @@ from typing import Any, TypeVar
 
 import typer
 
-from hybridroute.errors import EXIT_FAILED, EXIT_INTERNAL, HybridRouteError
+from hybridroute.errors import EXIT_FAILED, EXIT_INTERNAL, HybridRouteError, SpecError
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -44,8 +44,7 @@ def printable(text: str) -> str:
 
 def print_errors(error: HybridRouteError) -> None:
     """One line per problem, on stderr."""
-    problems = getattr(error, "problems", None)
-    lines = [str(p) for p in problems] if problems else [f"error: {error}"]
+    lines = error.lines() if isinstance(error, SpecError) else [f"error: {error}"]
     for line in lines:
         print(printable(line), file=sys.stderr)
 

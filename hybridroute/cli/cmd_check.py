@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import dataclasses
-import json
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
+from hybridroute import jsonout
 from hybridroute.errors import EXIT_FAILED, EXIT_INPUT, EXIT_OK, SpecError
 
 from .app import exit_on_error, print_errors
@@ -26,10 +26,10 @@ def check(
     as_json: Annotated[bool, typer.Option("--json", help="Print JSON: one object per spec (a list for several).")]
     = False,
     timeout: Annotated[float | None, typer.Option(
-        help="Seconds for each symbolic proof before numeric evidence decides (default: the spec's check.timeout).",
-        min=0.0, show_default=False)] = None,
+        help="CPU seconds for each symbolic proof before numeric evidence decides, at most 600 (default: the "
+        "spec's check.timeout).", min=0.0, max=600.0, show_default=False)] = None,
     samples: Annotated[int | None, typer.Option(
-        help="Random points for numeric evidence (default: the spec's check.samples).", min=1,
+        help="Random points for numeric evidence, 1 to 2000 (default: the spec's check.samples).", min=1, max=2000,
         show_default=False)] = None,
 ) -> None:
     """Certify each SPEC: test every hypothesis of the periodic-orbit theorem and show the evidence.
@@ -74,7 +74,7 @@ def check(
                 print_errors(exc)
                 code = EXIT_INPUT
                 objects.append({"spec": None, "file": str(path), "ok": False,
-                                "errors": [str(p) for p in exc.problems]})
+                                "errors": exc.lines()})
                 continue
             cert = _certify(spec, system, timeout, samples)
             cache.store_certification(path, raw, overrides, cert, system,
@@ -92,7 +92,7 @@ def check(
                 console().print(f"(stored result: these checks already ran on this spec with this code and "
                                 f"these options, in {cert.seconds:.2f} s; HYBRIDROUTE_NO_CACHE=1 runs them again)\n")
     if as_json:
-        print(json.dumps(objects[0] if len(objects) == 1 else objects, indent=2))
+        print(jsonout.dumps(objects[0] if len(objects) == 1 else objects))
     raise typer.Exit(code=code)
 
 
@@ -100,11 +100,11 @@ def _certify(spec: Spec, system: ReducedSystem | SpecError, timeout: float | Non
              samples: int | None) -> Certification:
     """``certify_spec(spec, options)`` with the reduction already done (``system``, or the error
     the reduction refused the spec with)."""
-    from hybridroute.checks.certification import certify, certify_unreduced
+    from hybridroute.checks.budget import certify_within_budget
 
     options = spec.check
     if timeout is not None:
         options = dataclasses.replace(options, timeout=timeout)
     if samples is not None:
         options = dataclasses.replace(options, samples=samples)
-    return certify_unreduced(spec, options, system) if isinstance(system, SpecError) else certify(system, options)
+    return certify_within_budget(spec, system, options)

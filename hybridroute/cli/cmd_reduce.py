@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Annotated
 
 import typer
+
+from hybridroute import jsonout
 
 from .app import exit_on_error
 
@@ -40,7 +41,7 @@ def reduce(
 
     system = reduce_spec(load_spec(spec))
     if as_json:
-        print(json.dumps(render.reduction_json(system), indent=2))
+        print(jsonout.dumps(render.reduction_json(system)))
     elif latex:
         print(render.reduction_latex(system))
     else:

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import json
+from hybridroute import jsonout
 
 from .app import exit_on_error
 
@@ -22,4 +22,4 @@ def schema() -> None:
     """
     from hybridroute.spec.format import json_schema
 
-    print(json.dumps(json_schema(), indent=2))
+    print(jsonout.dumps(json_schema()))

@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
+from hybridroute import jsonout
 from hybridroute.errors import EXIT_FAILED, EXIT_OK
 
 from .app import exit_on_error
@@ -72,7 +72,7 @@ def simulate(
 
             written += write_plots(result, target, guard_slice(model, result))
     if as_json:
-        print(json.dumps(result.to_dict(), indent=2))
+        print(jsonout.dumps(result.to_dict()))
     else:
         from .render_simulate import print_simulation
 

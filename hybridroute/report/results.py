@@ -7,23 +7,11 @@ every judged case. Non-finite numbers become null, so that any JSON parser reads
 
 from __future__ import annotations
 
-import json
-import math
 from typing import Any
 
-from hybridroute import __version__
+from hybridroute import __version__, jsonout
 
 from .outcome import Report, SpecResult
-
-
-def _finite(value: Any) -> Any:
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, dict):
-        return {str(k): _finite(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_finite(v) for v in value]
-    return value
 
 
 def spec_object(result: SpecResult) -> dict[str, Any]:
@@ -53,4 +41,4 @@ def render_results(report: Report) -> str:
         "failed": len(report.failed),
         "specs": [spec_object(r) for r in report.results],
     }
-    return json.dumps(_finite(doc), indent=2, allow_nan=False, ensure_ascii=False) + "\n"
+    return jsonout.dumps(doc, ensure_ascii=False) + "\n"

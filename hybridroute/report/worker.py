@@ -177,21 +177,21 @@ def _run(path: str, progress: _Progress, want_plots: bool) -> None:
     progress.update(name=spec.name, description=spec.description or "", expect=spec.expect, stage="reduce")
 
     from hybridroute.analysis.simulate import simulate
-    from hybridroute.checks import certify, certify_spec
+    from hybridroute.checks.budget import certify_within_budget
 
     try:
         system = reduce_spec(spec)
     except SpecError as exc:
         progress.update(spec_error=str(exc), spec_stage="reduce", stage="check")
         # the checks that need only the spec still say which hypothesis the reduction refused
-        progress.update(check=certify_spec(spec).to_dict())
+        progress.update(check=certify_within_budget(spec, exc).to_dict())
         return
     progress.update(routhian=str(system.routhian), routhian_latex=routhian_latex(system),
                     routhian_mathml=routhian_mathml(system))
 
     progress.update(stage="check")
     try:
-        progress.update(check=certify(system).to_dict())
+        progress.update(check=certify_within_budget(spec, system).to_dict())
     except Exception as exc:  # reported in the row, and the simulation still runs
         progress.update(check_error=_describe(exc))
     progress.update(stage="simulate")

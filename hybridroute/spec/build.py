@@ -20,7 +20,7 @@ import sympy
 from hybridroute.errors import ExpressionError, SpecError, SpecProblem, SymbolicTimeout
 from hybridroute.options import CheckOptions, SimulationOptions
 from hybridroute.symbolic.involution import fixed_point_completion
-from hybridroute.timebox import timeboxed
+from hybridroute.timebox import budget_seconds, cpu_seconds, timeboxed
 
 from . import format as fmt
 from .expr import name_problem, parse_expression, shown
@@ -30,6 +30,7 @@ from .yamlio import MAX_BYTES, Document, Location, Path, dotted, read_yaml
 MAX_COORDINATES = 20  #: the symbolic stage is polynomial in n (a Hessian, a determinant): keep n small
 MAX_PARAMETERS = 500
 EVALUATE_SECONDS = 2.0  #: time bound for evaluating one numeric field (sin(exp(exp(9))) would take hours)
+LOAD_SECONDS = 10.0  #: CPU seconds for reading one spec (the shipped specs take under 0.2 s)
 
 
 def load_spec(path: str | os.PathLike[str]) -> Spec:
@@ -51,10 +52,38 @@ def load_spec(path: str | os.PathLike[str]) -> Spec:
     return parse_spec(raw, str(p), default_name=p.stem)
 
 
-def parse_spec(text: str | bytes, file: str = "<string>", default_name: str | None = None) -> Spec:
-    """Validate spec ``text``; ``file`` is the name used in error messages."""
-    doc = read_yaml(text, file, collect=True)
-    return _Builder(doc, default_name or FsPath(file).stem or "spec").build()
+def parse_spec(text: str | bytes, file: str = "<string>", default_name: str | None = None,
+               budget: float | None = None) -> Spec:
+    """Validate spec ``text``; ``file`` is the name used in error messages.
+
+    The whole reading (YAML, expressions, parameter values, the completion of γ*) is bounded by
+    ``budget`` CPU seconds (default :data:`LOAD_SECONDS`, or ``HYBRIDROUTE_BUDGET_LOAD``); each
+    expression has its own bound besides (:data:`hybridroute.spec.expr.PARSE_SECONDS`).
+
+    Raises:
+        SpecError: every problem of the spec, or that the budget ran out.
+    """
+    budget = budget if budget is not None else budget_seconds("load", LOAD_SECONDS)
+    started = cpu_seconds()
+
+    def build() -> Spec:
+        doc = read_yaml(text, file, collect=True)
+        return _Builder(doc, default_name or FsPath(file).stem or "spec").build()
+
+    out_of_time = SpecError([SpecProblem(file, 1, 1, "", f"reading the spec did not finish within {budget:g} s of "
+                                         "CPU time", "a smaller spec, or a larger load budget "
+                                         "(HYBRIDROUTE_BUDGET_LOAD, docs/spec-format.md)")])
+    try:
+        spec = timeboxed(build, budget, "reading the spec")
+    except SymbolicTimeout:
+        raise out_of_time from None
+    except SpecError:
+        if cpu_seconds() - started >= budget:
+            raise out_of_time from None  # its problems may only say that inner bounds were cut short
+        raise
+    if cpu_seconds() - started >= budget:
+        raise out_of_time
+    return spec
 
 
 class _Builder:

@@ -218,8 +218,9 @@ def _bound(value: float) -> str:
 def _equals_const(value: Any, const: Any) -> bool:
     """Whether ``value`` is ``const``; an expression string (``'1'``) is read, as the kind allows."""
     if isinstance(value, str):
-        from .expr import parse_expression  # the translator, never eval
         from hybridroute.errors import ExpressionError
+
+        from .expr import parse_expression  # the translator, never eval
 
         try:
             return bool(parse_expression(value, {}) == const)

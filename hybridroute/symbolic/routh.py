@@ -10,15 +10,18 @@ soon as L couples ẋ and θ̇.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import sympy
 
 from hybridroute.errors import SpecError, SpecProblem, SymbolicTimeout
 from hybridroute.spec.model import MU, Spec
-from hybridroute.timebox import timeboxed
+from hybridroute.timebox import budget_seconds, cpu_seconds, timeboxed
 
 from .tools import SIMPLIFY_SECONDS, ZeroTest, sample_point, simplify_bounded, zero_test
+
+REDUCE_SECONDS = 10.0  #: CPU seconds for one reduction (the shipped specs take under 1 s)
 
 
 @dataclass(frozen=True)
@@ -126,40 +129,52 @@ def _zero(expr: sympy.Expr, variables: tuple[sympy.Symbol, ...], seconds: float)
         return ZeroTest(None, "numeric", timed_out=True)
 
 
-def _real_roots(roots: list[sympy.Expr], spec: Spec, seconds: float) -> list[sympy.Expr]:
+def _real_roots(roots: list[sympy.Expr], spec: Spec, p_theta: sympy.Expr, seconds: float) -> list[sympy.Expr]:
     """The candidate roots Θ that are real at γ* and at a few random states, with the spec's
-    parameters and μ (sympy's solve returns every complex branch: θ̇³ + θ̇ = μ has three)."""
+    parameters and μ (sympy's solve returns every complex branch: θ̇³ + θ̇ = μ has three), and
+    that solve p_θ(Θ) = μ there: solving √θ̇ = μ gives θ̇ = μ², which is no solution for μ < 0
+    (√(μ²) = |μ|), so that branch is dropped and such a spec is refused."""
     import random
 
     rng = random.Random(0)
     points = [dict(zip(spec.state, spec.fixed_point, strict=True))]
     points += [sample_point(spec.state, rng) for _ in range(3)]
+    theta_dot = spec.theta_dot
+    equation = p_theta.subs(spec.values)
     kept = []
     for root in roots:
         e = root.subs(spec.values)
         real = True
         for point in points:
-            def evaluate(e: sympy.Expr = e, point: dict[sympy.Symbol, sympy.Expr] = point) -> complex:
-                return complex(sympy.N(e.subs(point), 30))
+            def evaluate(e: sympy.Expr = e, point: dict[sympy.Symbol, sympy.Expr] = point) -> tuple[complex, complex]:
+                value = sympy.N(e.subs(point), 30)
+                residual = sympy.N(equation.subs(point).subs(theta_dot, value) - spec.values[MU], 30)
+                return complex(value), complex(residual)
 
             try:
-                v = timeboxed(evaluate, seconds, "evaluating a root")
+                v, residual = timeboxed(evaluate, seconds, "evaluating a root")
             except (SymbolicTimeout, TypeError, ValueError, ZeroDivisionError):
                 continue
             if abs(v.imag) > 1e-9 * max(1.0, abs(v.real)):
                 real = False
+                break
+            if abs(residual) > 1e-9 * max(1.0, abs(complex(spec.values[MU]))):
+                real = False  # a branch that does not solve p_theta = mu for real values
                 break
         if real:
             kept.append(root)
     return kept
 
 
-def reduce_spec(spec: Spec, seconds: float = SIMPLIFY_SECONDS) -> ReducedSystem:
+def reduce_spec(spec: Spec, seconds: float = SIMPLIFY_SECONDS, budget: float | None = None) -> ReducedSystem:
     """Routh-reduce ``spec``.
 
     Args:
         spec: a validated spec.
         seconds: the time bound of each simplification.
+        budget: CPU seconds for the whole reduction (default :data:`REDUCE_SECONDS`, or
+            ``HYBRIDROUTE_BUDGET_REDUCE``): a determinant of an expanded high power can take
+            minutes and hundreds of MB.
 
     Returns:
         the :class:`ReducedSystem`.
@@ -167,8 +182,49 @@ def reduce_spec(spec: Spec, seconds: float = SIMPLIFY_SECONDS) -> ReducedSystem:
     Raises:
         SpecError: located at the field to blame, when θ is not cyclic, L is singular or not
             G-regular (these three together), p_θ = μ has not exactly one real solution for θ̇,
-            or R is singular.
+            R is singular, γ* is outside the real domain of L, or the budget ran out.
     """
+    budget = budget if budget is not None else budget_seconds("reduce", REDUCE_SECONDS)
+    started = cpu_seconds()
+    exhausted = _fail(spec, "lagrangian", f"the Routh reduction did not finish within {budget:g} s of CPU time",
+                      "a smaller Lagrangian, or a larger reduce budget (HYBRIDROUTE_BUDGET_REDUCE, docs/check.md)")
+    try:
+        system = timeboxed(lambda: _reduce(spec, seconds), budget, "the Routh reduction")
+    except SymbolicTimeout:
+        raise exhausted from None
+    except RecursionError:
+        raise _fail(spec, "lagrangian", "the Routh reduction nests too deeply for sympy",
+                    "a Lagrangian with fewer nested functions") from None
+    # an inner bound may have swallowed the budget's own timeout and gone on with less
+    if cpu_seconds() - started >= budget:
+        raise exhausted
+    _check_real_at_start(system)
+    return system
+
+
+def _check_real_at_start(system: ReducedSystem) -> None:
+    """Refuse γ* outside the real domain of the reduced system: Θ(γ*), R(γ*) and h(γ*) must be
+    finite real numbers there (sqrt(r) at r = -1 is not), or nothing downstream is defined."""
+    spec = system.spec
+    point = dict(zip(spec.state, spec.fixed_point, strict=True))
+    point.update(spec.values)
+    for label, e in (("theta_dot = Theta(gamma*)", system.theta_dot), ("R(gamma*)", system.routhian),
+                     ("h(gamma*)", system.guard)):
+        try:
+            v = timeboxed(functools.partial(_complex_at, e, point), SIMPLIFY_SECONDS, f"evaluating {label}")
+        except (SymbolicTimeout, TypeError, ValueError, ZeroDivisionError, OverflowError):
+            continue  # not decided here: the checks evaluate it with their own evidence
+        if v != v or abs(v) == float("inf") or abs(v.imag) > 1e-9 * max(1.0, abs(v.real)):
+            raise _fail(spec, "fixed_point", f"gamma* is outside the real domain of the system: {label} = {v:.6g}",
+                        "a starting point where the Lagrangian, Theta and h are real and finite")
+
+
+def _complex_at(e: sympy.Expr, point: dict[sympy.Symbol, sympy.Expr]) -> complex:
+    return complex(sympy.N(e.subs(point), 20))
+
+
+def _reduce(spec: Spec, seconds: float) -> ReducedSystem:
+    """:func:`reduce_spec` without its budget."""
     L = spec.lagrangian
     theta, theta_dot = spec.theta, spec.theta_dot
     x, xdot, xddot = spec.x, spec.xdot, spec.xddot
@@ -218,10 +274,15 @@ def reduce_spec(spec: Spec, seconds: float = SIMPLIFY_SECONDS) -> ReducedSystem:
         except Exception:  # sympy's solvers raise many types for what they cannot do
             roots = []
         roots = [r.subs(mu_r, MU) for r in roots]
-        real = _real_roots(roots, spec, seconds)
+        real = _real_roots(roots, spec, p_theta, seconds)
         if len(real) != 1:
-            what = "no closed-form solution" if not roots else (
-                f"{len(real)} real solutions" if real else f"no real solution among {len(roots)}")
+            mu_value = spec.values[MU]
+            if roots and not real:
+                raise _fail(spec, "momentum",
+                            f"no real {spec.cyclic}_dot gives p_{spec.cyclic} = mu = {mu_value} "
+                            f"(no real solution among the {len(roots)} of p_{spec.cyclic} = mu)",
+                            f"a value of mu that p_{spec.cyclic} takes for some real {spec.cyclic}_dot")
+            what = "no closed-form solution" if not roots else f"{len(real)} real solutions"
             raise _fail(spec, "lagrangian",
                         f"p_{spec.cyclic} = mu has {what} for {spec.cyclic}_dot, not exactly one",
                         f"a Lagrangian whose momentum determines {spec.cyclic}_dot uniquely")
