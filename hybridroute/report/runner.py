@@ -74,6 +74,26 @@ def _exit_with(caller: int) -> None:
         os._exit(1)
 
     threading.Thread(target=watch, name="hybridroute-caller-watch", daemon=True).start()
+    from . import worker
+
+    worker.IN_POOL = True  # this process runs specs only: a hard CPU limit may end it (see worker.cpu_limit)
+
+
+def _stop_helpers() -> None:
+    """Stop multiprocessing's forkserver and resource tracker now. Both would otherwise outlive the
+    report by up to a second, still running in its process group when the command has exited
+    (a CI runner that waits for the group, or counts its processes, sees them)."""
+    import importlib
+
+    for module, name in (("multiprocessing.forkserver", "_forkserver"),
+                         ("multiprocessing.resource_tracker", "_resource_tracker")):
+        stop = getattr(getattr(importlib.import_module(module), name, None), "_stop", None)
+        if stop is None:  # pragma: no cover - private API of CPython 3.10-3.13
+            continue
+        try:
+            stop()
+        except (OSError, ChildProcessError, AssertionError):  # already gone
+            pass
 
 
 def _crashed(path: str, why: str) -> SpecResult:
@@ -145,8 +165,11 @@ def run_specs(paths: Sequence[str], jobs: int | None = None, timeout: float | No
         for p in paths:
             done(evaluate(p, timeout, plots))
     else:
-        for path in _in_pool(paths, jobs, (timeout, plots), evaluate, done):
-            if _in_pool([path], 1, (timeout, plots), evaluate, done):
-                done(_crashed(path, "the worker process running this spec died (killed, out of memory, or a "
-                                    "crash in compiled code)"))
+        try:
+            for path in _in_pool(paths, jobs, (timeout, plots), evaluate, done):
+                if _in_pool([path], 1, (timeout, plots), evaluate, done):
+                    done(_crashed(path, "the worker process running this spec died (killed, out of memory, out "
+                                        "of CPU time in compiled code, or a crash in compiled code)"))
+        finally:
+            _stop_helpers()
     return Report(tuple(sorted(results, key=lambda r: r.path)))

@@ -21,6 +21,45 @@ from hybridroute.timebox import can_bound
 from .judge import first_line, judge
 from .outcome import Plot, SpecResult
 
+#: set in pool workers (by the runner's initializer): only there may a spec's hard CPU limit end the process
+IN_POOL = False
+#: CPU seconds past a spec's --timeout after which the kernel ends its worker process: the wall-clock
+#: bound is a signal, which Python handles only between bytecodes, never inside one long C call
+HARD_LIMIT_MARGIN = 30.0
+
+
+@contextlib.contextmanager
+def cpu_limit(seconds: float | None) -> Iterator[None]:
+    """In a pool worker, a hard limit of ``seconds`` + :data:`HARD_LIMIT_MARGIN` CPU seconds for
+    this spec (``RLIMIT_CPU``: the kernel sends SIGXCPU, then SIGKILL). A spec stuck in compiled
+    code then ends its process, the runner re-runs it alone, and it gets an error row: it cannot
+    hold a worker, and the rest of the batch, forever. Elsewhere (``--jobs 1``, the caller's own
+    process) nothing is done."""
+    try:
+        import resource
+    except ImportError:  # pragma: no cover - not POSIX
+        resource = None  # type: ignore[assignment]
+    if not seconds or not IN_POOL or resource is None:
+        yield
+        return
+    used = resource.getrusage(resource.RUSAGE_SELF)
+    spent = used.ru_utime + used.ru_stime
+    soft = int(spent + seconds + HARD_LIMIT_MARGIN) + 1
+    previous = resource.getrlimit(resource.RLIMIT_CPU)
+    hard = previous[1] if previous[1] != resource.RLIM_INFINITY and previous[1] < soft + 5 else soft + 5
+    try:
+        resource.setrlimit(resource.RLIMIT_CPU, (min(soft, hard), hard))
+    except (ValueError, OSError):  # pragma: no cover - a lower limit set from outside stays in force
+        yield
+        return
+    try:
+        yield
+    finally:
+        try:
+            resource.setrlimit(resource.RLIMIT_CPU, previous)
+        except (ValueError, OSError):  # pragma: no cover - the hard limit cannot be raised again
+            pass
+
 
 class OutOfTime(BaseException):
     """The spec ran past its wall-clock bound.
@@ -34,9 +73,9 @@ class OutOfTime(BaseException):
 def wall_clock_limit(seconds: float | None) -> Iterator[None]:
     """Raise :class:`OutOfTime` after ``seconds`` (None or 0: no bound).
 
-    Uses the same interval timer as :func:`hybridroute.timebox.timeboxed`, which keeps an
-    enclosing bound in force: a symbolic step cut short by ours reports a symbolic timeout, and
-    ours fires again right after it.
+    Wall time (``ITIMER_REAL``), independent of the CPU-time budgets of
+    :func:`hybridroute.timebox.timeboxed` (``ITIMER_PROF``): :class:`OutOfTime` is a
+    BaseException, so it stops the spec wherever it is, through every stage's fallbacks.
     """
     if not seconds or not can_bound():
         yield
@@ -146,7 +185,7 @@ def evaluate_spec(path: str, timeout: float | None = None, plots: bool = True) -
     progress = _Progress(SpecFacts(name=Path(path).stem))
     out_of_time = False
     try:
-        with wall_clock_limit(timeout):
+        with cpu_limit(timeout), wall_clock_limit(timeout):
             _run(path, progress, plots)
     except OutOfTime:
         out_of_time = True

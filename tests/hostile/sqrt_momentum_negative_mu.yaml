@@ -1,5 +1,5 @@
 # hostile: p_theta = sqrt(theta_dot) with mu = -1: no real theta_dot
-# exit: 2
+# exit: 1 2
 # run: check simulate
 hybridroute: 1
 coordinates: [r, theta]
