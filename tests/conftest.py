@@ -31,3 +31,14 @@ def specs_dir() -> Path:
 def shipped_specs() -> list[Path]:
     """Every spec shipped in specs/ (tests parametrize over these)."""
     return sorted(SPECS.glob("*.yaml"))
+
+# Fuzzing profiles (tests/test_fuzz.py): "ci" (the default) runs about 2 400 examples in tens of
+# seconds; "manual" runs 50 000 per test. Select with HYBRIDROUTE_FUZZ_PROFILE=manual. No deadline:
+# a loaded machine must not turn a slow example into a failure; the budgets are checked in CPU time.
+from hypothesis import HealthCheck, settings  # noqa: E402
+
+settings.register_profile("ci", max_examples=800, deadline=None, database=None, derandomize=True,
+                          suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+settings.register_profile("manual", max_examples=50_000, deadline=None, database=None,
+                          suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+settings.load_profile(os.environ.get("HYBRIDROUTE_FUZZ_PROFILE", "ci"))

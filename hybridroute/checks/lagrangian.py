@@ -7,6 +7,7 @@ with a non-cyclic θ or a singular L still gets a table saying which hypothesis 
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
@@ -159,7 +160,17 @@ def _tq_star(ctx: Context) -> tuple[dict[sympy.Symbol, sympy.Expr], dict[str, fl
         point[spec.theta_dot] = ctx.num(ctx.system.theta_dot).subs(star)
     else:
         point[spec.theta_dot] = sympy.Integer(1)
-    return point, {str(k): float(sympy.N(v)) for k, v in point.items()}
+    return point, {str(k): _real_or_nan(v) for k, v in point.items()}
+
+
+def _real_or_nan(value: sympy.Expr) -> float:
+    """``value`` as a float; NaN where it is not a finite real number (Θ(γ*) is complex when γ*
+    is outside the real domain of L: the checks then report that, instead of a TypeError)."""
+    try:
+        c = complex(sympy.N(value))
+    except (TypeError, ValueError):
+        return math.nan
+    return c.real if abs(c.imag) <= 1e-12 * max(1.0, abs(c.real)) else math.nan
 
 
 def where_to_sample(ctx: Context) -> Where:

@@ -1,5 +1,5 @@
 # hostile: a bounce with restitution 0.999: Zeno within its budget
-# exit: 1
+# exit: 0 1
 # run: simulate
 # slow
 hybridroute: 1

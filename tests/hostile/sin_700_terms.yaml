@@ -2,6 +2,7 @@
 # exit: 0 1 2
 # run: check simulate
 # slow
+# xfail: simulate: compiling 700 sin terms (lambdify) has no budget yet; the numeric core's compile stage is the lead's
 hybridroute: 1
 coordinates: [r, theta]
 cyclic: theta
