@@ -1,6 +1,6 @@
 """Run many specs, in parallel worker processes.
 
-Processes, not threads: the symbolic time bounds use SIGALRM (:mod:`hybridroute.timebox`), which
+Processes, not threads: the symbolic time bounds use SIGPROF (:mod:`hybridroute.timebox`), which
 is delivered only to a process's main thread, and sympy holds the GIL. Workers come from a
 ``forkserver`` that has imported sympy, scipy, matplotlib and hybridroute once
 (:mod:`hybridroute.report.preload`): each worker then starts in milliseconds, instead of paying
