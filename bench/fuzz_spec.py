@@ -33,8 +33,11 @@ from hypothesis import HealthCheck, given, settings  # noqa: E402
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--inputs", type=int, default=100_000)
+    parser.add_argument("--only", choices=["expression", "mutated expression", "spec"], action="append",
+                        help="run only these streams (each keeps its share of --inputs): to split a run over processes")
     args = parser.parse_args()
     shares = {"expression": 0.6, "mutated expression": 0.2, "spec": 0.2}
+    wanted = set(args.only or shares)
     counts: dict[str, collections.Counter[str]] = {k: collections.Counter() for k in shares}
     slowest: dict[str, tuple[float, str]] = {k: (0.0, "") for k in shares}
     wall = time.monotonic()
@@ -47,6 +50,8 @@ def main() -> None:
             slowest[stream] = (spent, text[:120])
 
     def run(stream: str, strategy: object, check: object) -> None:
+        if stream not in wanted:
+            return
         n = int(args.inputs * shares[stream])
 
         @settings(max_examples=n, deadline=None, database=None,
@@ -65,6 +70,8 @@ def main() -> None:
     print(f"inputs: {total}   CPU {time.process_time() - cpu:.1f} s   wall {time.monotonic() - wall:.1f} s")
     for stream, c in counts.items():
         n = sum(c.values())
+        if not n:
+            continue
         print(f"\n{stream}: {n} inputs, {c['value']} values, {n - c['value']} refusals; "
               f"slowest {slowest[stream][0]:.3f} s CPU: {slowest[stream][1]!r}")
         for kind, k in c.most_common():

@@ -7,6 +7,7 @@ error (``ExpressionError`` / ``SpecError``, every problem located) within its bu
 
 from __future__ import annotations
 
+import math
 import re
 import time
 from typing import Any
@@ -159,7 +160,7 @@ def outcome(fn: Any, budget: float) -> tuple[str, float]:
     if isinstance(value, sympy.Basic):
         assert not value.has(sympy.zoo, sympy.nan, sympy.oo, -sympy.oo, sympy.I), value
     if isinstance(value, Spec):
-        assert all(sympy.Float(v).is_finite for _, v in value.parameters)
+        assert all(math.isfinite(complex(sympy.N(v)).real) for _, v in value.parameters)
     return kind, spent
 
 
