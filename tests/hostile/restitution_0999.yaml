@@ -12,4 +12,4 @@ guard: {h: y, direction: falling}
 reset: {y_dot: -e*y_dot}
 involution: {y: y}
 fixed_point: {y: 1.0}
-simulation: {periods: 3}
+simulation: {periods: 1000}
