@@ -208,7 +208,7 @@ def test_the_reduction_has_a_budget() -> None:
 
 def test_the_certification_budget_reports_every_check_undecided() -> None:
     from hybridroute.checks.budget import certify_within_budget
-    from hybridroute.checks.result import CHECK_IDS
+    from hybridroute.checks.registry import CHECK_IDS
     from hybridroute.symbolic.routh import reduce_spec
 
     spec = parse_spec(BASE, "h.yaml")
