@@ -38,9 +38,19 @@ class SpecProblem:
 
     def __str__(self) -> str:
         where = f"{self.file}:{self.line}:{self.col}"
-        tail = f" ({self.expected})" if self.expected else ""
-        field = self.field or "<document>"
-        return f"{where}: {field}: {self.message}{tail}"
+        tail = f" ({_short(self.expected)})" if self.expected else ""
+        field = _short(self.field or "<document>", 200)
+        return f"{where}: {field}: {_short(self.message)}{tail}"
+
+
+#: characters of a message (or of what was expected) shown in one problem line: a message may quote
+#: the user's own value, which can be thousands of characters long
+MAX_MESSAGE = 400
+
+
+def _short(text: str, limit: int = MAX_MESSAGE) -> str:
+    """``text``, its middle elided when longer than ``limit`` (the end says what is wrong)."""
+    return text if len(text) <= limit else text[:limit // 2] + "..." + text[-(limit // 2 - 3):]
 
 
 #: problems listed per spec by the command line and in reports; the rest are counted

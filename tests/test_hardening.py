@@ -307,3 +307,9 @@ def test_checks_of_a_system_with_a_complex_start_report_instead_of_raising() -> 
     # (lagrangian_regular, g_regular and certify() as a whole still raise TypeError in the numeric flow along
     # which they sample, which is the numeric core's: hybridroute.flow evaluates the complex
     # right-hand side at gamma*; reduce_spec refuses such a spec before, so the CLI never gets there)
+
+
+def test_a_problem_line_is_short_even_when_it_quotes_a_huge_value() -> None:
+    # found by bench/fuzz_spec.py: "cyclic: '(((999...)))' is not one of the coordinates" quoted 5 000 digits
+    (problem,) = spec_error(BASE.replace("cyclic: theta", "cyclic: '" + "9" * 5000 + "'"))
+    assert "is not one of the coordinates" in problem and len(problem) < 1000
