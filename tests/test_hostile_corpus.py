@@ -48,11 +48,11 @@ def _cases() -> list[object]:
         codes = {int(c) for c in head["exit"].split()}
         marks = [pytest.mark.slow] if "slow" in head else []
         for command in head["run"].split():
-            # "# xfail: COMMAND: why": a known gap in a stage this corpus does not own; not run (it would
+            # "# xfail: COMMAND...: why": a known gap in a stage this corpus does not own; not run (it would
             # only use up its wall-clock guard), listed by pytest -ra so that it is not forgotten
             xfail = head.get("xfail", "")
             extra = ([pytest.mark.xfail(reason=xfail, run=False, strict=True)]
-                     if xfail.startswith(command + ":") else [])
+                     if command in xfail.split(":")[0].split() else [])
             cases.append(pytest.param(path, command, codes, id=f"{path.stem}-{command}", marks=marks + extra))
     return cases
 
