@@ -38,13 +38,31 @@ class SpecProblem:
 
     def __str__(self) -> str:
         where = f"{self.file}:{self.line}:{self.col}"
-        tail = f" ({self.expected})" if self.expected else ""
-        field = self.field or "<document>"
-        return f"{where}: {field}: {self.message}{tail}"
+        tail = f" ({_short(self.expected)})" if self.expected else ""
+        field = _short(self.field or "<document>", 200)
+        return f"{where}: {field}: {_short(self.message)}{tail}"
+
+
+#: characters of a message (or of what was expected) shown in one problem line: a message may quote
+#: the user's own value, which can be thousands of characters long
+MAX_MESSAGE = 400
+
+
+def _short(text: str, limit: int = MAX_MESSAGE) -> str:
+    """``text``, its middle elided when longer than ``limit`` (the end says what is wrong)."""
+    return text if len(text) <= limit else text[:limit // 2] + "..." + text[-(limit // 2 - 3):]
+
+
+#: problems listed per spec by the command line and in reports; the rest are counted
+MAX_SHOWN_PROBLEMS = 50
 
 
 class SpecError(HybridRouteError):
-    """A spec that cannot be used. Carries *every* problem found, not just the first."""
+    """A spec that cannot be used. Carries *every* problem found, not just the first.
+
+    ``str()`` lists at most :data:`MAX_SHOWN_PROBLEMS` of them (see :meth:`lines`); ``problems``
+    holds them all.
+    """
 
     exit_code = EXIT_INPUT
 
@@ -52,7 +70,20 @@ class SpecError(HybridRouteError):
         if not problems:
             raise ValueError("SpecError needs at least one problem")
         self.problems: tuple[SpecProblem, ...] = tuple(problems)
-        super().__init__("\n".join(str(p) for p in self.problems))
+        super().__init__("\n".join(self.lines()))
+
+    def lines(self, limit: int = MAX_SHOWN_PROBLEMS) -> list[str]:
+        """One line per problem, the first ``limit`` of them; when there are more, a last line,
+        located at the first one left out, says how many (a spec with 100 000 problems would
+        otherwise make 28 MB of report)."""
+        shown = [str(p) for p in self.problems[:limit]]
+        rest = len(self.problems) - limit
+        if rest > 0:
+            first = self.problems[limit]
+            shown.append(str(SpecProblem(first.file, first.line, first.col, first.field,
+                                         f"and {rest} more problem{'s' if rest > 1 else ''}, not listed",
+                                         "fix the ones above first")))
+        return shown
 
 
 class ExpressionError(HybridRouteError):

@@ -68,4 +68,21 @@ def exit_with(caller: int) -> None:
     threading.Thread(target=watch, name="hybridroute-caller-watch", daemon=True).start()
 
 
-__all__ = ["context", "default_jobs", "exit_with", "running"]
+def stop_helpers() -> None:
+    """Stop multiprocessing's forkserver and resource tracker now. Both would otherwise outlive the
+    batch by up to a second, still running in its process group when the command has exited
+    (a CI runner that waits for the group, or counts its processes, sees them)."""
+    import importlib
+
+    for module, name in (("multiprocessing.forkserver", "_forkserver"),
+                         ("multiprocessing.resource_tracker", "_resource_tracker")):
+        stop = getattr(getattr(importlib.import_module(module), name, None), "_stop", None)
+        if stop is None:  # pragma: no cover - private API of CPython 3.10-3.13
+            continue
+        try:
+            stop()
+        except (OSError, ChildProcessError, AssertionError):  # already gone
+            pass
+
+
+__all__ = ["context", "default_jobs", "exit_with", "running", "stop_helpers"]

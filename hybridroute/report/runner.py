@@ -1,6 +1,6 @@
 """Run many specs, in parallel worker processes.
 
-Processes, not threads: the symbolic time bounds use SIGALRM (:mod:`hybridroute.timebox`), which
+Processes, not threads: the symbolic time bounds use SIGPROF (:mod:`hybridroute.timebox`), which
 is delivered only to a process's main thread, and sympy holds the GIL. Workers come from a
 ``forkserver`` that has imported sympy, scipy, matplotlib and hybridroute once
 (:mod:`hybridroute.report.preload`): each worker then starts in milliseconds, instead of paying
@@ -19,7 +19,7 @@ from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 
-from hybridroute.processes import context, default_jobs, exit_with
+from hybridroute.processes import context, default_jobs, exit_with, stop_helpers
 
 from .judge import judge
 from .outcome import Report, SpecResult
@@ -33,7 +33,13 @@ def _context() -> multiprocessing.context.BaseContext:
     return context(["hybridroute.report.preload"])
 
 
-_exit_with = exit_with  # the worker initializer (hybridroute.processes)
+def _exit_with(caller: int) -> None:
+    """The worker initializer: exit with the caller (:func:`hybridroute.processes.exit_with`), and
+    mark the process as one that runs specs only, so a hard CPU limit may end it (worker.cpu_limit)."""
+    exit_with(caller)
+    from . import worker
+
+    worker.IN_POOL = True
 
 
 def _crashed(path: str, why: str) -> SpecResult:
@@ -105,8 +111,11 @@ def run_specs(paths: Sequence[str], jobs: int | None = None, timeout: float | No
         for p in paths:
             done(evaluate(p, timeout, plots))
     else:
-        for path in _in_pool(paths, jobs, (timeout, plots), evaluate, done):
-            if _in_pool([path], 1, (timeout, plots), evaluate, done):
-                done(_crashed(path, "the worker process running this spec died (killed, out of memory, or a "
-                                    "crash in compiled code)"))
+        try:
+            for path in _in_pool(paths, jobs, (timeout, plots), evaluate, done):
+                if _in_pool([path], 1, (timeout, plots), evaluate, done):
+                    done(_crashed(path, "the worker process running this spec died (killed, out of memory, out "
+                                        "of CPU time in compiled code, or a crash in compiled code)"))
+        finally:
+            stop_helpers()
     return Report(tuple(sorted(results, key=lambda r: r.path)))

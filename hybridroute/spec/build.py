@@ -20,16 +20,17 @@ import sympy
 from hybridroute.errors import ExpressionError, SpecError, SpecProblem, SymbolicTimeout
 from hybridroute.options import CheckOptions, SimulationOptions
 from hybridroute.symbolic.involution import fixed_point_completion
-from hybridroute.timebox import timeboxed
+from hybridroute.timebox import budget_seconds, cpu_seconds, timeboxed
 
 from . import format as fmt
-from .expr import name_problem, parse_expression
+from .expr import name_problem, parse_expression, shown
 from .model import MU, Expectations, Spec, Tolerance
 from .yamlio import MAX_BYTES, Document, Location, Path, dotted, read_yaml
 
 MAX_COORDINATES = 20  #: the symbolic stage is polynomial in n (a Hessian, a determinant): keep n small
 MAX_PARAMETERS = 500
 EVALUATE_SECONDS = 2.0  #: time bound for evaluating one numeric field (sin(exp(exp(9))) would take hours)
+LOAD_SECONDS = 10.0  #: CPU seconds for reading one spec (the shipped specs take under 0.2 s)
 
 
 def load_spec(path: str | os.PathLike[str]) -> Spec:
@@ -51,10 +52,38 @@ def load_spec(path: str | os.PathLike[str]) -> Spec:
     return parse_spec(raw, str(p), default_name=p.stem)
 
 
-def parse_spec(text: str | bytes, file: str = "<string>", default_name: str | None = None) -> Spec:
-    """Validate spec ``text``; ``file`` is the name used in error messages."""
-    doc = read_yaml(text, file, collect=True)
-    return _Builder(doc, default_name or FsPath(file).stem or "spec").build()
+def parse_spec(text: str | bytes, file: str = "<string>", default_name: str | None = None,
+               budget: float | None = None) -> Spec:
+    """Validate spec ``text``; ``file`` is the name used in error messages.
+
+    The whole reading (YAML, expressions, parameter values, the completion of γ*) is bounded by
+    ``budget`` CPU seconds (default :data:`LOAD_SECONDS`, or ``HYBRIDROUTE_BUDGET_LOAD``); each
+    expression has its own bound besides (:data:`hybridroute.spec.expr.PARSE_SECONDS`).
+
+    Raises:
+        SpecError: every problem of the spec, or that the budget ran out.
+    """
+    budget = budget if budget is not None else budget_seconds("load", LOAD_SECONDS)
+    started = cpu_seconds()
+
+    def build() -> Spec:
+        doc = read_yaml(text, file, collect=True)
+        return _Builder(doc, default_name or FsPath(file).stem or "spec").build()
+
+    out_of_time = SpecError([SpecProblem(file, 1, 1, "", f"reading the spec did not finish within {budget:g} s of "
+                                         "CPU time", "a smaller spec, or a larger load budget "
+                                         "(HYBRIDROUTE_BUDGET_LOAD, docs/spec-format.md)")])
+    try:
+        spec = timeboxed(build, budget, "reading the spec")
+    except SymbolicTimeout:
+        raise out_of_time from None
+    except SpecError:
+        if cpu_seconds() - started >= budget:
+            raise out_of_time from None  # its problems may only say that inner bounds were cut short
+        raise
+    if cpu_seconds() - started >= budget:
+        raise out_of_time
+    return spec
 
 
 class _Builder:
@@ -96,15 +125,33 @@ class _Builder:
             self.add(path, message, expected, offset=exc.offset)
             return None
 
+    def at_values(self, path: Path, value: Any, names: Mapping[str, sympy.Symbol],
+                  subs: Mapping[sympy.Symbol, sympy.Expr]) -> bool:
+        """Whether the expression at ``path`` (already read with symbolic parameters) can also be
+        read with every parameter replaced by its value: ``1/(k - 4)`` with k = 4 is refused here,
+        at the column of ``(k - 4)``, and so is a coefficient that only the values make overflow."""
+        if not subs:
+            return True
+        concrete = {n: subs.get(sym, sym) for n, sym in names.items()}
+        try:
+            parse_expression(value, concrete)
+        except ExpressionError as exc:
+            self.add(path, f"{exc.message}, with the parameters' values", exc.expected, offset=exc.offset)
+            return False
+        return True
+
     def value(self, path: Path, value: Any, names: Mapping[str, sympy.Symbol],
               subs: Mapping[sympy.Symbol, sympy.Expr], what: str = "a number") -> sympy.Expr | None:
-        """An expression that must evaluate to a finite real number once ``subs`` is applied."""
-        e = self.expr(path, value, names)
-        if e is None:
+        """An expression that must evaluate to a finite real number once ``subs`` is applied.
+
+        It is read with the parameters' values in place of their names, so that every
+        intermediate value is checked as it is built: ``c: 10**b`` with b = 10**10 is refused at
+        ``b`` (an exponent too large), never computed."""
+        v = self.expr(path, value, {n: subs.get(sym, sym) for n, sym in names.items()})
+        if v is None:
             return None
-        if e.free_symbols & self.failed:
-            return None  # it uses a parameter whose own problem was reported
-        v = e.subs(subs)
+        if v.free_symbols & self.failed:
+            return None  # it uses a parameter whose own problem was reported (it stays a symbol)
         if not v.is_number:
             free = ", ".join(sorted(str(s) for s in v.free_symbols))
             self.add(path, f"must be {what}, but depends on {free}", f"{what}: numbers and parameters only")
@@ -118,7 +165,7 @@ class _Builder:
             self.add(path, "cannot be evaluated to a number", what)
             return None
         if abs(f.imag) > 1e-12 * max(1.0, abs(f.real)) or not sympy.Float(f.real).is_finite:
-            self.add(path, f"must be a finite real number, got {v}", what)
+            self.add(path, f"must be a finite real number, got {shown(v)}", what)
             return None
         return v
 
@@ -166,14 +213,18 @@ class _Builder:
         q_names = {k: v for k, v in symbols.items() if not k.endswith("_ddot") and v is not MU}
 
         lagrangian = self.expr(("lagrangian",), data.get("lagrangian"), q_names) if "lagrangian" in data else None
+        if lagrangian is not None and not self.at_values(("lagrangian",), data["lagrangian"], q_names, values):
+            lagrangian = None
         momentum = (self.value(("momentum",), data["momentum"], param_names, values)
                     if "momentum" in data else None)
         guard = direction = None
         if isinstance(data.get("guard"), dict) and "h" in data["guard"]:
             guard = self.expr(("guard", "h"), data["guard"]["h"], q_names)
+            if guard is not None and not self.at_values(("guard", "h"), data["guard"]["h"], q_names, values):
+                guard = None
             direction = data["guard"].get("direction", "rising")
-        reset = self.reset(data, symbols, coords, q_names)
-        involution = self.involution(data, symbols, shape, cyclic, param_names)
+        reset = self.reset(data, symbols, coords, q_names, values)
+        involution = self.involution(data, symbols, shape, cyclic, param_names, values)
         fixed = given = None
         if involution is not None and "fixed_point" in data and isinstance(data["fixed_point"], dict):
             fixed, given = self.fixed_point(data, symbols, shape, involution, param_names, values)
@@ -274,7 +325,8 @@ class _Builder:
         return out
 
     def reset(self, data: dict[str, Any], symbols: dict[str, sympy.Symbol], coords: list[str],
-              names: Mapping[str, sympy.Symbol]) -> tuple[tuple[str, sympy.Expr], ...] | None:
+              names: Mapping[str, sympy.Symbol],
+              values: Mapping[sympy.Symbol, sympy.Expr]) -> tuple[tuple[str, sympy.Expr], ...] | None:
         raw = data.get("reset")
         if not isinstance(raw, dict):
             return None
@@ -291,7 +343,7 @@ class _Builder:
                 ok = False
                 continue
             e = self.expr(path, text, names)
-            if e is None:
+            if e is None or not self.at_values(path, text, names, values):
                 ok = False
                 continue
             out.append((str(key), e))
@@ -301,7 +353,8 @@ class _Builder:
         return tuple(sorted(out, key=lambda kv: order[kv[0]]))
 
     def involution(self, data: dict[str, Any], symbols: dict[str, sympy.Symbol], shape: list[str], cyclic: str,
-                   params: Mapping[str, sympy.Symbol]) -> tuple[sympy.Expr, ...] | None:
+                   params: Mapping[str, sympy.Symbol],
+                   values: Mapping[sympy.Symbol, sympy.Expr]) -> tuple[sympy.Expr, ...] | None:
         raw = data.get("involution")
         if not isinstance(raw, dict):
             return None
@@ -323,7 +376,7 @@ class _Builder:
                 ok = False
                 continue
             e = self.expr(path, text, names)
-            if e is None:
+            if e is None or not self.at_values(path, text, names, values):
                 ok = False
                 continue
             images[key] = e
@@ -387,14 +440,12 @@ class _Builder:
         x = float(v.evalf(20))
         if f.kind == fmt.INT:
             if not (v.is_integer or x.is_integer()):
-                self.add(path, f"must be an integer, got {v}", "an integer")
+                self.add(path, f"must be an integer, got {shown(v)}", "an integer")
                 return None
             x = int(round(x))
-        if f.minimum is not None and x < f.minimum:
-            self.add(path, f"{x:g} is too small", f"at least {f.minimum:g}")
-            return None
-        if f.exclusive_minimum is not None and x <= f.exclusive_minimum:
-            self.add(path, f"{x:g} is too small", f"greater than {f.exclusive_minimum:g}")
+        problem = fmt.range_problem(f, x)
+        if problem is not None:
+            self.add(path, *problem)
             return None
         return x
 
