@@ -242,9 +242,14 @@ def store_certification(path: str | os.PathLike[str], raw: bytes | None, overrid
             and cert.seconds < timeout / 2):
         return False
     entry = _certification_entry(Path(path), raw, overrides)
-    if entry is not None:
-        _write(entry, json.dumps(cert.to_dict()).encode("utf-8"))
-    return entry is not None
+    if entry is None:
+        return False
+    try:
+        data = json.dumps(cert.to_dict(), allow_nan=False)
+    except ValueError:  # a non-finite residual has no strict JSON form: not stored, only slower
+        return False
+    _write(entry, data.encode("utf-8"))
+    return True
 
 
 def _store(entry: Path, obj: object) -> None:

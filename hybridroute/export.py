@@ -7,7 +7,6 @@ state Δ(s⁻) (same time as the row before it).
 
 from __future__ import annotations
 
-import json
 import re
 from pathlib import Path
 
@@ -15,6 +14,7 @@ import numpy as np
 
 from .analysis.result import SimulationResult
 from .errors import HybridRouteError
+from .jsonout import dumps
 
 
 class ExportError(HybridRouteError):
@@ -50,7 +50,7 @@ def write_trajectory(result: SimulationResult, out_dir: str | Path) -> list[Path
         np.savez(npz_path, t=tr.t, state=tr.state, theta=tr.theta, impact=tr.impact,
                  state_names=np.array(tr.state_names), impact_times=np.array([i.t for i in result.impacts]))
         json_path = out / f"{stem}_simulation.json"
-        json_path.write_text(json.dumps(result.to_dict(), indent=2) + "\n")
+        json_path.write_text(dumps(result.to_dict(), indent=2) + "\n")
     except OSError as exc:
         raise ExportError(f"{out}: cannot write the trajectory: {exc.strerror or exc}") from None
     return [csv_path, npz_path, json_path]

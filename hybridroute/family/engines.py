@@ -146,7 +146,7 @@ def _model(data: Mapping[str, Any]) -> NumericModel:
     """The model of ``data`` in this worker, rebuilt (and its code compiled) once per content."""
     import json
 
-    key = json.dumps(data, sort_keys=True)
+    key = json.dumps(data, sort_keys=True, allow_nan=False)
     model = _MODELS.get(key)
     if model is None:
         model = _MODELS[key] = NumericModel.from_data(data)

@@ -30,8 +30,8 @@ FORMAT = "hybridroute-family/1"
 
 def header(model_data: Mapping[str, Any], arguments: Mapping[str, Any]) -> dict[str, Any]:
     """The header line of a sweep: what must match for its records to be reused."""
-    digest = hashlib.sha256(json.dumps(model_data, sort_keys=True).encode()).hexdigest()
-    return {"format": FORMAT, "model": digest, "arguments": json.loads(json.dumps(dict(arguments)))}
+    digest = hashlib.sha256(json.dumps(model_data, sort_keys=True, allow_nan=False).encode()).hexdigest()
+    return {"format": FORMAT, "model": digest, "arguments": json.loads(json.dumps(dict(arguments), allow_nan=False))}
 
 
 def read_records(directory: Path, head: Mapping[str, Any]) -> dict[tuple[int, ...], MemberResult]:
@@ -83,13 +83,13 @@ class RecordWriter:
         fresh = not path.exists() or path.stat().st_size == 0
         self._fh: IO[str] = path.open("a", encoding="utf-8")
         if fresh:
-            self._fh.write(json.dumps(dict(head), sort_keys=True) + "\n")
+            self._fh.write(json.dumps(dict(head), sort_keys=True, allow_nan=False) + "\n")
         elif not _ends_with_newline(path):
             self._fh.write("\n")  # the kill cut the last record short: start a new line
         self._fh.flush()
 
     def write(self, index: Sequence[int], member: MemberResult) -> None:
-        self._fh.write(json.dumps({"index": list(index), "member": member.to_dict()}) + "\n")
+        self._fh.write(json.dumps({"index": list(index), "member": member.to_dict()}, allow_nan=False) + "\n")
         self._fh.flush()
 
     def close(self) -> None:
