@@ -1,0 +1,538 @@
+"""A fast engine for family members: heyoka's Taylor integrator (the optional ``fast`` extra).
+
+One JIT per model: the reduced system's expressions (:func:`hybridroute.numeric.compile.prepare`,
+in generated symbols) become heyoka expressions with the parameters and μ as runtime parameters
+``par[0..m-1]`` and ``par[m]``, so one compiled integrator serves every member of a family (γ*, μ
+and the parameters change per member; nothing is compiled again). Two integrators are built: the
+flow of (s, θ) with ṡ = X(s; μ), θ̇ = Θ(s; μ), and the first-order variational system of ṡ = X
+(heyoka's ``var_ode_sys``: Ẏ = DX Y, Y(0) = I). :attr:`HeyokaEngine.jit_seconds` is what building
+them cost.
+
+A member means exactly what :func:`hybridroute.family.member.evaluate_member` (``simulate``) means:
+the same run (segment by segment until the impact at or after 2K·t_i, Zeno and ``max_impacts``
+judged by :mod:`hybridroute.flow.hybrid`'s own functions), the same closure, θ advance, reset
+residual, bounds and verdict policy (:mod:`hybridroute.analysis.verdict`), and DP in the same chart
+with the same numpy helpers of :mod:`hybridroute.poincare`, cross-checked by central finite
+differences of P exactly as :func:`hybridroute.poincare.spectrum.poincare_spectrum` does, so τ
+follows the same rule (TAU_FACTOR × the eigenvalue disagreement of the two DPs, clipped), measured
+on this engine's own flows. Only the integrator differs.
+
+How the crossing rule of :mod:`hybridroute.flow.events` maps onto heyoka's events
+----------------------------------------------------------------------------------
+* **Directional impacts.** The impact is a terminal event on h with heyoka's direction set to the
+  guard direction (``rising`` → positive, ``falling`` → negative, ``either`` → any). heyoka
+  isolates the roots of the Taylor polynomial of h on every step (not a sign test at the step's
+  ends), so **no crossing inside a step is missed**, a pair of roots within one step included
+  (the SLIP member (ξ*, φ̇*) = (0.924, 1.458), where ξ passes l₀ by 2e-5, is a test).
+* **Crossings against the guard direction** are a non-terminal event on h in the opposite
+  direction (none for ``either``, where every crossing stops the flow). On the first segment
+  the first one strictly before the impact is simulate's ``crossing_before_impact``; on every
+  segment they keep track of the side of S the flow is on.
+* **No re-trigger from Δ(S) ⊂ S** (:func:`hybridroute.flow.events.start_value`): a flow that starts
+  with |h(s₀)| within :func:`~hybridroute.flow.events.rounding_band` and L_X h(s₀) ≠ 0 counts as
+  being on the side sign(L_X h(s₀)) it moves to. Its first genuine crossing must then leave that
+  side, i.e. go in the direction −sign(L_X h(s₀)); so the first root heyoka reports in the
+  direction +sign(L_X h(s₀)) (the rounding-level root of h at the start) is not a crossing: the
+  impact callback returns True (continue) for it and the against callback ignores it. heyoka's
+  own cooldowns are reset at the start of every flow, so this rule, not a cooldown length,
+  decides.
+* **Grazing.** At an impact, |L_X h| ≤ GRAZING_TOL·|∇h||X| (:data:`hybridroute.flow.integrate.
+  GRAZING_TOL`) is the ``grazing`` outcome. A tangential touch without a sign change is a
+  non-terminal event on L_X h (the turning points of h): one with |h| within the rounding band,
+  on the side the flow is on, is ``grazing`` too (the flow's scan reports such a touch).
+* **Guard not reached**: heyoka's ``time_limit`` at t₀ + t_max is ``guard_not_reached`` (as the
+  flow's "before t_max"), its ``step_limit`` at :data:`hybridroute.flow.integrate.MAX_STEPS` the
+  same outcome with the flow's work-bound message; ``err_nf_state`` (and a domain error in a
+  callback) is ``non_finite``.
+
+Accuracy: heyoka's ``tol`` is relative and absolute at once, so the engine uses
+tol = min(rtol, atol) of the run's options, which meets both of the scipy path's controls.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from hybridroute.analysis.simulate import MU_TOL, fix_dimension, start_state
+from hybridroute.analysis.verdict import first_return, not_periodic, stability
+from hybridroute.errors import HybridRouteError
+from hybridroute.flow import events
+from hybridroute.flow.hybrid import HybridRun, ImpactEvent, _shrinking, _zeno, _zeno_outcome
+from hybridroute.flow.integrate import GRAZING_TOL, MAX_STEPS, _budget_detail
+from hybridroute.flow.outcomes import FlowFailure, FlowFailureKind
+from hybridroute.numeric.model import CompiledSystem, NumericModel
+from hybridroute.options import SimulationOptions
+from hybridroute.poincare.chart import align, flow_projection, onto_guard
+from hybridroute.poincare.impact import momentum_after, reset_condition, reset_rank, saltation_matrix
+from hybridroute.poincare.spectrum import TAU_FACTOR, TAU_MAX, TAU_MIN, _sorted, default_fd_step, eigen_distance
+from hybridroute.symbolic.theorem import theorem_bounds
+from hybridroute.vocab import Direction, Verdict
+
+from .member import MemberResult, split_point
+
+if TYPE_CHECKING:
+    from hybridroute.symbolic.routh import ReducedSystem
+
+Array = np.ndarray
+INSTALL_HINT = "pip install 'hybridroute[fast]' (heyoka >= 7)"
+
+
+def require_heyoka() -> Any:
+    """The heyoka module, imported on first use.
+
+    Raises:
+        HybridRouteError: heyoka is not installed (it is the optional ``fast`` extra).
+    """
+    try:
+        import heyoka
+    except ImportError:
+        raise HybridRouteError(f"the heyoka engine needs heyoka, which is not installed: {INSTALL_HINT}") from None
+    return heyoka
+
+
+@dataclass
+class _Watch:
+    """The state of one flow that the event callbacks read and write (one flow at a time)."""
+
+    system: CompiledSystem | None = None
+    mu: float = 0.0
+    eps_h: float = 0.0
+    in_band: bool = False  # the flow started on S (|h| within the rounding band) moving off it
+    start_side: float = 0.0  # sign(L_X h(s₀)) then
+    side: float = 0.0  # the side of S the flow is on now
+    seen: bool = False  # a crossing (or the start's rounding-level root) has been reported
+    against: list[float] = field(default_factory=list)  # crossings against the guard direction
+    touch: float | None = None  # a tangential touch within the rounding band
+    touch_state: Array | None = None
+    error: bool = False  # a callback could not evaluate h (a domain error)
+
+    def spurious(self, d_sgn: int) -> bool:
+        """Whether a root in direction ``d_sgn`` is the start's rounding-level root (not a crossing)."""
+        first = not self.seen
+        self.seen = True
+        return first and self.in_band and d_sgn == self.start_side
+
+
+@dataclass(frozen=True)
+class _Impact:
+    t: float
+    state: Array  # s⁻
+    theta: float
+    lie: float
+
+
+class HeyokaEngine:
+    """Family members by heyoka, one JIT for the whole family of a reduced system.
+
+    Args:
+        system: the reduced system (its expressions are JIT-compiled once, here).
+        model: its compiled model (default: :func:`hybridroute.numeric.compile.compiled_model`),
+            which gives Δ, Φ, DΔ, ∇h, ... at points (cheap) and the spec's defaults.
+
+    Raises:
+        HybridRouteError: heyoka is not installed.
+        ThetaDependenceError: the guard or reset depends on θ (no reduced system).
+    """
+
+    name = "heyoka"
+
+    def __init__(self, system: ReducedSystem, model: NumericModel | None = None):
+        from hybridroute.numeric.compile import compiled_model, prepare
+
+        hy = require_heyoka()
+        self.model = model if model is not None else compiled_model(system)
+        clock = time.perf_counter()
+        pre = prepare(system)
+        d = len(pre.state)
+        self.dim = d
+        names = [f"s{i}" for i in range(d)]
+        svars = list(hy.make_vars(*names)) if d > 1 else [hy.make_vars(*names)]
+        theta = hy.make_vars("th")
+        m = len(pre.parameters)
+        table: dict[Any, Any] = dict(zip(pre.state, svars, strict=True))
+        table.update({p: hy.par[i] for i, p in enumerate(pre.parameters)})
+        table[pre.mu] = hy.par[m]
+
+        def conv(e: Any) -> Any:
+            out = hy.from_sympy(e, table) if e.free_symbols else hy.expression(float(e))
+            return out
+
+        X = [conv(e) for e in pre.vector_field]
+        h = conv(pre.guard)
+        import sympy
+
+        lie_sym = sum(sympy.diff(pre.guard, v) * f for v, f in zip(pre.state, pre.vector_field, strict=True))
+        lie = conv(sympy.sympify(lie_sym))
+        td = conv(pre.theta_dot)
+        self._mu_index = m
+        self.prepare_seconds = time.perf_counter() - clock
+
+        direction = Direction(self.model.direction)
+        ed = hy.event_direction
+        hdir = {Direction.rising: ed.positive, Direction.falling: ed.negative}.get(direction, ed.any)
+        against_dir = {Direction.rising: ed.negative, Direction.falling: ed.positive}.get(direction)
+        self._watch = _Watch()
+        watch = self._watch
+
+        def impact_cb(ta: Any, d_sgn: int) -> bool:
+            return watch.spurious(int(d_sgn))  # True: continue (not a crossing); False: stop here
+
+        def against_cb(ta: Any, t: float, d_sgn: int) -> None:
+            if watch.spurious(int(d_sgn)):
+                return
+            watch.against.append(float(t))
+            watch.side = -watch.side if watch.side else float(d_sgn)
+
+        def turning_cb(ta: Any, t: float, d_sgn: int) -> None:
+            if watch.touch is not None or watch.system is None:
+                return
+            ta.update_d_output(t)
+            s = np.array(ta.d_output[:d])
+            try:
+                hv = watch.system.h(s, watch.mu)
+            except (ArithmeticError, ValueError):
+                watch.error = True
+                return
+            if abs(hv) <= watch.eps_h and (hv == 0 or math.copysign(1.0, hv) == watch.side):
+                watch.touch, watch.touch_state = float(t), s
+
+        def make_events() -> tuple[list[Any], list[Any]]:
+            t_events = [hy.t_event(h, callback=impact_cb, direction=hdir)]
+            nt_events = [hy.nt_event(lie, turning_cb)]
+            if against_dir is not None:
+                nt_events.append(hy.nt_event(h, against_cb, direction=against_dir))
+            return t_events, nt_events
+
+        self._tol: float | None = None
+        self._events = make_events
+        self._flow_sys = [(v, x) for v, x in zip(svars, X, strict=True)] + [(theta, td)]
+        self._var_sys = hy.var_ode_sys([(v, x) for v, x in zip(svars, X, strict=True)], hy.var_args.vars, order=1)
+        self._hy = hy
+        self._ta: Any = None
+        self._tv: Any = None
+        self._pars = np.zeros(m + 1)
+        self.jit_seconds = 0.0
+        self.build(1e-12)
+        self.jit_seconds += self.prepare_seconds
+
+    def build(self, tol: float) -> None:
+        """JIT-compile the two integrators at heyoka tolerance ``tol`` (once per tolerance)."""
+        if self._tol == tol:
+            return
+        hy = self._hy
+        clock = time.perf_counter()
+        d = self.dim
+        te, nte = self._events()
+        # heyoka counts the parameters up to the highest index an integrator uses (the variational
+        # system may not use μ): each reads the leading part of the parameter vector
+        self._ta = hy.taylor_adaptive(self._flow_sys, [0.0] * (d + 1), tol=tol, t_events=te, nt_events=nte)
+        te, nte = self._events()
+        self._tv = hy.taylor_adaptive(self._var_sys, [0.0] * d, tol=tol, t_events=te, nt_events=nte)
+        self._tol = tol
+        self.jit_seconds += time.perf_counter() - clock
+
+    # -- one flow ---------------------------------------------------------------------------------
+
+    def _flow(self, ta: Any, hs: CompiledSystem, s0: Array, mu: float, t0: float, options: SimulationOptions,
+              extra: Array | None = None, samples: Sequence[float] = (), theta0: float = 0.0
+              ) -> tuple[_Impact | FlowFailure, dict[float, tuple[Array, float]]]:
+        """Integrate from ``s0`` at ``t0`` to the first impact (the rule of :mod:`hybridroute.flow.events`).
+
+        Returns the impact or the failure, and the states (s, θ) at the ``samples`` times passed on the way.
+        """
+        d = self.dim
+        taken: dict[float, tuple[Array, float]] = {}
+        w = self._watch
+
+        def fail(kind: FlowFailureKind, detail: str, t: float, state: Array | None) -> FlowFailure:
+            return FlowFailure(kind, f"{kind.value} {detail}".strip(), t, None if state is None else np.array(state[:d]))
+
+        if not np.all(np.isfinite(s0)):
+            return fail(FlowFailureKind.non_finite, "(the initial state is not finite)", t0, s0), taken
+        try:
+            h0, lie0 = hs.h_lie(s0, mu)
+            eps_h = events.rounding_band(hs, s0, mu, options.atol)
+        except (ArithmeticError, ValueError):
+            return fail(FlowFailureKind.non_finite, f"(X, h or L_X h cannot be evaluated at the start, t = {t0:g})",
+                        t0, s0), taken
+        w.system, w.mu, w.eps_h = hs, mu, eps_h
+        w.in_band = abs(h0) <= eps_h and lie0 != 0
+        w.start_side = math.copysign(1.0, lie0) if w.in_band else 0.0
+        w.side = w.start_side if w.in_band else (math.copysign(1.0, h0) if h0 != 0 else 0.0)
+        w.seen, w.against, w.touch, w.touch_state, w.error = False, [], None, None, False
+        state = ta.state
+        state[:d] = s0
+        if extra is None:
+            state[d] = theta0
+        else:
+            state[d:] = extra
+        self._pars[self._mu_index] = mu
+        pars = ta.pars
+        pars[:] = self._pars[: len(pars)]
+        ta.time = t0
+        ta.reset_cooldowns()
+        t_end = t0 + options.t_max
+        outcome = self._hy.taylor_outcome
+        steps = 0
+        res: Any = None
+        for ts in [*samples, t_end]:
+            if ts <= t0 or ts > t_end:
+                continue
+            res = ta.propagate_until(ts, max_steps=MAX_STEPS - steps)
+            steps += int(res[3])
+            if res[0] != outcome.time_limit:
+                break
+            if ts != t_end:
+                taken[ts] = (np.array(state[:d]), float(state[d]))
+        code = res[0]
+        t_now = float(ta.time)
+        if w.error:
+            return fail(FlowFailureKind.non_finite, f"(h cannot be evaluated near t = {t_now:g})", t_now, None), taken
+        if w.touch is not None:
+            return fail(FlowFailureKind.grazing, f"(h comes within {eps_h:.2g} of 0 tangentially at t = "
+                        f"{w.touch:.12g})", w.touch, w.touch_state), taken
+        if code == outcome.time_limit:
+            h_end = hs.h(np.array(state[:d]), mu)
+            return fail(FlowFailureKind.guard_not_reached,
+                        f"before t_max (t_max = {options.t_max:g}; h = {h_end:.3g} at the "
+                        "end). Try increasing simulation.t_max, or check guard.h and guard.direction.", t_now,
+                        state), taken
+        if code == outcome.step_limit:
+            return fail(FlowFailureKind.guard_not_reached, _budget_detail(steps, t_now - t0, options.t_max), t_now,
+                        state), taken
+        if code == outcome.err_nf_state or not int(code) < 0 or int(code) < -1000:
+            return fail(FlowFailureKind.non_finite, f"(after t = {t_now:g})", t_now, None), taken
+        s_star = np.array(state[:d])
+        try:
+            _h, lie = hs.h_lie(s_star, mu)
+            scale = float(np.linalg.norm(hs.grad_h(s_star, mu)) * np.linalg.norm(hs.f(s_star, mu)))
+        except (ArithmeticError, ValueError):
+            return fail(FlowFailureKind.non_finite, f"(near the impact at t = {t_now:g})", t_now, s_star), taken
+        if abs(lie) <= GRAZING_TOL * scale:
+            return fail(FlowFailureKind.grazing, f"(at t = {t_now:.12g}: L_X h = {lie:.3g}, "
+                        f"|grad h| |X| = {scale:.3g})", t_now, s_star), taken
+        return _Impact(t_now, s_star, float(state[d]) if extra is None else math.nan, float(lie)), taken
+
+    # -- one member -------------------------------------------------------------------------------
+
+    def impact_time(self, point: Mapping[str, float], options: SimulationOptions) -> float | None:
+        """t_i of the member at ``point`` alone (the first flow from γ*), None when there is no impact."""
+        self.build(min(options.rtol, options.atol))
+        start_d, mu, params = split_point(self.model, point)
+        hs = self.model.bind(params or None)
+        start = start_state(hs, self.model, start_d or None)
+        c, _ = self._flow(self._ta, hs, start, self.model.mu0 if mu is None else float(mu), 0.0, options)
+        return c.t if isinstance(c, _Impact) else None
+
+    def evaluate(self, point: Mapping[str, float], options: SimulationOptions,
+                 tolerance: float | None = None) -> MemberResult:
+        """The member at ``point``, with the meaning of :func:`hybridroute.family.member.evaluate_member`."""
+        self.build(min(options.rtol, options.atol))
+        model = self.model
+        try:
+            start_d, mu, params = split_point(model, point)
+            hs = model.bind(params or None)
+            mu0 = model.mu0 if mu is None else _finite(mu, "mu")
+            start = start_state(hs, model, start_d or None)
+            fix_dim = fix_dimension(hs, start)
+        except HybridRouteError as exc:
+            return MemberResult(point=dict(point), error=str(exc))
+        self._pars[: self._mu_index] = hs.p
+        return self._member(point, hs, start, mu0, fix_dim, options, tolerance)
+
+    def evaluate_many(self, points: Iterable[Mapping[str, float]], options: SimulationOptions,
+                      tolerance: float | None = None) -> list[MemberResult]:
+        """:meth:`evaluate` of each point, in order."""
+        return [self.evaluate(p, options, tolerance) for p in points]
+
+    def _run(self, hs: CompiledSystem, start: Array, mu0: float, options: SimulationOptions
+             ) -> tuple[HybridRun, list[tuple[float, float, float]], dict[float, tuple[Array, float, float]],
+                        float | None]:
+        """run_hybrid's loop on heyoka: segments (t0, t1, μ), the impacts, the samples at 2k t_i
+        (s, θ, μ of the segment) and the first crossing against the guard direction before the first impact."""
+        run = HybridRun()
+        segments: list[tuple[float, float, float]] = []
+        samples: dict[float, tuple[Array, float, float]] = {}
+        early: float | None = None
+        s, mu, theta, t = start, mu0, 0.0, 0.0
+        times: list[float] = []
+        while True:
+            c, taken = self._flow(self._ta, hs, s, mu, t, options, samples=times, theta0=theta)
+            if not segments and isinstance(c, _Impact):
+                inside = [a for a in self._watch.against if 0.0 < a < c.t]
+                early = inside[0] if inside else None
+            if isinstance(c, FlowFailure):
+                run.zeno = _zeno(run.impacts)
+                run.outcome = c
+                if run.zeno is not None or _shrinking(run.impacts):
+                    run.outcome = _zeno_outcome(run, f"the flow after the last impact failed: {c.message}")
+                return run, segments, samples, early
+            segments.append((t, c.t, mu))
+            samples.update({k: (v[0], v[1], mu) for k, v in taken.items()})
+            if run.t_end is None:
+                run.t_end = 2 * options.periods * c.t
+                times = [2 * k * c.t for k in range(1, options.periods + 1)]
+            if c.t >= run.t_end:
+                return run, segments, samples, early
+            try:
+                mu_after = hs.mu_plus(c.state, mu)
+                mu_after = mu if mu_after is None else mu_after
+                theta_after = hs.theta_plus(c.state, c.theta, mu)
+                s_plus = hs.reset(c.state, mu)
+            except (ArithmeticError, ValueError):
+                kind = FlowFailureKind.non_finite
+                run.outcome = FlowFailure(kind, f"{kind.value} (the reset cannot be evaluated at the impact at t = "
+                                          f"{c.t:g})", c.t, c.state)
+                return run, segments, samples, early
+            run.impacts.append(ImpactEvent(c.t, c.state, s_plus, c.lie, mu, mu_after,
+                                           c.theta if theta_after is None else theta_after))
+            run.zeno = _zeno(run.impacts)
+            if run.zeno is not None:
+                run.outcome = _zeno_outcome(run, "")
+                return run, segments, samples, early
+            if len(run.impacts) >= options.max_impacts:
+                if _shrinking(run.impacts):
+                    run.outcome = _zeno_outcome(run, f"(simulation.max_impacts = {options.max_impacts} reached)")
+                else:
+                    kind = FlowFailureKind.too_many_steps
+                    run.outcome = FlowFailure(kind, f"Stopped after simulation.max_impacts = {options.max_impacts} "
+                                              f"impacts, at t = {c.t:g} < {run.t_end:g} = 2K t_i; their spacing does "
+                                              "not shrink (not Zeno): raise simulation.max_impacts.", c.t, s_plus)
+                return run, segments, samples, early
+            if not (np.all(np.isfinite(s_plus)) and math.isfinite(mu_after)):
+                run.outcome = FlowFailure(FlowFailureKind.non_finite, f"{FlowFailureKind.non_finite.value} "
+                                          f"(the reset gives a non-finite state at t = {c.t:g})", c.t, c.state)
+                return run, segments, samples, early
+            s, mu, theta, t = s_plus, mu_after, run.impacts[-1].theta, c.t
+
+    def _member(self, point: Mapping[str, float], hs: CompiledSystem, start: Array, mu0: float, fix_dim: int,
+                options: SimulationOptions, tolerance: float | None) -> MemberResult:
+        run, segments, samples, early = self._run(hs, start, mu0, options)
+        mu_changes = any(abs(i.mu_after - i.mu_before) > MU_TOL * (1 + abs(i.mu_before)) for i in run.impacts)
+        t_i = s_minus = rc = beta = None
+        closure: list[float] = []
+        if segments:
+            t_i = segments[0][1]
+            s_minus = run.impacts[0].s_minus if run.impacts else None
+            if s_minus is not None:
+                try:
+                    rc = reset_condition(hs, s_minus, mu0, options)
+                    beta = reset_rank(hs, s_minus, mu0)
+                except (ArithmeticError, ValueError):
+                    pass
+            for k in range(1, options.periods + 1):
+                got = samples.get(2 * k * t_i)
+                if got is None:
+                    break
+                closure.append(float(np.linalg.norm(np.append(got[0] - start, got[2] - mu0))))
+        multiple = first_return(options, start, closure)
+        theta_adv = None
+        if t_i is not None:
+            got = samples.get(2 * (multiple or 1) * t_i)
+            theta_adv = None if got is None else got[1]
+        outcome = run.outcome
+        sp: _Spectrum | None = None
+        if outcome is None and s_minus is not None and not mu_changes:
+            res = self._spectrum(hs, s_minus, mu0, options, tolerance)
+            if isinstance(res, FlowFailure):
+                outcome = res
+            else:
+                sp = res
+        bounds = theorem_bounds(hs.n, fix_dim, beta, None if rc is None else rc.holds_near_impact)
+        if early is not None and bounds.Lambda1_min is not None:
+            bounds = replace(bounds, Lambda1_min=None, Lambda1_reason="gamma crosses S before the impact: the "
+                             "orbits from Fix(Phi) near gamma* are not the theorem's periodic orbits")
+        if mu_changes and bounds.Lambda1_min is not None:
+            bounds = replace(bounds, Lambda1_min=None, Lambda1_reason="the reset changes p_theta (mu+ != mu): the "
+                             "period theorem and its bound assume p_theta conserved")
+        why = not_periodic(options, start, early, None if sp is None else sp.return_residual, s_minus, closure,
+                           multiple)
+        verdict = None if sp is None else (Verdict.not_periodic if why else sp.verdict)
+        t_period = None if t_i is None else 2 * (multiple or 1) * t_i
+        if outcome is not None:
+            name = outcome.kind.name
+        elif why or multiple is None:
+            name = "not-periodic"
+        else:
+            name = "periodic"
+        return MemberResult(
+            point=dict(point), outcome=name, t_impact=t_i,
+            period=None if why or outcome is not None or multiple is None else t_period,
+            closure_error=closure[0] if closure else None, theta_advance=theta_adv,
+            eigenvalues=() if sp is None else tuple((float(v.real), float(v.imag)) for v in sp.eigenvalues),
+            Lambda0=None if sp is None else sp.Lambda0, Lambda1=None if sp is None else sp.Lambda1,
+            tolerance=None if sp is None else sp.tolerance, verdict=None if verdict is None else str(verdict),
+            bounds=bounds.to_dict(), residual=None if rc is None else rc.residual,
+            error="" if outcome is None else outcome.message,
+        )
+
+    # -- the spectrum -----------------------------------------------------------------------------
+
+    def _spectrum(self, hs: CompiledSystem, s_minus: Array, mu: float, options: SimulationOptions,
+                  tolerance: float | None) -> _Spectrum | FlowFailure:
+        """poincare_spectrum's DP, DP_fd, eigenvalues, τ and counts, with heyoka's flows."""
+        d = self.dim
+        mu_next = momentum_after(hs, s_minus, mu)
+        Xi = saltation_matrix(hs, s_minus, mu)
+        U0 = hs.section_basis(s_minus, mu)
+        k = U0.shape[1]
+        f_minus = hs.f(s_minus, mu)
+        var, _ = self._flow(self._tv, hs, hs.reset(s_minus, mu), mu_next, 0.0, options,
+                            extra=np.eye(d).ravel())
+        if isinstance(var, FlowFailure):
+            return var
+        Y = np.array(self._tv.state[d:]).reshape(d, d)
+        W = Y @ (Xi @ U0)
+        s_end = var.state
+        f_end = hs.f(s_end, mu_next)
+        U1 = align(hs.section_basis(s_end, mu_next), U0)
+        chart_out = U1.T @ flow_projection(f_end, hs.grad_h(s_end, mu_next))
+        DP = chart_out @ W
+        delta = options.fd_step if options.fd_step is not None else default_fd_step(options, s_minus)
+        cols = []
+        for j in range(k):
+            images = []
+            for sign in (1.0, -1.0):
+                p = onto_guard(hs, s_minus + sign * delta * U0[:, j], f_minus, mu)
+                out, _ = self._flow(self._ta, hs, hs.reset(p, mu), mu_next, 0.0, options)
+                if isinstance(out, FlowFailure):
+                    return out
+                images.append(chart_out @ (out.state - s_end))
+            cols.append((images[0] - images[1]) / (2 * delta))
+        DP_fd = np.column_stack(cols) if cols else np.zeros((0, 0))
+        eig = _sorted(np.linalg.eigvals(DP)) if DP.size else np.zeros(0, dtype=complex)
+        eig_fd = np.linalg.eigvals(DP_fd) if DP_fd.size else np.zeros(0, dtype=complex)
+        eig_dis = eigen_distance(eig, eig_fd)
+        user_tau = tolerance if tolerance is not None else options.tolerance
+        tau = float(user_tau) if user_tau is not None else float(min(max(TAU_FACTOR * eig_dis, TAU_MIN), TAU_MAX))
+        l0, l1, verdict = stability(eig, tau)
+        return _Spectrum(DP, DP_fd, eig, tau, l0, l1, verdict, float(np.linalg.norm(s_end - s_minus)), var.t)
+
+
+@dataclass(frozen=True)
+class _Spectrum:
+    DP: Array
+    DP_fd: Array
+    eigenvalues: Array
+    tolerance: float
+    Lambda0: int
+    Lambda1: int
+    verdict: Verdict
+    return_residual: float
+    period: float
+
+
+def _finite(value: object, what: str) -> float:
+    try:
+        v = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise HybridRouteError(f"{what} must be a number, got {value!r}") from None
+    if not math.isfinite(v):
+        raise HybridRouteError(f"{what} must be finite, got {v}")
+    return v
