@@ -111,6 +111,13 @@ class _Watch:
     touch: float | None = None  # a tangential touch within the rounding band
     touch_state: Array | None = None
     error: bool = False  # a callback could not evaluate h (a domain error)
+    missed: bool = False  # a reported crossing or the end of the flow contradicts the side: heyoka missed a root
+
+    def crossed(self, d_sgn: int) -> None:
+        """A crossing in direction ``d_sgn``: the flow must have been on the side −d_sgn before it."""
+        if self.side == d_sgn:
+            self.missed = True
+        self.side = float(d_sgn)
 
     def spurious(self, d_sgn: int) -> bool:
         """Whether a root in direction ``d_sgn`` is the start's rounding-level root (not a crossing)."""
@@ -181,13 +188,16 @@ class HeyokaEngine:
         watch = self._watch
 
         def impact_cb(ta: Any, d_sgn: int) -> bool:
-            return watch.spurious(int(d_sgn))  # True: continue (not a crossing); False: stop here
+            if watch.spurious(int(d_sgn)):
+                return True  # continue: the start's rounding-level root is not a crossing
+            watch.crossed(int(d_sgn))
+            return False  # stop here: the impact
 
         def against_cb(ta: Any, t: float, d_sgn: int) -> None:
             if watch.spurious(int(d_sgn)):
                 return
             watch.against.append(float(t))
-            watch.side = -watch.side if watch.side else float(d_sgn)
+            watch.crossed(int(d_sgn))
 
         def turning_cb(ta: Any, t: float, d_sgn: int) -> None:
             if watch.touch is not None or watch.system is None:
@@ -218,6 +228,8 @@ class HeyokaEngine:
         self._tv: Any = None
         self._pars = np.zeros(m + 1)
         self.jit_seconds = 0.0
+        self.fallbacks = 0  #: flows redone by the scipy flow after heyoka missed a root (see _flow)
+        hy.set_logger_level_error()  # its "root finding failed" warnings: the fallback handles them
         self.build(1e-12)
         self.jit_seconds += self.prepare_seconds
 
@@ -265,13 +277,14 @@ class HeyokaEngine:
         w.in_band = abs(h0) <= eps_h and lie0 != 0
         w.start_side = math.copysign(1.0, lie0) if w.in_band else 0.0
         w.side = w.start_side if w.in_band else (math.copysign(1.0, h0) if h0 != 0 else 0.0)
-        w.seen, w.against, w.touch, w.touch_state, w.error = False, [], None, None, False
+        w.seen, w.against, w.touch, w.touch_state, w.error, w.missed = False, [], None, None, False, False
         state = ta.state
         state[:d] = s0
         if extra is None:
             state[d] = theta0
         else:
             state[d:] = extra
+        self._pars[: self._mu_index] = hs.p
         self._pars[self._mu_index] = mu
         pars = ta.pars
         pars[:] = self._pars[: len(pars)]
@@ -292,6 +305,15 @@ class HeyokaEngine:
                 taken[ts] = (np.array(state[:d]), float(state[d]))
         code = res[0]
         t_now = float(ta.time)
+        if not w.missed and code in (outcome.time_limit, outcome.step_limit) and w.side != 0:
+            h_end = hs.h(np.array(state[:d]), mu)
+            w.missed = abs(h_end) > eps_h and math.copysign(1.0, h_end) != w.side
+        if w.missed:
+            # heyoka's root isolation gave up on a step (it logs "too many iterations", e.g. on the
+            # tiny bounces before a Zeno accumulation) and missed a crossing: the side the flow is
+            # on contradicts the crossings it reported. This flow is redone by the scipy flow.
+            self.fallbacks += 1
+            return self._fallback(hs, s0, mu, t0, options, extra, samples, theta0)
         if w.error:
             return fail(FlowFailureKind.non_finite, f"(h cannot be evaluated near t = {t_now:g})", t_now, None), taken
         if w.touch is not None:
@@ -319,6 +341,30 @@ class HeyokaEngine:
                         f"|grad h| |X| = {scale:.3g})", t_now, s_star), taken
         return _Impact(t_now, s_star, float(state[d]) if extra is None else math.nan, float(lie)), taken
 
+    def _fallback(self, hs: CompiledSystem, s0: Array, mu: float, t0: float, options: SimulationOptions,
+                  extra: Array | None, samples: Sequence[float], theta0: float
+                  ) -> tuple[_Impact | FlowFailure, dict[float, tuple[Array, float]]]:
+        """The same flow by :func:`hybridroute.flow.integrate.flow_to_guard` (the reference), with θ or
+        the variational matrix along, the samples read from its dense output and the crossings
+        against the guard direction found by :func:`hybridroute.flow.search.crossing_against_direction`."""
+        from hybridroute.flow.hybrid import _theta_extra
+        from hybridroute.flow.integrate import flow_to_guard
+        from hybridroute.flow.outcomes import Extra
+        from hybridroute.flow.search import crossing_against_direction
+
+        d = self.dim
+        ext = _theta_extra(hs, theta0) if extra is None else Extra(np.asarray(extra, dtype=float), None)
+        c = flow_to_guard(hs, s0, mu, options, extra=ext, t0=t0, keep_trajectory=True)
+        if isinstance(c, FlowFailure):
+            return c, {}
+        assert c.trajectory is not None
+        taken = {ts: (np.array(c.trajectory(ts)[:d]), float(c.trajectory(ts)[d])) for ts in samples if t0 < ts <= c.t}
+        search = crossing_against_direction(hs, c.trajectory, t0, c.t, mu, atol=options.atol)
+        self._watch.against = [] if search.t is None else [search.t]
+        if extra is not None:
+            self._tv.state[d:] = c.extra
+        return _Impact(c.t, c.state, float(c.extra[0]) if extra is None else math.nan, c.lie_derivative), taken
+
     # -- one member -------------------------------------------------------------------------------
 
     def impact_time(self, point: Mapping[str, float], options: SimulationOptions) -> float | None:
@@ -343,7 +389,6 @@ class HeyokaEngine:
             fix_dim = fix_dimension(hs, start)
         except HybridRouteError as exc:
             return MemberResult(point=dict(point), error=str(exc))
-        self._pars[: self._mu_index] = hs.p
         return self._member(point, hs, start, mu0, fix_dim, options, tolerance)
 
     def evaluate_many(self, points: Iterable[Mapping[str, float]], options: SimulationOptions,
