@@ -52,8 +52,9 @@ tol = min(rtol, atol) of the run's options, which meets both of the scipy path's
 from __future__ import annotations
 
 import math
+import os
 import time
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any
 
@@ -134,59 +135,68 @@ class _Impact:
     lie: float
 
 
-class HeyokaEngine:
-    """Family members by heyoka, one JIT for the whole family of a reduced system.
+@dataclass(frozen=True)
+class Blueprint:
+    """The heyoka expressions of a reduced system (picklable: a worker process builds its
+    integrators from them without sympy). Variables s0..s{d-1} and th; ``par[0..m-1]`` the
+    parameters in spec order, ``par[m]`` μ."""
 
-    Args:
-        system: the reduced system (its expressions are JIT-compiled once, here).
-        model: its compiled model (default: :func:`hybridroute.numeric.compile.compiled_model`),
-            which gives Δ, Φ, DΔ, ∇h, ... at points (cheap) and the spec's defaults.
+    dim: int
+    parameters: int
+    direction: str
+    flow: tuple[tuple[Any, Any], ...]  # (variable, expression) of ṡ = X, θ̇ = Θ
+    state_vars: tuple[Any, ...]
+    guard: Any  # h
+    lie: Any  # L_X h
 
-    Raises:
-        HybridRouteError: heyoka is not installed.
-        ThetaDependenceError: the guard or reset depends on θ (no reduced system).
-    """
+    @property
+    def key(self) -> str:
+        return repr((self.dim, self.parameters, self.direction, [str(e) for _, e in self.flow], str(self.guard)))
 
-    name = "heyoka"
 
-    def __init__(self, system: ReducedSystem, model: NumericModel | None = None):
-        from hybridroute.numeric.compile import compiled_model, prepare
+def blueprint(system: ReducedSystem, direction: Direction | str | None = None) -> Blueprint:
+    """The :class:`Blueprint` of ``system`` from :func:`hybridroute.numeric.compile.prepare`
+    (``direction`` overrides the guard direction of the spec)."""
+    import sympy
 
+    from hybridroute.numeric.compile import prepare
+
+    hy = require_heyoka()
+    pre = prepare(system)
+    d, m = len(pre.state), len(pre.parameters)
+    svars = tuple(hy.make_vars(*[f"s{i}" for i in range(d)])) if d > 1 else (hy.make_vars("s0"),)
+    theta = hy.make_vars("th")
+    table: dict[Any, Any] = dict(zip(pre.state, svars, strict=True))
+    table.update({p: hy.par[i] for i, p in enumerate(pre.parameters)})
+    table[pre.mu] = hy.par[m]
+
+    def conv(e: Any) -> Any:
+        e = sympy.sympify(e)
+        return hy.from_sympy(e, table) if e.free_symbols else hy.expression(float(e))
+
+    X = [conv(e) for e in pre.vector_field]
+    lie = sum((sympy.diff(pre.guard, v) * f for v, f in zip(pre.state, pre.vector_field, strict=True)),
+              sympy.Integer(0))
+    flow = tuple(zip(svars, X, strict=True)) + ((theta, conv(pre.theta_dot)),)
+    return Blueprint(dim=d, parameters=m, direction=str(Direction(direction or system.spec.guard_direction)),
+                     flow=flow, state_vars=svars, guard=conv(pre.guard), lie=conv(lie))
+
+
+class _Worker:
+    """The two integrators of a :class:`Blueprint` (JIT-compiled here, once per tolerance), their
+    event callbacks, and the evaluation of members on them."""
+
+    def __init__(self, bp: Blueprint):
         hy = require_heyoka()
-        self.model = model if model is not None else compiled_model(system)
-        clock = time.perf_counter()
-        pre = prepare(system)
-        d = len(pre.state)
-        self.dim = d
-        names = [f"s{i}" for i in range(d)]
-        svars = list(hy.make_vars(*names)) if d > 1 else [hy.make_vars(*names)]
-        theta = hy.make_vars("th")
-        m = len(pre.parameters)
-        table: dict[Any, Any] = dict(zip(pre.state, svars, strict=True))
-        table.update({p: hy.par[i] for i, p in enumerate(pre.parameters)})
-        table[pre.mu] = hy.par[m]
-
-        def conv(e: Any) -> Any:
-            out = hy.from_sympy(e, table) if e.free_symbols else hy.expression(float(e))
-            return out
-
-        X = [conv(e) for e in pre.vector_field]
-        h = conv(pre.guard)
-        import sympy
-
-        lie_sym = sum(sympy.diff(pre.guard, v) * f for v, f in zip(pre.state, pre.vector_field, strict=True))
-        lie = conv(sympy.sympify(lie_sym))
-        td = conv(pre.theta_dot)
-        self._mu_index = m
-        self.prepare_seconds = time.perf_counter() - clock
-
-        direction = Direction(self.model.direction)
+        self.bp = bp
+        self.dim = d = bp.dim
+        self._mu_index = m = bp.parameters
+        direction = Direction(bp.direction)
         ed = hy.event_direction
         hdir = {Direction.rising: ed.positive, Direction.falling: ed.negative}.get(direction, ed.any)
         against_dir = {Direction.rising: ed.negative, Direction.falling: ed.positive}.get(direction)
         self._watch = _Watch()
         watch = self._watch
-
         def impact_cb(ta: Any, d_sgn: int) -> bool:
             if watch.spurious(int(d_sgn)):
                 return True  # continue: the start's rounding-level root is not a crossing
@@ -213,16 +223,16 @@ class HeyokaEngine:
                 watch.touch, watch.touch_state = float(t), s
 
         def make_events() -> tuple[list[Any], list[Any]]:
-            t_events = [hy.t_event(h, callback=impact_cb, direction=hdir)]
-            nt_events = [hy.nt_event(lie, turning_cb)]
+            t_events = [hy.t_event(bp.guard, callback=impact_cb, direction=hdir)]
+            nt_events = [hy.nt_event(bp.lie, turning_cb)]
             if against_dir is not None:
-                nt_events.append(hy.nt_event(h, against_cb, direction=against_dir))
+                nt_events.append(hy.nt_event(bp.guard, against_cb, direction=against_dir))
             return t_events, nt_events
 
         self._tol: float | None = None
         self._events = make_events
-        self._flow_sys = [(v, x) for v, x in zip(svars, X, strict=True)] + [(theta, td)]
-        self._var_sys = hy.var_ode_sys([(v, x) for v, x in zip(svars, X, strict=True)], hy.var_args.vars, order=1)
+        self._flow_sys = list(bp.flow)
+        self._var_sys = hy.var_ode_sys(list(bp.flow[:d]), hy.var_args.vars, order=1)
         self._hy = hy
         self._ta: Any = None
         self._tv: Any = None
@@ -230,8 +240,6 @@ class HeyokaEngine:
         self.jit_seconds = 0.0
         self.fallbacks = 0  #: flows redone by the scipy flow after heyoka missed a root (see _flow)
         hy.set_logger_level_error()  # its "root finding failed" warnings: the fallback handles them
-        self.build(1e-12)
-        self.jit_seconds += self.prepare_seconds
 
     def build(self, tol: float) -> None:
         """JIT-compile the two integrators at heyoka tolerance ``tol`` (once per tolerance)."""
@@ -367,20 +375,27 @@ class HeyokaEngine:
 
     # -- one member -------------------------------------------------------------------------------
 
-    def impact_time(self, point: Mapping[str, float], options: SimulationOptions) -> float | None:
-        """t_i of the member at ``point`` alone (the first flow from γ*), None when there is no impact."""
+    def impact(self, model: NumericModel, point: Mapping[str, float], options: SimulationOptions
+               ) -> tuple[str, float | None, Array | None, Array | None, str]:
+        """The first impact from ``point``: (outcome, t_i, s⁻, γ*, message); outcome 'impact', a
+        flow failure's kind name, or 'error' (an unusable point)."""
         self.build(min(options.rtol, options.atol))
-        start_d, mu, params = split_point(self.model, point)
-        hs = self.model.bind(params or None)
-        start = start_state(hs, self.model, start_d or None)
-        c, _ = self._flow(self._ta, hs, start, self.model.mu0 if mu is None else float(mu), 0.0, options)
-        return c.t if isinstance(c, _Impact) else None
+        try:
+            start_d, mu, params = split_point(model, point)
+            hs = model.bind(params or None)
+            mu0 = model.mu0 if mu is None else _finite(mu, "mu")
+            start = start_state(hs, model, start_d or None)
+        except HybridRouteError as exc:
+            return "error", None, None, None, str(exc)
+        c, _ = self._flow(self._ta, hs, start, mu0, 0.0, options)
+        if isinstance(c, FlowFailure):
+            return c.kind.name, None, None, start, c.message
+        return "impact", c.t, c.state, start, ""
 
-    def evaluate(self, point: Mapping[str, float], options: SimulationOptions,
-                 tolerance: float | None = None) -> MemberResult:
+    def member(self, model: NumericModel, point: Mapping[str, float], options: SimulationOptions,
+               tolerance: float | None = None) -> MemberResult:
         """The member at ``point``, with the meaning of :func:`hybridroute.family.member.evaluate_member`."""
         self.build(min(options.rtol, options.atol))
-        model = self.model
         try:
             start_d, mu, params = split_point(model, point)
             hs = model.bind(params or None)
@@ -390,11 +405,6 @@ class HeyokaEngine:
         except HybridRouteError as exc:
             return MemberResult(point=dict(point), error=str(exc))
         return self._member(point, hs, start, mu0, fix_dim, options, tolerance)
-
-    def evaluate_many(self, points: Iterable[Mapping[str, float]], options: SimulationOptions,
-                      tolerance: float | None = None) -> list[MemberResult]:
-        """:meth:`evaluate` of each point, in order."""
-        return [self.evaluate(p, options, tolerance) for p in points]
 
     def _run(self, hs: CompiledSystem, start: Array, mu0: float, options: SimulationOptions
              ) -> tuple[HybridRun, list[tuple[float, float, float]], dict[float, tuple[Array, float, float]],
@@ -558,6 +568,123 @@ class HeyokaEngine:
         tau = float(user_tau) if user_tau is not None else float(min(max(TAU_FACTOR * eig_dis, TAU_MIN), TAU_MAX))
         l0, l1, verdict = stability(eig, tau)
         return _Spectrum(DP, DP_fd, eig, tau, l0, l1, verdict, float(np.linalg.norm(s_end - s_minus)), var.t)
+
+
+
+_WORKERS: dict[str, _Worker] = {}  #: per process: the integrators of each blueprint (one JIT each)
+
+
+def _worker(bp: Blueprint) -> _Worker:
+    w = _WORKERS.get(bp.key)
+    if w is None:
+        w = _WORKERS[bp.key] = _Worker(bp)
+    return w
+
+
+def evaluate_chunk(bp: Blueprint, data: Mapping[str, Any], points: Sequence[Mapping[str, float]],
+                   options: SimulationOptions, tolerance: float | None) -> list[MemberResult]:
+    """In a worker process: the members of ``points`` (the model as plain data, no sympy needed)."""
+    import json
+
+    key = json.dumps(data, sort_keys=True)
+    model = _MODELS.get(key)
+    if model is None:
+        model = _MODELS[key] = NumericModel.from_data(data)
+    w = _worker(bp)
+    return [w.member(model, p, options, tolerance) for p in points]
+
+
+_MODELS: dict[str, NumericModel] = {}  #: per worker process: models rebuilt from plain data, by content
+
+
+class HeyokaEngine:
+    """Family members on heyoka (the ``fast`` extra): the family framework's engine interface
+    (``evaluate``, ``impacts``, ``close``), with ``jobs`` local processes.
+
+    Args:
+        system: the reduced system: its expressions become heyoka's (:func:`blueprint`, needs
+            sympy, here only); each process JIT-compiles them once.
+        jobs: worker processes for :meth:`evaluate` (1: in this process).
+        direction: override the guard direction (as the model's, when the caller overrides it).
+
+    Raises:
+        HybridRouteError: heyoka is not installed.
+        ThetaDependenceError: the guard or reset depends on θ (no reduced system).
+    """
+
+    name = "heyoka"
+
+    def __init__(self, system: ReducedSystem, jobs: int = 1, direction: Direction | str | None = None):
+        clock = time.perf_counter()
+        self.blueprint = blueprint(system, direction)
+        self.prepare_seconds = time.perf_counter() - clock
+        self.jobs = max(1, int(jobs))
+
+    @property
+    def local(self) -> _Worker:
+        """The integrators of this process (built on first use)."""
+        return _worker(self.blueprint)
+
+    @property
+    def jit_seconds(self) -> float:
+        """What JIT-compiling this process's integrators cost (0 until they are built)."""
+        w = _WORKERS.get(self.blueprint.key)
+        return 0.0 if w is None else w.jit_seconds
+
+    @property
+    def fallbacks(self) -> int:
+        """Flows of this process redone by the scipy flow (heyoka missed a root)."""
+        w = _WORKERS.get(self.blueprint.key)
+        return 0 if w is None else w.fallbacks
+
+    def evaluate(self, model: NumericModel, points: Sequence[Mapping[str, float]], options: SimulationOptions, *,
+                 tolerance: float | None = None,
+                 on_result: Callable[[int, MemberResult], None] | None = None) -> list[MemberResult]:
+        """The members at ``points``, in that order (``options.periods`` periods each)."""
+        if self.jobs == 1 or len(points) <= 1:
+            out = []
+            w = self.local
+            for i, p in enumerate(points):
+                m = w.member(model, p, options, tolerance)
+                out.append(m)
+                if on_result is not None:
+                    on_result(i, m)
+            return out
+        from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+
+        from hybridroute.report.runner import _context, _exit_with
+
+        data = model.to_data()
+        size = max(1, math.ceil(len(points) / (4 * self.jobs)))
+        ranges = [range(i, min(len(points), i + size)) for i in range(0, len(points), size)]
+        results: list[MemberResult | None] = [None] * len(points)
+        with ProcessPoolExecutor(max_workers=self.jobs, mp_context=_context(), initializer=_exit_with,
+                                 initargs=(os.getpid(),)) as pool:
+            pending: dict[Future[list[MemberResult]], range] = {
+                pool.submit(evaluate_chunk, self.blueprint, data, [dict(points[i]) for i in r], options,
+                            tolerance): r for r in ranges}
+            try:
+                while pending:
+                    finished, _ = wait(pending, return_when=FIRST_COMPLETED)
+                    for fut in finished:
+                        r = pending.pop(fut)
+                        for i, m in zip(r, fut.result(), strict=True):
+                            results[i] = m
+                            if on_result is not None:
+                                on_result(i, m)
+            except BaseException:
+                pool.shutdown(wait=False, cancel_futures=True)
+                raise
+        return [m for m in results if m is not None]
+
+    def impact_times(self, model: NumericModel, points: Sequence[Mapping[str, float]],
+                     options: SimulationOptions) -> list[float | None]:
+        """t_i of each point (None where the first flow has no impact), in this process."""
+        w = self.local
+        return [w.impact(model, p, options)[1] for p in points]
+
+    def close(self) -> None:
+        return None
 
 
 @dataclass(frozen=True)

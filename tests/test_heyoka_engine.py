@@ -1,0 +1,184 @@
+"""The heyoka engine (the ``fast`` extra) against the reference engine, member by member.
+
+The reference is :func:`hybridroute.family.member.evaluate_member` (``simulate`` on scipy's
+DOP853 with the flow's own event scan); the heyoka engine integrates with a Taylor method and
+heyoka's event detection, a second method. Independent references besides: the SLIP's t_i from
+plain ``solve_ivp`` (tests/reference_systems.py), its spectrum {−1, 1, 1} (Δ = Φ on S gives
+P∘P = id, docs/math.md §5), the near-miss member's t_i from a solve_ivp with a step bound that
+cannot step over the excursion, and the bouncing ball's free-fall time and accumulation time in
+closed form.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib.util
+import math
+import sys
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+from reference_systems import SLIP_G, SLIP_L0, SLIP_M, leg_length_event, slip_rhs
+from scipy.integrate import solve_ivp
+
+import hybridroute as hr
+from hybridroute.errors import HybridRouteError
+from hybridroute.family.member import MemberResult, evaluate_member
+from hybridroute.numeric.compile import compiled_model
+from hybridroute.poincare.spectrum import TAU_MAX, TAU_MIN, eigen_distance
+from hybridroute.symbolic.routh import reduce_spec
+from hybridroute.vocab import Direction
+
+HAVE_HEYOKA = importlib.util.find_spec("heyoka") is not None
+needs_heyoka = pytest.mark.skipif(not HAVE_HEYOKA, reason="heyoka is not installed (the optional 'fast' extra)")
+
+#: (ξ*, φ̇*) = (0.924, 1.458) at κ = NEAR_KAPPA: the first rise of ξ passes l₀ = 1 by only 2e-5
+#: (found in writing this test by brentq on the peak of ξ, rtol 1e-13). At the spec's κ = 200
+#: the same start stays 1.3e-4 *below* l₀ on its first rise; 2e-5 above needs κ ≈ 200.44.
+NEAR_KAPPA = 200.43917598897985
+NEAR_T = 0.2257293445  # t_i there: the brief excursion, not the crossing at t ≈ 0.509 after it
+
+
+@pytest.fixture(scope="module")
+def slip():
+    from hybridroute.family.heyoka_engine import HeyokaEngine
+
+    system = reduce_spec(hr.load_spec("specs/slip.yaml"))
+    model = compiled_model(system)
+    return model, HeyokaEngine(system), dataclasses.replace(model.options, periods=1)
+
+
+def _eig(m: MemberResult) -> np.ndarray:
+    return np.array([complex(re, im) for re, im in m.eigenvalues])
+
+
+def assert_same_member(ref: MemberResult, fast: MemberResult) -> None:
+    """Same outcome, verdict, counts, bounds; numbers to the accuracy of the reference's integration."""
+    assert fast.outcome == ref.outcome, (ref.error, fast.error)
+    assert fast.verdict == ref.verdict
+    assert (fast.Lambda0, fast.Lambda1) == (ref.Lambda0, ref.Lambda1)
+    assert fast.bounds == ref.bounds
+    # the reference integrates at rtol 1e-10 and locates the impact by Newton on its dense output; heyoka
+    # at tol 1e-12 (min(rtol, atol)): t_i agree to ~5e-11 relative on this grid, 1e-9 is the brief's bound
+    for name in ("t_impact", "period", "theta_advance"):
+        a, b = getattr(ref, name), getattr(fast, name)
+        assert (a is None) == (b is None), name
+        if a is not None:
+            assert_allclose(b, a, rtol=1e-9, err_msg=name)
+    # Δ(s⁻) − Φ(s⁻) is evaluated from the generated code at two s⁻ that agree to ~1e-10: 1e-9 absolute
+    if ref.residual is not None:
+        assert_allclose(fast.residual, ref.residual, atol=1e-9)
+    assert len(fast.eigenvalues) == len(ref.eigenvalues)
+    if ref.eigenvalues:
+        # matched one to one (eigen_distance): the double eigenvalue 1 of the SLIP is a Jordan block whose
+        # computed values move by ~sqrt(error) ~ 1e-5 at rtol 1e-10 in the reference (1e-12 measured here)
+        assert eigen_distance(_eig(ref), _eig(fast)) <= 1e-5
+        # τ: the same rule on each engine's own finite differences, so both lie in [TAU_MIN, TAU_MAX]
+        assert TAU_MIN <= fast.tolerance <= TAU_MAX and TAU_MIN <= ref.tolerance <= TAU_MAX
+    if ref.closure_error is not None:
+        # both closures are integration error (the orbit is periodic): within the periodicity threshold
+        assert fast.closure_error is not None and fast.closure_error <= max(ref.closure_error, 1e-9)
+
+
+def reference_t_impact(xi: float, phid: float, kappa: float = 200.0, max_step: float = np.inf) -> float:
+    sol = solve_ivp(lambda t, s: slip_rhs(t, s, SLIP_M, SLIP_G, kappa, SLIP_L0), (0.0, 10.0), [xi, 0.0, 0.0, phid],
+                    method="DOP853", rtol=1e-12, atol=1e-13, max_step=max_step, events=leg_length_event(+1, True))
+    return float(sol.t_events[0][0])
+
+
+@needs_heyoka
+@pytest.mark.slow
+def test_slip_grid_member_by_member(slip) -> None:
+    model, engine, options = slip
+    for xi in np.linspace(0.85, 0.95, 5):
+        for phid in np.linspace(0.8, 1.4, 5):
+            point = {"xi": float(xi), "phi_dot": float(phid)}
+            ref, fast = evaluate_member(model, point, options), engine.evaluate(model, [point], options)[0]
+            assert_same_member(ref, fast)
+            assert fast.outcome == "periodic" and fast.verdict == "neutrally-stable"
+            # independently: plain solve_ivp's lift-off time, and P∘P = id gives {−1, 1, 1}
+            assert_allclose(fast.t_impact, reference_t_impact(float(xi), float(phid)), rtol=1e-9)
+            assert_allclose(sorted(_eig(fast).real), [-1.0, 1.0, 1.0], atol=1e-6)
+    assert engine.fallbacks == 0
+
+
+@needs_heyoka
+@pytest.mark.slow
+def test_near_miss_inside_one_step(slip) -> None:
+    model, engine, options = slip
+    point = {"xi": 0.924, "phi_dot": 1.458, "kappa": NEAR_KAPPA}
+    # the claim: a plain solve_ivp at the spec's rtol steps over the excursion and finds the later crossing ...
+    plain = solve_ivp(lambda t, s: slip_rhs(t, s, SLIP_M, SLIP_G, NEAR_KAPPA, SLIP_L0), (0.0, 10.0),
+                      [0.924, 0.0, 0.0, 1.458], method="DOP853", rtol=1e-10, atol=1e-12,
+                      events=leg_length_event(+1, True))
+    assert plain.t_events[0][0] > 0.5
+    # ... while steps of at most 1e-3 cannot: the excursion above l0 lasts 4.9e-3 (ξ̈ ≈ −6.7 there,
+    # 2·sqrt(2·2e-5/6.7) = 4.9e-3, measured on a dense solution at rtol 1e-13)
+    t_true = reference_t_impact(0.924, 1.458, NEAR_KAPPA, max_step=1e-3)
+    assert_allclose(t_true, NEAR_T, rtol=1e-9)
+    ref, fast = evaluate_member(model, point, options), engine.evaluate(model, [point], options)[0]
+    assert_same_member(ref, fast)
+    assert_allclose(fast.t_impact, t_true, rtol=1e-9)
+    assert fast.outcome == "periodic"
+
+
+@needs_heyoka
+@pytest.mark.slow
+def test_guard_not_reached(slip) -> None:
+    model, engine, options = slip
+    # φ̇* = 0: φ stays 0 and ξ oscillates about l0 − m g/κ = 0.95095 with amplitude 0.02095 from
+    # ξ* = 0.93, so ξ never reaches l0 = 1 (by hand)
+    options = dataclasses.replace(options, t_max=5.0)
+    point = {"xi": 0.93, "phi_dot": 0.0}
+    ref, fast = evaluate_member(model, point, options), engine.evaluate(model, [point], options)[0]
+    assert fast.outcome == ref.outcome == "guard_not_reached"
+    assert fast.error == ref.error  # the same message, with t_max and h at the end (3 digits)
+    assert fast.t_impact is None and fast.eigenvalues == ()
+
+
+@needs_heyoka
+@pytest.mark.slow
+def test_crossing_against_the_guard_direction(slip) -> None:
+    model, _, options = slip
+    from hybridroute.family.heyoka_engine import HeyokaEngine
+
+    # the SLIP with a falling guard: from mid-stance ξ first rises through l0 (against 'falling'),
+    # then falls back through it (the impact); simulate calls it not periodic (docs/math.md §4)
+    falling = dataclasses.replace(model, direction=Direction.falling)
+    engine = HeyokaEngine(reduce_spec(hr.load_spec("specs/slip.yaml")), direction=Direction.falling)
+    point = {"xi": 0.9, "phi_dot": 1.0}
+    ref, fast = evaluate_member(falling, point, options), engine.evaluate(falling, [point], options)[0]
+    assert_same_member(ref, fast)
+    assert fast.outcome == "not-periodic" and fast.verdict == "not-periodic"
+    assert fast.bounds["Lambda1_min"] is None
+
+
+@needs_heyoka
+@pytest.mark.slow
+def test_bouncing_ball_is_zeno() -> None:
+    from hybridroute.family.heyoka_engine import HeyokaEngine
+
+    system = reduce_spec(hr.load_spec("specs/bouncing_ball.yaml"))
+    model = compiled_model(system)
+    engine = HeyokaEngine(system)
+    g, e = 9.81, 0.5
+    for y0 in (1.0, 2.0):
+        point = {"y": y0}
+        ref, fast = evaluate_member(model, point, model.options), engine.evaluate(model, [point], model.options)[0]
+        assert fast.outcome == ref.outcome == "zeno"
+        assert fast.error == ref.error  # impacts counted and accumulation time estimated by flow.hybrid's rule
+        t1 = math.sqrt(2 * y0 / g)  # free fall
+        assert_allclose(fast.t_impact, t1, rtol=1e-12)
+        # t_inf = t1 (1 + e)/(1 − e); the estimate extrapolates the last spacing ratio, exact for a geometric
+        # sequence, so it agrees to the accuracy of the impact times (~1e-9 after 16 impacts)
+        t_inf = float(fast.error.split("accumulation time t = ")[1].split()[0])
+        assert_allclose(t_inf, t1 * (1 + e) / (1 - e), rtol=1e-8)
+
+
+def test_missing_heyoka_is_a_clear_error(monkeypatch: pytest.MonkeyPatch) -> None:
+    from hybridroute.family import heyoka_engine
+
+    monkeypatch.setitem(sys.modules, "heyoka", None)  # import heyoka now raises ImportError
+    with pytest.raises(HybridRouteError, match=r"pip install 'hybridroute\[fast\]'"):
+        heyoka_engine.require_heyoka()
