@@ -19,27 +19,33 @@ on this engine's own flows. Only the integrator differs.
 
 How the crossing rule of :mod:`hybridroute.flow.events` maps onto heyoka's events
 ----------------------------------------------------------------------------------
-* **Directional impacts.** The impact is a terminal event on h with heyoka's direction set to the
-  guard direction (``rising`` → positive, ``falling`` → negative, ``either`` → any). heyoka
+* **Directional impacts.** Every crossing of S is one terminal event on h (heyoka's direction
+  ``any``, so one root isolation per step serves impacts and crossings against the guard
+  direction); its callback stops the flow at a crossing in the guard direction (``rising`` is
+  d_sgn = +1, ``falling`` −1, ``either`` both) and continues past the others. heyoka
   isolates the roots of the Taylor polynomial of h on every step (not a sign test at the step's
   ends), so **no crossing inside a step is missed**, a pair of roots within one step included
   (the SLIP member (ξ*, φ̇*) = (0.924, 1.458), where ξ passes l₀ by 2e-5, is a test).
-* **Crossings against the guard direction** are a non-terminal event on h in the opposite
-  direction (none for ``either``, where every crossing stops the flow). On the first segment
-  the first one strictly before the impact is simulate's ``crossing_before_impact``; on every
-  segment they keep track of the side of S the flow is on.
+* **Crossings against the guard direction** are that event's other direction (none for
+  ``either``, where every crossing stops the flow): recorded, and the flow goes on. On the first
+  segment the first one strictly before the impact is simulate's ``crossing_before_impact``; on
+  every segment they keep track of the side of S the flow is on (a crossing from the side it is
+  not on, or a flow ending at t_max on the other side, means heyoka missed a root: that flow is
+  redone by the scipy flow, see :meth:`_Worker._flow`).
 * **No re-trigger from Δ(S) ⊂ S** (:func:`hybridroute.flow.events.start_value`): a flow that starts
   with |h(s₀)| within :func:`~hybridroute.flow.events.rounding_band` and L_X h(s₀) ≠ 0 counts as
   being on the side sign(L_X h(s₀)) it moves to. Its first genuine crossing must then leave that
   side, i.e. go in the direction −sign(L_X h(s₀)); so the first root heyoka reports in the
   direction +sign(L_X h(s₀)) (the rounding-level root of h at the start) is not a crossing: the
-  impact callback returns True (continue) for it and the against callback ignores it. heyoka's
+  callback returns True (continue) for it. heyoka's
   own cooldowns are reset at the start of every flow, so this rule, not a cooldown length,
   decides.
 * **Grazing.** At an impact, |L_X h| ≤ GRAZING_TOL·|∇h||X| (:data:`hybridroute.flow.integrate.
-  GRAZING_TOL`) is the ``grazing`` outcome. A tangential touch without a sign change is a
-  non-terminal event on L_X h (the turning points of h): one with |h| within the rounding band,
-  on the side the flow is on, is ``grazing`` too (the flow's scan reports such a touch).
+  GRAZING_TOL`) is the ``grazing`` outcome. A tangential touch without a sign change (the
+  flow's scan: |h| within the rounding band ε at a dip that does not cross S) is ``grazing``
+  too: a non-terminal event on h² − ε² (ε a runtime parameter set per flow) sees the flow enter
+  the band (direction −) and leave it (+); leaving with no crossing of S since it came in is
+  the touch (at the midpoint of the two times, where a quadratic dip has its minimum).
 * **Guard not reached**: heyoka's ``time_limit`` at t₀ + t_max is ``guard_not_reached`` (as the
   flow's "before t_max"), its ``step_limit`` at :data:`hybridroute.flow.integrate.MAX_STEPS` the
   same outcome with the flow's work-bound message; ``err_nf_state`` (and a domain error in a
@@ -63,7 +69,6 @@ import numpy as np
 from hybridroute.analysis.simulate import MU_TOL, fix_dimension, start_state
 from hybridroute.analysis.verdict import first_return, not_periodic, stability
 from hybridroute.errors import HybridRouteError
-from hybridroute.flow import events
 from hybridroute.flow.hybrid import HybridRun, ImpactEvent, _shrinking, _zeno, _zeno_outcome
 from hybridroute.flow.integrate import GRAZING_TOL, MAX_STEPS, _budget_detail
 from hybridroute.flow.outcomes import FlowFailure, FlowFailureKind
@@ -109,16 +114,19 @@ class _Watch:
     side: float = 0.0  # the side of S the flow is on now
     seen: bool = False  # a crossing (or the start's rounding-level root) has been reported
     against: list[float] = field(default_factory=list)  # crossings against the guard direction
-    touch: float | None = None  # a tangential touch within the rounding band
+    touch: float | None = None  # a tangential touch within the rounding band: when
     touch_state: Array | None = None
+    entered_at: float | None = None  # when the flow entered the rounding band (None: not inside, or since crossed)
+    crossed_at: float = -math.inf  # the last crossing of S
     error: bool = False  # a callback could not evaluate h (a domain error)
     missed: bool = False  # a reported crossing or the end of the flow contradicts the side: heyoka missed a root
 
-    def crossed(self, d_sgn: int) -> None:
-        """A crossing in direction ``d_sgn``: the flow must have been on the side −d_sgn before it."""
+    def crossed(self, d_sgn: int, t: float) -> None:
+        """A crossing in direction ``d_sgn`` at ``t``: the flow must have been on the side −d_sgn before it."""
         if self.side == d_sgn:
             self.missed = True
         self.side = float(d_sgn)
+        self.crossed_at = t
 
     def spurious(self, d_sgn: int) -> bool:
         """Whether a root in direction ``d_sgn`` is the start's rounding-level root (not a crossing)."""
@@ -148,6 +156,8 @@ class Blueprint:
     state_vars: tuple[Any, ...]
     guard: Any  # h
     lie: Any  # L_X h
+    grad: tuple[Any, ...] = ()  # ∇h
+    phi: tuple[Any, ...] = ()  # Φ(s) (for completing a batch of γ* in Fix(Φ) at once)
 
     @property
     def key(self) -> str:
@@ -179,7 +189,8 @@ def blueprint(system: ReducedSystem, direction: Direction | str | None = None) -
               sympy.Integer(0))
     flow = tuple(zip(svars, X, strict=True)) + ((theta, conv(pre.theta_dot)),)
     return Blueprint(dim=d, parameters=m, direction=str(Direction(direction or system.spec.guard_direction)),
-                     flow=flow, state_vars=svars, guard=conv(pre.guard), lie=conv(lie))
+                     flow=flow, state_vars=svars, guard=conv(pre.guard), lie=conv(lie),
+                     grad=tuple(conv(sympy.diff(pre.guard, v)) for v in pre.state), phi=tuple(conv(e) for e in pre.phi))
 
 
 class _Worker:
@@ -192,42 +203,35 @@ class _Worker:
         self.dim = d = bp.dim
         self._mu_index = m = bp.parameters
         direction = Direction(bp.direction)
-        ed = hy.event_direction
-        hdir = {Direction.rising: ed.positive, Direction.falling: ed.negative}.get(direction, ed.any)
-        against_dir = {Direction.rising: ed.negative, Direction.falling: ed.positive}.get(direction)
         self._watch = _Watch()
         watch = self._watch
-        def impact_cb(ta: Any, d_sgn: int) -> bool:
-            if watch.spurious(int(d_sgn)):
+        impact = {Direction.rising: (1,), Direction.falling: (-1,)}.get(direction, (1, -1))
+
+        def crossing_cb(ta: Any, d_sgn: int) -> bool:
+            d_sgn = int(d_sgn)
+            if watch.spurious(d_sgn):
                 return True  # continue: the start's rounding-level root is not a crossing
-            watch.crossed(int(d_sgn))
-            return False  # stop here: the impact
+            t = float(ta.time)
+            watch.crossed(d_sgn, t)
+            if d_sgn in impact:
+                return False  # stop here: the impact
+            watch.against.append(t)
+            return True
 
-        def against_cb(ta: Any, t: float, d_sgn: int) -> None:
-            if watch.spurious(int(d_sgn)):
+        def band_cb(ta: Any, t: float, d_sgn: int) -> None:
+            if d_sgn < 0:  # entering the band |h| <= ε
+                watch.entered_at = float(t)
                 return
-            watch.against.append(float(t))
-            watch.crossed(int(d_sgn))
+            start = watch.entered_at  # leaving it: a touch when S was not crossed since it came in
+            if start is not None and watch.crossed_at < start and watch.touch is None:
+                watch.touch = 0.5 * (start + float(t))
+            watch.entered_at = None
 
-        def turning_cb(ta: Any, t: float, d_sgn: int) -> None:
-            if watch.touch is not None or watch.system is None:
-                return
-            ta.update_d_output(t)
-            s = np.array(ta.d_output[:d])
-            try:
-                hv = watch.system.h(s, watch.mu)
-            except (ArithmeticError, ValueError):
-                watch.error = True
-                return
-            if abs(hv) <= watch.eps_h and (hv == 0 or math.copysign(1.0, hv) == watch.side):
-                watch.touch, watch.touch_state = float(t), s
+        eps = hy.par[m + 1]
+        band = bp.guard * bp.guard - eps * eps
 
         def make_events() -> tuple[list[Any], list[Any]]:
-            t_events = [hy.t_event(bp.guard, callback=impact_cb, direction=hdir)]
-            nt_events = [hy.nt_event(bp.lie, turning_cb)]
-            if against_dir is not None:
-                nt_events.append(hy.nt_event(bp.guard, against_cb, direction=against_dir))
-            return t_events, nt_events
+            return [hy.t_event(bp.guard, callback=crossing_cb)], [hy.nt_event(band, band_cb)]
 
         self._tol: float | None = None
         self._events = make_events
@@ -236,7 +240,9 @@ class _Worker:
         self._hy = hy
         self._ta: Any = None
         self._tv: Any = None
-        self._pars = np.zeros(m + 1)
+        self._pars = np.zeros(m + 2)  # the parameters, μ, the rounding band ε of the flow
+        self._guard_cf: Any = None
+        self._phi_cf: Any = None
         self.jit_seconds = 0.0
         self.fallbacks = 0  #: flows redone by the scipy flow after heyoka missed a root (see _flow)
         hy.set_logger_level_error()  # its "root finding failed" warnings: the fallback handles them
@@ -277,7 +283,7 @@ class _Worker:
             return fail(FlowFailureKind.non_finite, "(the initial state is not finite)", t0, s0), taken
         try:
             h0, lie0 = hs.h_lie(s0, mu)
-            eps_h = events.rounding_band(hs, s0, mu, options.atol)
+            eps_h = rounding_band(hs.grad_h(s0, mu).tolist(), s0.tolist(), options.atol)
         except (ArithmeticError, ValueError):
             return fail(FlowFailureKind.non_finite, f"(X, h or L_X h cannot be evaluated at the start, t = {t0:g})",
                         t0, s0), taken
@@ -286,6 +292,7 @@ class _Worker:
         w.start_side = math.copysign(1.0, lie0) if w.in_band else 0.0
         w.side = w.start_side if w.in_band else (math.copysign(1.0, h0) if h0 != 0 else 0.0)
         w.seen, w.against, w.touch, w.touch_state, w.error, w.missed = False, [], None, None, False, False
+        w.entered_at, w.crossed_at = None, -math.inf
         state = ta.state
         state[:d] = s0
         if extra is None:
@@ -294,6 +301,7 @@ class _Worker:
             state[d:] = extra
         self._pars[: self._mu_index] = hs.p
         self._pars[self._mu_index] = mu
+        self._pars[self._mu_index + 1] = eps_h
         pars = ta.pars
         pars[:] = self._pars[: len(pars)]
         ta.time = t0
@@ -341,7 +349,7 @@ class _Worker:
         s_star = np.array(state[:d])
         try:
             _h, lie = hs.h_lie(s_star, mu)
-            scale = float(np.linalg.norm(hs.grad_h(s_star, mu)) * np.linalg.norm(hs.f(s_star, mu)))
+            scale = _norm(hs.grad_h(s_star, mu).tolist()) * _norm(hs.f(s_star, mu).tolist())
         except (ArithmeticError, ValueError):
             return fail(FlowFailureKind.non_finite, f"(near the impact at t = {t_now:g})", t_now, s_star), taken
         if abs(lie) <= GRAZING_TOL * scale:
@@ -391,6 +399,147 @@ class _Worker:
         if isinstance(c, FlowFailure):
             return c.kind.name, None, None, start, c.message
         return "impact", c.t, c.state, start, ""
+
+    def _cfuncs(self) -> tuple[Any, Any]:
+        """Compiled functions over a batch of states: (h, L_X h, ∇h, X) and Φ (built on first use)."""
+        if self._guard_cf is None:
+            hy, bp = self._hy, self.bp
+            clock = time.perf_counter()
+            X = [e for _, e in bp.flow[: self.dim]]
+            # the last output, par[m] = μ, makes every parameter an argument (heyoka counts them up
+            # to the highest index used), so both take the same (m + 1) × N parameter array
+            mu = hy.par[bp.parameters]
+            self._guard_cf = hy.cfunc([bp.guard, bp.lie, *bp.grad, *X, mu], list(bp.state_vars))
+            self._phi_cf = hy.cfunc([*bp.phi, mu], list(bp.state_vars))
+            self.jit_seconds += time.perf_counter() - clock
+        return self._guard_cf, self._phi_cf
+
+    def _starts(self, model: NumericModel, hs: CompiledSystem, names: tuple[str, ...], values: Array) -> Array:
+        """γ* for each row of ``values`` (the components ``names`` given), completed in Fix(Φ) as
+        :func:`hybridroute.analysis.simulate.start_state` completes them: its first Gauss–Newton
+        step from the spec's γ*, for all rows at once, then its acceptance test |Φ(s) − s| <=
+        FIX_TOL·(1 + |s|) per row; a row that fails it (Φ not affine in the missing components)
+        goes through start_state itself. Non-finite rows are nan."""
+        from hybridroute.analysis.simulate import FIX_TOL
+
+        names_all = model.state_names
+        given = [names_all.index(k) for k in names]
+        free = [i for i in range(self.dim) if i not in given]
+        base = np.array(model.fixed_point, dtype=float)
+        S = np.tile(base, (len(values), 1))
+        S[:, given] = values
+        _, phi_cf = self._cfuncs()
+        pars = np.tile(np.append(hs.p, 0.0)[:, None], (1, len(S)))
+        if free:
+            J = (hs.phi_jac(base) - np.eye(self.dim))[:, free]
+            R = phi_cf(np.ascontiguousarray(S.T), pars=pars)[: self.dim].T - S
+            S[:, free] -= (np.linalg.pinv(J) @ R.T).T
+        miss = np.linalg.norm(phi_cf(np.ascontiguousarray(S.T), pars=pars)[: self.dim].T - S, axis=1)
+        bad = ~(miss <= FIX_TOL * (1 + np.linalg.norm(S, axis=1)))
+        for i in np.flatnonzero(bad):
+            try:
+                S[i] = start_state(hs, model, dict(zip(names, values[i].tolist(), strict=True)))
+            except HybridRouteError:
+                S[i] = np.nan
+        return S
+
+    def impacts(self, model: NumericModel, points: Sequence[Mapping[str, float]], options: SimulationOptions
+                ) -> list[tuple[str, float | None, Array | None, Array | None, str]]:
+        """:meth:`impact` of each point, in order, with the per-point work batched: the points that
+        share their given names and parameters are completed in Fix(Φ) together, h, L_X h, ∇h and X
+        at their starts and impacts come from one compiled call each, and only the integration and
+        the event callbacks run per point. A point whose flow ends in anything but a clean impact
+        or t_max (a touch, a missed root, a domain error, a grazing impact) is redone by
+        :meth:`impact`, so the outcome and message are the per-point path's."""
+        self.build(min(options.rtol, options.atol))
+        out: list[tuple[str, float | None, Array | None, Array | None, str] | None] = [None] * len(points)
+        groups: dict[tuple[Any, ...], list[int]] = {}
+        parsed: list[Any] = []
+        for i, p in enumerate(points):
+            try:
+                start_d, mu, params = split_point(model, p)
+                mu0 = model.mu0 if mu is None else _finite(mu, "mu")
+                vals = [_finite(v, f"fixed_point.{k}") for k, v in start_d.items()]
+            except HybridRouteError as exc:
+                out[i] = ("error", None, None, None, str(exc))
+                parsed.append(None)
+                continue
+            parsed.append((mu0, vals))
+            key = (tuple(start_d), tuple(sorted(params.items())))
+            groups.setdefault(key, []).append(i)
+        guard_cf, _ = self._cfuncs()
+        d, w, ta = self.dim, self._watch, self._ta
+        outcome = self._hy.taylor_outcome
+        redo: list[int] = []
+        for (names, params), idx in groups.items():
+            try:
+                hs = model.bind(dict(params) or None)
+            except HybridRouteError as exc:
+                for i in idx:
+                    out[i] = ("error", None, None, None, str(exc))
+                continue
+            values = np.array([parsed[i][1] for i in idx], dtype=float).reshape(len(idx), len(names))
+            mus = np.array([parsed[i][0] for i in idx])
+            S = self._starts(model, hs, names, values) if names else np.tile(model.fixed_point, (len(idx), 1))
+            pars = np.vstack([np.tile(np.asarray(hs.p, dtype=float)[:, None], (1, len(idx))), mus[None, :]])
+            G = guard_cf(np.ascontiguousarray(S.T), pars=pars)
+            h0, lie0, grad = G[0], G[1], G[2: 2 + d]
+            eps = 10 * options.atol * np.abs(grad).sum(axis=0) + 1e-12 * np.linalg.norm(grad, axis=0) * (
+                1.0 + np.linalg.norm(S, axis=1))
+            in_band = (np.abs(h0) <= eps) & (lie0 != 0)
+            side = np.where(in_band, np.sign(lie0), np.sign(h0))
+            ends = np.full((len(idx), d), np.nan)
+            codes: list[Any] = [None] * len(idx)
+            tp = ta.pars
+            full = np.append(np.asarray(hs.p, dtype=float), [0.0, 0.0])
+            used = len(tp)  # the parameters the integrator uses (see build)
+            w.system = hs
+            t_end = options.t_max
+            state = ta.state
+            # plain Python floats in the loop: indexing numpy arrays per member costs more than the flow
+            usable = (np.isfinite(S).all(axis=1) & np.isfinite(eps)).tolist()
+            rows, eps_l, mus_l = S.tolist(), eps.tolist(), mus.tolist()
+            band_l, side_l, start_l = in_band.tolist(), side.tolist(), np.sign(lie0).tolist()
+            full_l = full.tolist()
+            never = -math.inf
+            times: list[float] = [math.nan] * len(idx)
+            for j, i in enumerate(idx):
+                if not usable[j]:
+                    redo.append(i)
+                    continue
+                w.mu, w.eps_h, w.in_band = mus_l[j], eps_l[j], band_l[j]
+                w.start_side = start_l[j] if band_l[j] else 0.0
+                w.side = side_l[j]
+                w.seen, w.touch, w.error, w.missed, w.entered_at, w.crossed_at = False, None, False, False, None, never
+                w.against = []
+                full_l[-2], full_l[-1] = mus_l[j], eps_l[j]
+                tp[:] = full_l[:used]
+                state[:d] = rows[j]
+                state[d] = 0.0
+                ta.time = 0.0
+                ta.reset_cooldowns()
+                res = ta.propagate_until(t_end, max_steps=MAX_STEPS)
+                if w.touch is not None or w.error or w.missed:
+                    redo.append(i)
+                    continue
+                codes[j] = res[0]
+                ends[j] = state[:d]
+                times[j] = ta.time
+            G = guard_cf(np.ascontiguousarray(np.nan_to_num(ends).T), pars=pars)
+            lie, grad, X = G[1], G[2: 2 + d], G[2 + d: 2 + 2 * d]
+            scale = np.linalg.norm(grad, axis=0) * np.linalg.norm(X, axis=0)
+            for j, i in enumerate(idx):
+                if codes[j] is None:
+                    continue
+                impact = codes[j] not in (outcome.time_limit, outcome.step_limit, outcome.err_nf_state) and int(
+                    codes[j]) > -1000
+                if not impact or not abs(lie[j]) > GRAZING_TOL * scale[j]:
+                    redo.append(i)
+                    continue
+                out[i] = ("impact", float(times[j]), ends[j].copy(), S[j], "")
+        for i in redo:
+            out[i] = self.impact(model, points[i], options)
+        return [o for o in out if o is not None]
 
     def member(self, model: NumericModel, point: Mapping[str, float], options: SimulationOptions,
                tolerance: float | None = None) -> MemberResult:
@@ -680,8 +829,7 @@ class HeyokaEngine:
     def impact_times(self, model: NumericModel, points: Sequence[Mapping[str, float]],
                      options: SimulationOptions) -> list[float | None]:
         """t_i of each point (None where the first flow has no impact), in this process."""
-        w = self.local
-        return [w.impact(model, p, options)[1] for p in points]
+        return [o[1] for o in self.local.impacts(model, points, options)]
 
     def close(self) -> None:
         return None
@@ -698,6 +846,17 @@ class _Spectrum:
     verdict: Verdict
     return_residual: float
     period: float
+
+
+def rounding_band(grad0: list[float], s0: list[float], atol: float) -> float:
+    """:func:`hybridroute.flow.events.rounding_band` (the same formula, on plain floats: this runs
+    once per flow, and numpy's norms of 4-vectors cost more than the flow's integration)."""
+    g2 = math.fsum(g * g for g in grad0)
+    return 10 * atol * math.fsum(abs(g) for g in grad0) + 1e-12 * math.sqrt(g2) * (1.0 + _norm(s0))
+
+
+def _norm(v: list[float]) -> float:
+    return math.sqrt(math.fsum(x * x for x in v))
 
 
 def _finite(value: object, what: str) -> float:

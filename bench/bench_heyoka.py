@@ -1,0 +1,140 @@
+"""The heyoka family engine (hybridroute[fast]) on the SLIP family (issue 9, "Performance").
+
+(a) Impact times only: members/s of ``HeyokaEngine.impact_times`` on one core (each member: the
+    point completed in Fix(Φ), the flow from γ* to its first impact with the engine's whole
+    crossing rule) against a plain heyoka scalar loop written here (the SLIP by hand, one
+    terminal event at lift-off, the state set and ``propagate_until`` per member). JIT not
+    counted in either; reported separately, cold (an empty heyoka disk cache) and cached.
+(b) A 100 x 100 SLIP family (ξ* in [0.85, 0.95], φ̇* in [0.8, 1.4]) with the full spectrum of every
+    member (one period, DP by the variational equations, its finite-difference cross-check, τ,
+    the verdict): wall time with ``jobs`` worker processes, against a loop over
+    ``hybridroute.simulate`` on a sample of the same members (timed and extrapolated).
+
+Run:  python bench/bench_heyoka.py [--jobs 2] [--sample 100] [--grid 100]
+Prints the figures and the ratios. The machine's load average is printed too: the ratios are
+measured in the same process and are steadier than the absolute times.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+M, G, KAPPA, L0 = 1.0, 9.81, 200.0, 1.0
+
+
+def plain_heyoka_loop(starts: np.ndarray, tol: float) -> tuple[np.ndarray, float, float]:
+    """t_i of each start by a plain heyoka loop; returns (times, seconds, jit seconds)."""
+    import heyoka as hy
+
+    xi, phi, xid, phid = hy.make_vars("xi", "phi", "xid", "phid")
+    clock = time.perf_counter()
+    ta = hy.taylor_adaptive(
+        [(xi, xid), (phi, phid), (xid, xi * phid**2 - G * hy.cos(phi) - KAPPA * (xi - L0) / M),
+         (phid, (G / xi) * hy.sin(phi) - 2.0 * phid * xid / xi)],
+        [0.9, 0.0, 0.0, 1.0], tol=tol, t_events=[hy.t_event(xi - L0, direction=hy.event_direction.positive)])
+    jit = time.perf_counter() - clock
+    out = np.empty(len(starts))
+    clock = time.perf_counter()
+    for k, s in enumerate(starts):
+        ta.time = 0.0
+        ta.state[:] = s
+        ta.reset_cooldowns()
+        ta.propagate_until(100.0)
+        out[k] = ta.time
+    return out, time.perf_counter() - clock, jit
+
+
+def cold_jit() -> tuple[float, float]:
+    """The engine's JIT in fresh processes: with an empty heyoka disk cache, then with it filled."""
+    code = ("import time, hybridroute as hr\n"
+            "from hybridroute.symbolic.routh import reduce_spec\n"
+            "from hybridroute.family.heyoka_engine import HeyokaEngine\n"
+            "import heyoka as hy\n"
+            "hy.llvm_state.set_diskcache_path(CACHE)\n"
+            "e = HeyokaEngine(reduce_spec(hr.load_spec('specs/slip.yaml')))\n"
+            "w = e.local; w.build(1e-12); print(e.prepare_seconds + w.jit_seconds)\n")
+    times = []
+    with tempfile.TemporaryDirectory() as cache:
+        for _ in range(2):
+            out = subprocess.run([sys.executable, "-c", code.replace("CACHE", repr(cache))], cwd=ROOT,
+                                 capture_output=True, text=True, check=True)
+            times.append(float(out.stdout.split()[-1]))
+    return times[0], times[1]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--sample", type=int, default=100, help="members of the simulate loop timed")
+    ap.add_argument("--grid", type=int, default=100, help="the family is grid x grid")
+    ap.add_argument("--impacts", type=int, default=10_000, help="members of part (a)")
+    args = ap.parse_args()
+
+    import hybridroute as hr
+    from hybridroute.analysis.simulate import simulate
+    from hybridroute.family.heyoka_engine import HeyokaEngine
+    from hybridroute.numeric.compile import compiled_model
+    from hybridroute.symbolic.routh import reduce_spec
+
+    print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
+    cold, cached = cold_jit()
+    print(f"JIT of the engine (both integrators, events, variational system): cold {cold:.2f} s, "
+          f"disk-cached {cached:.2f} s")
+
+    system = reduce_spec(hr.load_spec(str(ROOT / "specs/slip.yaml")))
+    model = compiled_model(system)
+    options = dataclasses.replace(model.options, periods=1)
+    engine = HeyokaEngine(system, jobs=args.jobs)
+    tol = min(options.rtol, options.atol)
+    engine.local.build(tol)
+
+    # (a) impact times only
+    rng = np.random.default_rng(1)
+    xis, phids = rng.uniform(0.85, 0.95, args.impacts), rng.uniform(0.8, 1.4, args.impacts)
+    points = [{"xi": float(x), "phi_dot": float(p)} for x, p in zip(xis, phids, strict=True)]
+    starts = np.column_stack([xis, np.zeros_like(xis), np.zeros_like(xis), phids])
+    best_e = best_p = np.inf
+    for _ in range(3):  # interleaved, best of 3
+        clock = time.perf_counter()
+        t_engine = engine.impact_times(model, points, options)
+        best_e = min(best_e, time.perf_counter() - clock)
+        t_plain, seconds, plain_jit = plain_heyoka_loop(starts, tol)
+        best_p = min(best_p, seconds)
+    agree = float(np.max(np.abs(np.array(t_engine, dtype=float) - t_plain) / t_plain))
+    print(f"(a) impact times, {args.impacts} members, one core: engine {args.impacts / best_e:,.0f} members/s, "
+          f"plain heyoka loop {args.impacts / best_p:,.0f} members/s; engine/plain time ratio "
+          f"{best_e / best_p:.2f} (JIT of the plain loop {plain_jit:.2f} s); max relative difference of t_i "
+          f"{agree:.1e}")
+
+    # (b) the 100 x 100 family with the full spectrum
+    grid = [{"xi": float(x), "phi_dot": float(p)} for x in np.linspace(0.85, 0.95, args.grid)
+            for p in np.linspace(0.8, 1.4, args.grid)]
+    clock = time.perf_counter()
+    members = engine.evaluate(model, grid, options)
+    wall = time.perf_counter() - clock
+    outcomes: dict[str, int] = {}
+    for m in members:
+        outcomes[m.outcome] = outcomes.get(m.outcome, 0) + 1
+    sample = [grid[i] for i in np.linspace(0, len(grid) - 1, args.sample).astype(int)]
+    clock = time.perf_counter()
+    for p in sample:
+        simulate(model, periods=1, fixed_point=p)
+    loop = (time.perf_counter() - clock) / len(sample) * len(grid)
+    print(f"(b) {len(grid)} members with the full spectrum, jobs={args.jobs}: {wall:.2f} s wall "
+          f"(includes starting the workers and their JIT from the disk cache); outcomes {outcomes}")
+    print(f"    simulate loop: {loop / len(grid) * 1e3:.1f} ms per member over {len(sample)} members, "
+          f"{loop:.0f} s extrapolated to {len(grid)}; ratio {loop / wall:.0f}x")
+
+
+if __name__ == "__main__":
+    main()
