@@ -182,3 +182,25 @@ def test_missing_heyoka_is_a_clear_error(monkeypatch: pytest.MonkeyPatch) -> Non
     monkeypatch.setitem(sys.modules, "heyoka", None)  # import heyoka now raises ImportError
     with pytest.raises(HybridRouteError, match=r"pip install 'hybridroute\[fast\]'"):
         heyoka_engine.require_heyoka()
+
+
+@needs_heyoka
+@pytest.mark.parametrize(("spec", "point"), [("specs/slip_touchdown.yaml", {"xi": 0.88, "phi_dot": 1.1}),
+                                             ("specs/bouncing_ball.yaml", {"y": 1.0})])
+def test_batched_reset_condition_is_the_reference(spec: str, point: dict[str, float]) -> None:
+    from hybridroute.family.heyoka_engine import HeyokaEngine
+    from hybridroute.poincare.impact import reset_condition
+
+    system = reduce_spec(hr.load_spec(spec))
+    model = compiled_model(system)
+    worker = HeyokaEngine(system).local
+    outcome, _, s_minus, _, _ = worker.impact(model, point, model.options)
+    assert outcome == "impact" and s_minus is not None
+    hs = model.bind()
+    ref = reset_condition(hs, s_minus, model.mu0, model.options)
+    fast = worker._reset_condition(hs, s_minus, model.mu0, model.options)
+    # the same points of S (same random directions, same Newton): Δ − Φ there agrees to rounding
+    assert (fast.holds_at_impact, fast.holds_near_impact) == (ref.holds_at_impact, ref.holds_near_impact)
+    assert_allclose([fast.residual, fast.near_residual], [ref.residual, ref.near_residual], rtol=1e-12, atol=1e-15)
+    assert fast.tol == ref.tol and fast.radius == ref.radius
+    assert ref.near_residual > 1e-3  # the test has teeth: Δ ≠ Φ near s⁻ in both systems

@@ -75,7 +75,7 @@ from hybridroute.flow.outcomes import FlowFailure, FlowFailureKind
 from hybridroute.numeric.model import CompiledSystem, NumericModel
 from hybridroute.options import SimulationOptions
 from hybridroute.poincare.chart import align, flow_projection, onto_guard
-from hybridroute.poincare.impact import momentum_after, reset_condition, reset_rank, saltation_matrix
+from hybridroute.poincare.impact import ResetCondition, momentum_after, reset_rank, saltation_matrix
 from hybridroute.poincare.spectrum import TAU_FACTOR, TAU_MAX, TAU_MIN, _sorted, default_fd_step, eigen_distance
 from hybridroute.symbolic.theorem import theorem_bounds
 from hybridroute.vocab import Direction, Verdict
@@ -158,6 +158,7 @@ class Blueprint:
     lie: Any  # L_X h
     grad: tuple[Any, ...] = ()  # ∇h
     phi: tuple[Any, ...] = ()  # Φ(s) (for completing a batch of γ* in Fix(Φ) at once)
+    reset: tuple[Any, ...] = ()  # Δ(s) (for the reset condition near s⁻ at a batch of points)
 
     @property
     def key(self) -> str:
@@ -190,7 +191,8 @@ def blueprint(system: ReducedSystem, direction: Direction | str | None = None) -
     flow = tuple(zip(svars, X, strict=True)) + ((theta, conv(pre.theta_dot)),)
     return Blueprint(dim=d, parameters=m, direction=str(Direction(direction or system.spec.guard_direction)),
                      flow=flow, state_vars=svars, guard=conv(pre.guard), lie=conv(lie),
-                     grad=tuple(conv(sympy.diff(pre.guard, v)) for v in pre.state), phi=tuple(conv(e) for e in pre.phi))
+                     grad=tuple(conv(sympy.diff(pre.guard, v)) for v in pre.state), phi=tuple(conv(e) for e in pre.phi),
+                     reset=tuple(conv(e) for e in pre.reset))
 
 
 class _Worker:
@@ -243,6 +245,8 @@ class _Worker:
         self._pars = np.zeros(m + 2)  # the parameters, μ, the rounding band ε of the flow
         self._guard_cf: Any = None
         self._phi_cf: Any = None
+        self._gap_cf: Any = None
+        self._normals: dict[int, Array] = {}
         self.jit_seconds = 0.0
         self.fallbacks = 0  #: flows redone by the scipy flow after heyoka missed a root (see _flow)
         hy.set_logger_level_error()  # its "root finding failed" warnings: the fallback handles them
@@ -411,6 +415,8 @@ class _Worker:
             mu = hy.par[bp.parameters]
             self._guard_cf = hy.cfunc([bp.guard, bp.lie, *bp.grad, *X, mu], list(bp.state_vars))
             self._phi_cf = hy.cfunc([*bp.phi, mu], list(bp.state_vars))
+            self._gap_cf = hy.cfunc([*(a - b for a, b in zip(bp.reset, bp.phi, strict=True)), mu],
+                                    list(bp.state_vars))
             self.jit_seconds += time.perf_counter() - clock
         return self._guard_cf, self._phi_cf
 
@@ -443,6 +449,69 @@ class _Worker:
                 S[i] = np.nan
         return S
 
+    def _batch_flows(self, hs: CompiledSystem, S: Array, mus: Array, options: SimulationOptions
+                     ) -> tuple[list[float | None], list[Array | None]]:
+        """The flows of the main integrator from the rows of ``S`` (θ₀ = 0, t₀ = 0) to their impacts,
+        with the per-flow work of :meth:`_flow` done for all rows at once: h, L_X h, ∇h (the
+        rounding band, the start-on-S rule) at the starts and L_X h, ∇h, X (the grazing test) at the
+        ends by one compiled call each. Returns (t_i, s⁻) per row; (None, None) for a row whose
+        flow needs :meth:`_flow` (anything but a clean, transversal impact: t_max, a touch, a missed
+        root, a non-finite value), which the caller redoes there."""
+        guard_cf, _ = self._cfuncs()
+        d, w, ta, n = self.dim, self._watch, self._ta, len(S)
+        outcome = self._hy.taylor_outcome
+        pars = np.vstack([np.tile(np.asarray(hs.p, dtype=float)[:, None], (1, n)), np.asarray(mus)[None, :]])
+        G = guard_cf(np.ascontiguousarray(np.nan_to_num(S).T), pars=pars)
+        h0, lie0, grad = G[0], G[1], G[2: 2 + d]
+        # rounding_band's formula, for every row
+        eps = 10 * options.atol * np.abs(grad).sum(axis=0) + 1e-12 * np.linalg.norm(grad, axis=0) * (
+            1.0 + np.linalg.norm(S, axis=1))
+        in_band = (np.abs(h0) <= eps) & (lie0 != 0)
+        side = np.where(in_band, np.sign(lie0), np.sign(h0))
+        ends = np.zeros((n, d))
+        tp = ta.pars
+        used = len(tp)  # the parameters the integrator uses (see build)
+        w.system = hs
+        t_end = options.t_max
+        state = ta.state
+        # plain Python floats in the loop: indexing numpy arrays per flow costs more than the flow
+        usable = (np.isfinite(S).all(axis=1) & np.isfinite(eps)).tolist()
+        rows, eps_l, mus_l = S.tolist(), eps.tolist(), np.asarray(mus, dtype=float).tolist()
+        band_l, side_l, start_l = in_band.tolist(), side.tolist(), np.sign(lie0).tolist()
+        full_l = [*map(float, hs.p), 0.0, 0.0]
+        never = -math.inf
+        times: list[float | None] = [None] * n
+        stops = (outcome.time_limit, outcome.step_limit, outcome.err_nf_state)
+        for j in range(n):
+            if not usable[j]:
+                continue
+            w.mu, w.eps_h, w.in_band = mus_l[j], eps_l[j], band_l[j]
+            w.start_side = start_l[j] if band_l[j] else 0.0
+            w.side = side_l[j]
+            w.seen, w.touch, w.error, w.missed, w.entered_at, w.crossed_at = False, None, False, False, None, never
+            w.against = []
+            full_l[-2], full_l[-1] = mus_l[j], eps_l[j]
+            tp[:] = full_l[:used]
+            state[:d] = rows[j]
+            state[d] = 0.0
+            ta.time = 0.0
+            ta.reset_cooldowns()
+            code = ta.propagate_until(t_end, max_steps=MAX_STEPS)[0]
+            if w.touch is not None or w.error or w.missed or code in stops or int(code) < -1000:
+                continue
+            ends[j] = state[:d]
+            times[j] = float(ta.time)
+        G = guard_cf(np.ascontiguousarray(ends.T), pars=pars)
+        lie, grad, X = G[1], G[2: 2 + d], G[2 + d: 2 + 2 * d]
+        clear = (np.abs(lie) > GRAZING_TOL * np.linalg.norm(grad, axis=0) * np.linalg.norm(X, axis=0)).tolist()
+        out_t: list[float | None] = []
+        out_s: list[Array | None] = []
+        for j in range(n):
+            ok = times[j] is not None and clear[j]
+            out_t.append(times[j] if ok else None)
+            out_s.append(ends[j].copy() if ok else None)
+        return out_t, out_s
+
     def impacts(self, model: NumericModel, points: Sequence[Mapping[str, float]], options: SimulationOptions
                 ) -> list[tuple[str, float | None, Array | None, Array | None, str]]:
         """:meth:`impact` of each point, in order, with the per-point work batched: the points that
@@ -467,9 +536,6 @@ class _Worker:
             parsed.append((mu0, vals))
             key = (tuple(start_d), tuple(sorted(params.items())))
             groups.setdefault(key, []).append(i)
-        guard_cf, _ = self._cfuncs()
-        d, w, ta = self.dim, self._watch, self._ta
-        outcome = self._hy.taylor_outcome
         redo: list[int] = []
         for (names, params), idx in groups.items():
             try:
@@ -481,62 +547,11 @@ class _Worker:
             values = np.array([parsed[i][1] for i in idx], dtype=float).reshape(len(idx), len(names))
             mus = np.array([parsed[i][0] for i in idx])
             S = self._starts(model, hs, names, values) if names else np.tile(model.fixed_point, (len(idx), 1))
-            pars = np.vstack([np.tile(np.asarray(hs.p, dtype=float)[:, None], (1, len(idx))), mus[None, :]])
-            G = guard_cf(np.ascontiguousarray(S.T), pars=pars)
-            h0, lie0, grad = G[0], G[1], G[2: 2 + d]
-            eps = 10 * options.atol * np.abs(grad).sum(axis=0) + 1e-12 * np.linalg.norm(grad, axis=0) * (
-                1.0 + np.linalg.norm(S, axis=1))
-            in_band = (np.abs(h0) <= eps) & (lie0 != 0)
-            side = np.where(in_band, np.sign(lie0), np.sign(h0))
-            ends = np.full((len(idx), d), np.nan)
-            codes: list[Any] = [None] * len(idx)
-            tp = ta.pars
-            full = np.append(np.asarray(hs.p, dtype=float), [0.0, 0.0])
-            used = len(tp)  # the parameters the integrator uses (see build)
-            w.system = hs
-            t_end = options.t_max
-            state = ta.state
-            # plain Python floats in the loop: indexing numpy arrays per member costs more than the flow
-            usable = (np.isfinite(S).all(axis=1) & np.isfinite(eps)).tolist()
-            rows, eps_l, mus_l = S.tolist(), eps.tolist(), mus.tolist()
-            band_l, side_l, start_l = in_band.tolist(), side.tolist(), np.sign(lie0).tolist()
-            full_l = full.tolist()
-            never = -math.inf
-            times: list[float] = [math.nan] * len(idx)
-            for j, i in enumerate(idx):
-                if not usable[j]:
-                    redo.append(i)
-                    continue
-                w.mu, w.eps_h, w.in_band = mus_l[j], eps_l[j], band_l[j]
-                w.start_side = start_l[j] if band_l[j] else 0.0
-                w.side = side_l[j]
-                w.seen, w.touch, w.error, w.missed, w.entered_at, w.crossed_at = False, None, False, False, None, never
-                w.against = []
-                full_l[-2], full_l[-1] = mus_l[j], eps_l[j]
-                tp[:] = full_l[:used]
-                state[:d] = rows[j]
-                state[d] = 0.0
-                ta.time = 0.0
-                ta.reset_cooldowns()
-                res = ta.propagate_until(t_end, max_steps=MAX_STEPS)
-                if w.touch is not None or w.error or w.missed:
-                    redo.append(i)
-                    continue
-                codes[j] = res[0]
-                ends[j] = state[:d]
-                times[j] = ta.time
-            G = guard_cf(np.ascontiguousarray(np.nan_to_num(ends).T), pars=pars)
-            lie, grad, X = G[1], G[2: 2 + d], G[2 + d: 2 + 2 * d]
-            scale = np.linalg.norm(grad, axis=0) * np.linalg.norm(X, axis=0)
-            for j, i in enumerate(idx):
-                if codes[j] is None:
-                    continue
-                impact = codes[j] not in (outcome.time_limit, outcome.step_limit, outcome.err_nf_state) and int(
-                    codes[j]) > -1000
-                if not impact or not abs(lie[j]) > GRAZING_TOL * scale[j]:
-                    redo.append(i)
-                    continue
-                out[i] = ("impact", float(times[j]), ends[j].copy(), S[j], "")
+            for j, (t, end) in enumerate(zip(*self._batch_flows(hs, S, mus, options), strict=True)):
+                if t is None:
+                    redo.append(idx[j])
+                else:
+                    out[idx[j]] = ("impact", t, end, S[j], "")
         for i in redo:
             out[i] = self.impact(model, points[i], options)
         return [o for o in out if o is not None]
@@ -554,6 +569,50 @@ class _Worker:
         except HybridRouteError as exc:
             return MemberResult(point=dict(point), error=str(exc))
         return self._member(point, hs, start, mu0, fix_dim, options, tolerance)
+
+    def _reset_condition(self, hs: CompiledSystem, s_minus: Array, mu: float, options: SimulationOptions
+                         ) -> ResetCondition:
+        """:func:`hybridroute.poincare.impact.reset_condition` (seed 0) with its NEAR_POINTS points at
+        once: the same random directions (drawn once per chart dimension from the same generator),
+        the same Newton projection onto S along ∇h(s⁻) (:func:`~hybridroute.poincare.chart.onto_guard`,
+        for all points together) and |Δ(p) − Φ(p)| by one compiled call."""
+        from hybridroute.poincare.impact import NEAR_POINTS, NEAR_RADIUS
+
+        guard_cf, _ = self._cfuncs()
+        d = self.dim
+        size = 1.0 + float(np.linalg.norm(s_minus))
+        tol = 1e3 * (options.rtol * size + options.atol)
+        residual = float(np.linalg.norm(hs.reset(s_minus, mu) - hs.phi(s_minus)))
+        g = hs.grad_h(s_minus, mu)
+        U = hs.section_basis(s_minus, mu)
+        k = U.shape[1]
+        Z = self._normals.get(k)
+        if Z is None:
+            rng = np.random.default_rng(0)
+            Z = self._normals[k] = np.array([rng.standard_normal(k) for _ in range(NEAR_POINTS)]).reshape(NEAR_POINTS, k)
+        radius = NEAR_RADIUS * size
+        V = Z @ U.T
+        P = s_minus + radius * V / np.linalg.norm(V, axis=1)[:, None]
+        pars = np.tile(np.append(np.asarray(hs.p, dtype=float), mu)[:, None], (1, NEAR_POINTS))
+        c = np.zeros(NEAR_POINTS)
+        active = np.ones(NEAR_POINTS, dtype=bool)
+        for _ in range(50):  # onto_guard's Newton on c, tol 1e-14, for the points not yet converged
+            Q = P + c[:, None] * g
+            G = guard_cf(np.ascontiguousarray(Q.T), pars=pars)
+            h, slope = G[0], g @ G[2: 2 + d]
+            stop = active & ((slope == 0.0) | ~np.isfinite(slope) | ~np.isfinite(h))
+            active &= ~stop
+            step = np.where(active, h / np.where(slope == 0.0, 1.0, slope), 0.0)
+            c -= step
+            active &= ~(np.abs(step) <= 1e-14 * (1.0 + np.abs(c)))
+            if not active.any():
+                break
+        Q = P + c[:, None] * g
+        gaps = self._gap_cf(np.ascontiguousarray(Q.T), pars=pars)[:d]
+        near = np.linalg.norm(gaps, axis=0)
+        worst = float(np.max(np.where(np.isfinite(near), near, np.inf)))
+        return ResetCondition(residual, residual <= tol, worst, residual <= tol and worst <= tol, tol, NEAR_POINTS,
+                              radius)
 
     def _run(self, hs: CompiledSystem, start: Array, mu0: float, options: SimulationOptions
              ) -> tuple[HybridRun, list[tuple[float, float, float]], dict[float, tuple[Array, float, float]],
@@ -626,7 +685,7 @@ class _Worker:
             s_minus = run.impacts[0].s_minus if run.impacts else None
             if s_minus is not None:
                 try:
-                    rc = reset_condition(hs, s_minus, mu0, options)
+                    rc = self._reset_condition(hs, s_minus, mu0, options)
                     beta = reset_rank(hs, s_minus, mu0)
                 except (ArithmeticError, ValueError):
                     pass
@@ -699,16 +758,22 @@ class _Worker:
         chart_out = U1.T @ flow_projection(f_end, hs.grad_h(s_end, mu_next))
         DP = chart_out @ W
         delta = options.fd_step if options.fd_step is not None else default_fd_step(options, s_minus)
-        cols = []
+        # the 2k flows of the central differences at once; one that is not a clean impact is redone by _flow
+        starts = []
         for j in range(k):
-            images = []
             for sign in (1.0, -1.0):
-                p = onto_guard(hs, s_minus + sign * delta * U0[:, j], f_minus, mu)
-                out, _ = self._flow(self._ta, hs, hs.reset(p, mu), mu_next, 0.0, options)
+                starts.append(hs.reset(onto_guard(hs, s_minus + sign * delta * U0[:, j], f_minus, mu), mu))
+        S = np.array(starts).reshape(2 * k, d)
+        _, ends = self._batch_flows(hs, S, np.full(2 * k, mu_next), options)
+        images = []
+        for j, end in enumerate(ends):
+            if end is None:
+                out, _ = self._flow(self._ta, hs, S[j], mu_next, 0.0, options)
                 if isinstance(out, FlowFailure):
                     return out
-                images.append(chart_out @ (out.state - s_end))
-            cols.append((images[0] - images[1]) / (2 * delta))
+                end = out.state
+            images.append(chart_out @ (end - s_end))
+        cols = [(images[2 * j] - images[2 * j + 1]) / (2 * delta) for j in range(k)]
         DP_fd = np.column_stack(cols) if cols else np.zeros((0, 0))
         eig = _sorted(np.linalg.eigvals(DP)) if DP.size else np.zeros(0, dtype=complex)
         eig_fd = np.linalg.eigvals(DP_fd) if DP_fd.size else np.zeros(0, dtype=complex)
