@@ -29,9 +29,9 @@ How the crossing rule of :mod:`hybridroute.flow.events` maps onto heyoka's event
 * **Crossings against the guard direction** are that event's other direction (none for
   ``either``, where every crossing stops the flow): recorded, and the flow goes on. On the first
   segment the first one strictly before the impact is simulate's ``crossing_before_impact``; on
-  every segment they keep track of the side of S the flow is on (a crossing from the side it is
-  not on, or a flow ending at t_max on the other side, means heyoka missed a root: that flow is
-  redone by the scipy flow, see :meth:`_Worker._flow`).
+  every segment they keep track of the side of S the flow is on: a crossing reported from the
+  side it is not on means heyoka missed a root (its root isolation gives up on some steps, e.g.
+  the tiny bounces before a Zeno accumulation), and that flow is redone by the scipy flow.
 * **No re-trigger from Δ(S) ⊂ S** (:func:`hybridroute.flow.events.start_value`): a flow that starts
   with |h(s₀)| within :func:`~hybridroute.flow.events.rounding_band` and L_X h(s₀) ≠ 0 counts as
   being on the side sign(L_X h(s₀)) it moves to. Its first genuine crossing must then leave that
@@ -46,10 +46,11 @@ How the crossing rule of :mod:`hybridroute.flow.events` maps onto heyoka's event
   too: a non-terminal event on h² − ε² (ε a runtime parameter set per flow) sees the flow enter
   the band (direction −) and leave it (+); leaving with no crossing of S since it came in is
   the touch (at the midpoint of the two times, where a quadratic dip has its minimum).
-* **Guard not reached**: heyoka's ``time_limit`` at t₀ + t_max is ``guard_not_reached`` (as the
-  flow's "before t_max"), its ``step_limit`` at :data:`hybridroute.flow.integrate.MAX_STEPS` the
-  same outcome with the flow's work-bound message; ``err_nf_state`` (and a domain error in a
-  callback) is ``non_finite``.
+* **Guard not reached**: heyoka's ``time_limit`` at t₀ + t_max (or its ``step_limit`` at
+  :data:`hybridroute.flow.integrate.MAX_STEPS`) is redone by the scipy flow, whose
+  ``guard_not_reached`` outcome and message (the closest approach to S, the work bound) are then
+  the reference's own; a crossing heyoka missed would be found there too. Only failing members
+  pay the reference's cost. ``err_nf_state`` (and a domain error in a callback) is ``non_finite``.
 
 Accuracy: heyoka's ``tol`` is relative and absolute at once, so the engine uses
 tol = min(rtol, atol) of the run's options, which meets both of the scipy path's controls.
@@ -70,7 +71,7 @@ from hybridroute.analysis.simulate import MU_TOL, fix_dimension, start_state
 from hybridroute.analysis.verdict import first_return, not_periodic, stability
 from hybridroute.errors import HybridRouteError
 from hybridroute.flow.hybrid import HybridRun, ImpactEvent, _shrinking, _zeno, _zeno_outcome
-from hybridroute.flow.integrate import GRAZING_TOL, MAX_STEPS, _budget_detail
+from hybridroute.flow.integrate import GRAZING_TOL, MAX_STEPS
 from hybridroute.flow.outcomes import FlowFailure, FlowFailureKind
 from hybridroute.numeric.model import CompiledSystem, NumericModel
 from hybridroute.options import SimulationOptions
@@ -325,9 +326,6 @@ class _Worker:
                 taken[ts] = (np.array(state[:d]), float(state[d]))
         code = res[0]
         t_now = float(ta.time)
-        if not w.missed and code in (outcome.time_limit, outcome.step_limit) and w.side != 0:
-            h_end = hs.h(np.array(state[:d]), mu)
-            w.missed = abs(h_end) > eps_h and math.copysign(1.0, h_end) != w.side
         if w.missed:
             # heyoka's root isolation gave up on a step (it logs "too many iterations", e.g. on the
             # tiny bounces before a Zeno accumulation) and missed a crossing: the side the flow is
@@ -339,15 +337,10 @@ class _Worker:
         if w.touch is not None:
             return fail(FlowFailureKind.grazing, f"(h comes within {eps_h:.2g} of 0 tangentially at t = "
                         f"{w.touch:.12g})", w.touch, w.touch_state), taken
-        if code == outcome.time_limit:
-            h_end = hs.h(np.array(state[:d]), mu)
-            return fail(FlowFailureKind.guard_not_reached,
-                        f"before t_max (t_max = {options.t_max:g}; h = {h_end:.3g} at the "
-                        "end). Try increasing simulation.t_max, or check guard.h and guard.direction.", t_now,
-                        state), taken
-        if code == outcome.step_limit:
-            return fail(FlowFailureKind.guard_not_reached, _budget_detail(steps, t_now - t0, options.t_max), t_now,
-                        state), taken
+        if code in (outcome.time_limit, outcome.step_limit):
+            # guard not reached: the scipy flow redoes it, so that the outcome's message (how close the
+            # flow came to S, and whether it stalled) is the reference's own; failing members only
+            return self._fallback(hs, s0, mu, t0, options, extra, samples, theta0)
         if code == outcome.err_nf_state or not int(code) < 0 or int(code) < -1000:
             return fail(FlowFailureKind.non_finite, f"(after t = {t_now:g})", t_now, None), taken
         s_star = np.array(state[:d])
