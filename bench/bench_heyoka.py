@@ -104,14 +104,15 @@ def main() -> None:
     points = [{"xi": float(x), "phi_dot": float(p)} for x, p in zip(xis, phids, strict=True)]
     starts = np.column_stack([xis, np.zeros_like(xis), np.zeros_like(xis), phids])
     best_e = best_p = np.inf
-    for _ in range(3):  # interleaved, best of 3
-        clock = time.perf_counter()
+    for _ in range(3):  # interleaved, best of 3, CPU time of this process
+        cpu = time.process_time()
         t_engine = engine.impact_times(model, points, options)
-        best_e = min(best_e, time.perf_counter() - clock)
-        t_plain, seconds, plain_jit = plain_heyoka_loop(starts, tol)
-        best_p = min(best_p, seconds)
+        best_e = min(best_e, time.process_time() - cpu)
+        cpu = time.process_time()
+        t_plain, _, plain_jit = plain_heyoka_loop(starts, tol)
+        best_p = min(best_p, time.process_time() - cpu)
     agree = float(np.max(np.abs(np.array(t_engine, dtype=float) - t_plain) / t_plain))
-    print(f"(a) impact times, {args.impacts} members, one core: engine {args.impacts / best_e:,.0f} members/s, "
+    print(f"(a) impact times, {args.impacts} members, one core (CPU time): engine {args.impacts / best_e:,.0f} members/s, "
           f"plain heyoka loop {args.impacts / best_p:,.0f} members/s; engine/plain time ratio "
           f"{best_e / best_p:.2f} (JIT of the plain loop {plain_jit:.2f} s); max relative difference of t_i "
           f"{agree:.1e}")
@@ -125,16 +126,24 @@ def main() -> None:
     outcomes: dict[str, int] = {}
     for m in members:
         outcomes[m.outcome] = outcomes.get(m.outcome, 0) + 1
+    # CPU time per member in this process (steadier than wall time on a shared machine)
+    subset = grid[:: max(1, len(grid) // 1000)]
+    cpu = time.process_time()
+    HeyokaEngine(system).evaluate(model, subset, options)
+    engine_cpu = (time.process_time() - cpu) / len(subset)
     sample = [grid[i] for i in np.linspace(0, len(grid) - 1, args.sample).astype(int)]
-    clock = time.perf_counter()
+    clock, cpu = time.perf_counter(), time.process_time()
     for p in sample:
         simulate(model, periods=1, fixed_point=p)
     loop = (time.perf_counter() - clock) / len(sample) * len(grid)
-    print(f"(b) {len(grid)} members with the full spectrum, jobs={args.jobs}: {wall:.2f} s wall "
-          f"(includes starting the workers and their JIT from the disk cache); outcomes {outcomes}")
-    print(f"    simulate loop: {loop / len(grid) * 1e3:.1f} ms per member over {len(sample)} members, "
-          f"{loop:.0f} s extrapolated to {len(grid)}; ratio {loop / wall:.0f}x")
-
+    loop_cpu = (time.process_time() - cpu) / len(sample)
+    print(f"(b) {len(grid)} members with the full spectrum, jobs={args.jobs}: {wall:.2f} s wall (workers started "
+          f"and JIT-compiled from the disk cache inside it); outcomes {outcomes}")
+    print(f"    simulate loop: {loop / len(grid) * 1e3:.1f} ms wall per member over {len(sample)} members, "
+          f"{loop:.0f} s extrapolated to {len(grid)}; wall ratio {loop / wall:.0f}x")
+    print(f"    CPU per member: engine {engine_cpu * 1e3:.2f} ms (over {len(subset)} members, one process), "
+          f"simulate {loop_cpu * 1e3:.1f} ms; CPU ratio {loop_cpu / engine_cpu:.0f}x; the family's CPU time "
+          f"{engine_cpu * len(grid):.1f} s, i.e. {engine_cpu * len(grid) / args.jobs:.1f} s on {args.jobs} idle cores")
 
 if __name__ == "__main__":
     main()
