@@ -204,3 +204,23 @@ def test_batched_reset_condition_is_the_reference(spec: str, point: dict[str, fl
     assert_allclose([fast.residual, fast.near_residual], [ref.residual, ref.near_residual], rtol=1e-12, atol=1e-15)
     assert fast.tol == ref.tol and fast.radius == ref.radius
     assert ref.near_residual > 1e-3  # the test has teeth: Δ ≠ Φ near s⁻ in both systems
+
+
+@needs_heyoka
+@pytest.mark.slow
+@pytest.mark.skipif(importlib.util.find_spec("hybridroute.family.engines") is None,
+                    reason="the family framework (hybridroute.family.engines) is not on this branch yet")
+def test_impacts_match_the_reference_first_impact(slip) -> None:
+    from hybridroute.family import engines
+
+    model, engine, options = slip
+    points = [{"xi": 0.9, "phi_dot": 1.0}, {"xi": 0.924, "phi_dot": 1.458, "kappa": NEAR_KAPPA},
+              {"xi": 0.93, "phi_dot": 0.0}, {"nonsense": 1.0}]
+    options = dataclasses.replace(options, t_max=5.0)
+    for ref, fast in zip([engines.first_impact(model, p, options) for p in points],
+                         engine.impacts(model, points, options), strict=True):
+        assert fast.outcome == ref.outcome and fast.error == ref.error
+        if ref.ok:
+            assert_allclose(fast.t_impact, ref.t_impact, rtol=1e-9)  # as in assert_same_member
+            assert_allclose(fast.s_minus, ref.s_minus, atol=1e-9)
+        assert (fast.start is None) == (ref.start is None)

@@ -271,9 +271,13 @@ class _Worker:
     # -- one flow ---------------------------------------------------------------------------------
 
     def _flow(self, ta: Any, hs: CompiledSystem, s0: Array, mu: float, t0: float, options: SimulationOptions,
-              extra: Array | None = None, samples: Sequence[float] = (), theta0: float = 0.0
+              extra: Array | None = None, samples: Sequence[float] = (), theta0: float = 0.0, theta: bool = False
               ) -> tuple[_Impact | FlowFailure, dict[float, tuple[Array, float]]]:
         """Integrate from ``s0`` at ``t0`` to the first impact (the rule of :mod:`hybridroute.flow.events`).
+
+        ``theta``: the reference flow this one stands for integrates θ along (a segment of the run,
+        not a flow of P or a first impact alone); it decides what a scipy redo integrates, so that
+        its steps, hence its messages, are the reference's.
 
         Returns the impact or the failure, and the states (s, θ) at the ``samples`` times passed on the way.
         """
@@ -331,7 +335,7 @@ class _Worker:
             # tiny bounces before a Zeno accumulation) and missed a crossing: the side the flow is
             # on contradicts the crossings it reported. This flow is redone by the scipy flow.
             self.fallbacks += 1
-            return self._fallback(hs, s0, mu, t0, options, extra, samples, theta0)
+            return self._fallback(hs, s0, mu, t0, options, extra, samples, theta0, theta)
         if w.error:
             return fail(FlowFailureKind.non_finite, f"(h cannot be evaluated near t = {t_now:g})", t_now, None), taken
         if w.touch is not None:
@@ -340,7 +344,7 @@ class _Worker:
         if code in (outcome.time_limit, outcome.step_limit):
             # guard not reached: the scipy flow redoes it, so that the outcome's message (how close the
             # flow came to S, and whether it stalled) is the reference's own; failing members only
-            return self._fallback(hs, s0, mu, t0, options, extra, samples, theta0)
+            return self._fallback(hs, s0, mu, t0, options, extra, samples, theta0, theta)
         if code == outcome.err_nf_state or not int(code) < 0 or int(code) < -1000:
             return fail(FlowFailureKind.non_finite, f"(after t = {t_now:g})", t_now, None), taken
         s_star = np.array(state[:d])
@@ -355,7 +359,7 @@ class _Worker:
         return _Impact(t_now, s_star, float(state[d]) if extra is None else math.nan, float(lie)), taken
 
     def _fallback(self, hs: CompiledSystem, s0: Array, mu: float, t0: float, options: SimulationOptions,
-                  extra: Array | None, samples: Sequence[float], theta0: float
+                  extra: Array | None, samples: Sequence[float], theta0: float, theta: bool
                   ) -> tuple[_Impact | FlowFailure, dict[float, tuple[Array, float]]]:
         """The same flow by :func:`hybridroute.flow.integrate.flow_to_guard` (the reference), with θ or
         the variational matrix along, the samples read from its dense output and the crossings
@@ -366,17 +370,22 @@ class _Worker:
         from hybridroute.flow.search import crossing_against_direction
 
         d = self.dim
-        ext = _theta_extra(hs, theta0) if extra is None else Extra(np.asarray(extra, dtype=float), None)
+        if extra is not None:
+            ext: Extra | None = Extra(np.asarray(extra, dtype=float), None)
+        else:
+            ext = _theta_extra(hs, theta0) if theta else None
         c = flow_to_guard(hs, s0, mu, options, extra=ext, t0=t0, keep_trajectory=True)
         if isinstance(c, FlowFailure):
             return c, {}
         assert c.trajectory is not None
-        taken = {ts: (np.array(c.trajectory(ts)[:d]), float(c.trajectory(ts)[d])) for ts in samples if t0 < ts <= c.t}
+        taken = {ts: (np.array(c.trajectory(ts)[:d]), float(c.trajectory(ts)[d])) for ts in samples
+                 if t0 < ts <= c.t and ext is not None}
         search = crossing_against_direction(hs, c.trajectory, t0, c.t, mu, atol=options.atol)
         self._watch.against = [] if search.t is None else [search.t]
         if extra is not None:
             self._tv.state[d:] = c.extra
-        return _Impact(c.t, c.state, float(c.extra[0]) if extra is None else math.nan, c.lie_derivative), taken
+        return _Impact(c.t, c.state, float(c.extra[0]) if extra is None and theta else math.nan,
+                       c.lie_derivative), taken
 
     # -- one member -------------------------------------------------------------------------------
 
@@ -619,7 +628,7 @@ class _Worker:
         s, mu, theta, t = start, mu0, 0.0, 0.0
         times: list[float] = []
         while True:
-            c, taken = self._flow(self._ta, hs, s, mu, t, options, samples=times, theta0=theta)
+            c, taken = self._flow(self._ta, hs, s, mu, t, options, samples=times, theta0=theta, theta=True)
             if not segments and isinstance(c, _Impact):
                 inside = [a for a in self._watch.against if 0.0 < a < c.t]
                 early = inside[0] if inside else None
@@ -888,6 +897,20 @@ class HeyokaEngine:
                      options: SimulationOptions) -> list[float | None]:
         """t_i of each point (None where the first flow has no impact), in this process."""
         return [o[1] for o in self.local.impacts(model, points, options)]
+
+    def impacts(self, model: NumericModel, points: Sequence[Mapping[str, float]], options: SimulationOptions
+                ) -> list[Any]:
+        """The first impact from each point, in order, as the family framework's ``Impact`` records
+        (:mod:`hybridroute.family.engines`, the ``--solve`` residuals), in this process."""
+        from .engines import Impact  # the framework's record type (the family branch)
+
+        out = []
+        for p, (outcome, t, s_minus, start, error) in zip(points, self.local.impacts(model, points, options),
+                                                           strict=True):
+            out.append(Impact(point=dict(p), outcome=outcome, t_impact=t,
+                              s_minus=None if s_minus is None else tuple(float(v) for v in s_minus),
+                              start=None if start is None else tuple(float(v) for v in start), error=error))
+        return out
 
     def close(self) -> None:
         return None
