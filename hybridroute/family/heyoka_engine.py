@@ -103,7 +103,7 @@ def require_heyoka() -> Any:
     return heyoka
 
 
-@dataclass
+@dataclass(slots=True)
 class _Watch:
     """The state of one flow that the event callbacks read and write (one flow at a time)."""
 
