@@ -105,6 +105,18 @@ def test_slip_grid_member_by_member(slip) -> None:
 
 @needs_heyoka
 @pytest.mark.slow
+def test_three_periods(slip) -> None:
+    model, engine, options = slip
+    # the spec's own periods: 3 (closure over 2, 4, 6 t_i; the run continues to the impact after 6 t_i)
+    options = dataclasses.replace(options, periods=3)
+    for point in ({"xi": 0.9, "phi_dot": 1.0}, {"xi": 0.87, "phi_dot": 1.35, "mu": 0.3}):
+        ref, fast = evaluate_member(model, point, options), engine.evaluate(model, [point], options)[0]
+        assert_same_member(ref, fast)
+        assert fast.outcome == "periodic"
+
+
+@needs_heyoka
+@pytest.mark.slow
 def test_near_miss_inside_one_step(slip) -> None:
     model, engine, options = slip
     point = {"xi": 0.924, "phi_dot": 1.458, "kappa": NEAR_KAPPA}

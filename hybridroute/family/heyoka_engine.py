@@ -729,7 +729,7 @@ class _Worker:
         return MemberResult(
             point=dict(point), outcome=name, t_impact=t_i,
             period=None if why or outcome is not None or multiple is None else t_period,
-            closure_error=closure[0] if closure else None, theta_advance=theta_adv,
+            closure_error=_closure_error(closure, multiple), theta_advance=theta_adv,
             eigenvalues=() if sp is None else tuple((float(v.real), float(v.imag)) for v in sp.eigenvalues),
             Lambda0=None if sp is None else sp.Lambda0, Lambda1=None if sp is None else sp.Lambda1,
             tolerance=None if sp is None else sp.tolerance, verdict=None if verdict is None else str(verdict),
@@ -934,6 +934,15 @@ def rounding_band(grad0: list[float], s0: list[float], atol: float) -> float:
     once per flow, and numpy's norms of 4-vectors cost more than the flow's integration)."""
     g2 = math.fsum(g * g for g in grad0)
     return 10 * atol * math.fsum(abs(g) for g in grad0) + 1e-12 * math.sqrt(g2) * (1.0 + _norm(s0))
+
+
+def _closure_error(closure: list[float], multiple: int | None) -> float | None:
+    """:attr:`hybridroute.analysis.result.SimulationResult.closure_error` of these closure errors:
+    the largest at the multiples of the period multiple (every 2k·t_i when the orbit does not return)."""
+    if not closure:
+        return None
+    k = multiple or 1
+    return max(closure[k - 1::k])
 
 
 def _norm(v: list[float]) -> float:
