@@ -62,7 +62,7 @@ import math
 import os
 import time
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -78,7 +78,7 @@ from hybridroute.options import SimulationOptions
 from hybridroute.poincare.chart import align, flow_projection, onto_guard
 from hybridroute.poincare.impact import ResetCondition, momentum_after, reset_rank, saltation_matrix
 from hybridroute.poincare.spectrum import TAU_FACTOR, TAU_MAX, TAU_MIN, _sorted, default_fd_step, eigen_distance
-from hybridroute.symbolic.theorem import theorem_bounds
+from hybridroute.symbolic.theorem import OrbitFacts, bounds_for
 from hybridroute.vocab import Direction, Verdict
 
 from .member import MemberResult, split_point
@@ -709,13 +709,11 @@ class _Worker:
                 outcome = res
             else:
                 sp = res
-        bounds = theorem_bounds(hs.n, fix_dim, beta, None if rc is None else rc.holds_near_impact)
-        if early is not None and bounds.Lambda1_min is not None:
-            bounds = replace(bounds, Lambda1_min=None, Lambda1_reason="gamma crosses S before the impact: the "
-                             "orbits from Fix(Phi) near gamma* are not the theorem's periodic orbits")
-        if mu_changes and bounds.Lambda1_min is not None:
-            bounds = replace(bounds, Lambda1_min=None, Lambda1_reason="the reset changes p_theta (mu+ != mu): the "
-                             "period theorem and its bound assume p_theta conserved")
+        # simulate's rule (the one check uses too): which bounds apply to this orbit, and why not
+        bounds = bounds_for(OrbitFacts(n=hs.n, r=fix_dim, beta=beta,
+                                       reset_holds_near_impact=None if rc is None else rc.holds_near_impact,
+                                       impact=s_minus is not None, crosses_before_impact=early is not None,
+                                       momentum_conserved=not mu_changes))
         why = not_periodic(options, start, early, None if sp is None else sp.return_residual, s_minus, closure,
                            multiple)
         verdict = None if sp is None else (Verdict.not_periodic if why else sp.verdict)
