@@ -11,7 +11,9 @@ them cost.
 A member means exactly what :func:`hybridroute.family.member.evaluate_member` (``simulate``) means:
 the same run (segment by segment until the impact at or after 2K·t_i, Zeno and ``max_impacts``
 judged by :mod:`hybridroute.flow.hybrid`'s own functions), the same closure, θ advance, reset
-residual, bounds and verdict policy (:mod:`hybridroute.analysis.verdict`), and DP in the same chart
+residual (:func:`hybridroute.poincare.impact.reset_condition`'s points, all at once), bounds
+(:func:`hybridroute.symbolic.theorem.bounds_for`) and verdict policy
+(:mod:`hybridroute.analysis.verdict`), and DP in the same chart
 with the same numpy helpers of :mod:`hybridroute.poincare`, cross-checked by central finite
 differences of P exactly as :func:`hybridroute.poincare.spectrum.poincare_spectrum` does, so τ
 follows the same rule (TAU_FACTOR × the eigenvalue disagreement of the two DPs, clipped), measured
@@ -25,7 +27,8 @@ How the crossing rule of :mod:`hybridroute.flow.events` maps onto heyoka's event
   d_sgn = +1, ``falling`` −1, ``either`` both) and continues past the others. heyoka
   isolates the roots of the Taylor polynomial of h on every step (not a sign test at the step's
   ends), so **no crossing inside a step is missed**, a pair of roots within one step included
-  (the SLIP member (ξ*, φ̇*) = (0.924, 1.458), where ξ passes l₀ by 2e-5, is a test).
+  (the SLIP member (ξ*, φ̇*) = (0.924, 1.458) at κ = 200.44, where ξ passes l₀ by 2e-5 and a
+  plain solve_ivp at rtol 1e-10 misses it, is a test).
 * **Crossings against the guard direction** are that event's other direction (none for
   ``either``, where every crossing stops the flow): recorded, and the flow goes on. On the first
   segment the first one strictly before the impact is simulate's ``crossing_before_impact``; on
@@ -37,9 +40,8 @@ How the crossing rule of :mod:`hybridroute.flow.events` maps onto heyoka's event
   being on the side sign(L_X h(s₀)) it moves to. Its first genuine crossing must then leave that
   side, i.e. go in the direction −sign(L_X h(s₀)); so the first root heyoka reports in the
   direction +sign(L_X h(s₀)) (the rounding-level root of h at the start) is not a crossing: the
-  callback returns True (continue) for it. heyoka's
-  own cooldowns are reset at the start of every flow, so this rule, not a cooldown length,
-  decides.
+  callback returns True (continue) for it. heyoka's own cooldowns are reset at the start of
+  every flow, so this rule, not a cooldown length, decides.
 * **Grazing.** At an impact, |L_X h| ≤ GRAZING_TOL·|∇h||X| (:data:`hybridroute.flow.integrate.
   GRAZING_TOL`) is the ``grazing`` outcome. A tangential touch without a sign change (the
   flow's scan: |h| within the rounding band ε at a dip that does not cross S) is ``grazing``
