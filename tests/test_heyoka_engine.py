@@ -236,3 +236,19 @@ def test_impacts_match_the_reference_first_impact(slip) -> None:
             assert_allclose(fast.t_impact, ref.t_impact, rtol=1e-9)  # as in assert_same_member
             assert_allclose(fast.s_minus, ref.s_minus, atol=1e-9)
         assert (fast.start is None) == (ref.start is None)
+
+
+@needs_heyoka
+@pytest.mark.slow
+def test_worker_processes_give_the_same_members_bit_for_bit(slip) -> None:
+    from hybridroute.family.heyoka_engine import HeyokaEngine
+
+    model, engine, options = slip
+    points = [{"xi": float(x), "phi_dot": float(p)} for x, p in [(0.86, 0.9), (0.9, 1.0), (0.93, 0.0), (0.94, 1.3)]]
+    options = dataclasses.replace(options, t_max=5.0)  # the guard-not-reached member gives up sooner
+    local = engine.evaluate(model, points, options)
+    pooled = HeyokaEngine(reduce_spec(hr.load_spec("specs/slip.yaml")), jobs=2).evaluate(model, points, options)
+    # each member is computed from its point alone (the integrators' state is overwritten and their
+    # cooldowns reset per flow), so chunking across processes cannot change a bit
+    assert [m.to_dict() for m in pooled] == [m.to_dict() for m in local]
+    assert [m.outcome for m in local] == ["periodic", "periodic", "guard_not_reached", "periodic"]
