@@ -57,6 +57,13 @@ def _short(text: str, limit: int = MAX_MESSAGE) -> str:
 MAX_SHOWN_PROBLEMS = 50
 
 
+class UsageError(HybridRouteError):
+    """Arguments of a library call (or command line) that cannot be used: an unknown parameter, a
+    γ* outside Fix(Φ), a value that is not a finite number."""
+
+    exit_code = EXIT_INPUT
+
+
 class SpecError(HybridRouteError):
     """A spec that cannot be used. Carries *every* problem found, not just the first.
 

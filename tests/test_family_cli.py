@@ -125,3 +125,23 @@ def test_a_killed_sweep_resumes_from_its_records(tmp_path: Path) -> None:
     # other arguments with the same --out: refused, the records are another sweep's
     other = CliRunner().invoke(app, [*args[:3], "xi=0.85:0.95:11", *args[4:]])
     assert other.exit_code == 2 and "another sweep" in other.stderr and "axes" in other.stderr
+
+
+def test_the_heyoka_engine_from_the_command_line_gives_the_scipy_members(tmp_path):
+    """--engine heyoka is the fast extra's engine; its members equal the reference's (the member-by-member
+    tests of tests/test_heyoka_engine.py hold the tolerances: t_i to 1e-9 relative, eigenvalues to 1e-5)."""
+    pytest.importorskip("heyoka", reason="the fast extra (heyoka) is not installed")
+    import json as _json
+
+    from typer.testing import CliRunner
+
+    from hybridroute.cli.main import app
+
+    args = ["family", str(ROOT / "specs" / "slip.yaml"), "--vary", "xi=0.88:0.92:2", "--jobs", "1", "--json"]
+    ref = _json.loads(CliRunner().invoke(app, args).output)
+    fast = _json.loads(CliRunner().invoke(app, [*args, "--engine", "heyoka"]).output)
+    for a, b in zip(ref["members"], fast["members"], strict=True):
+        assert a["outcome"] == b["outcome"] == "periodic" and a["verdict"] == b["verdict"]
+        assert b["period"] == pytest.approx(a["period"], rel=1e-9)
+    bad = CliRunner().invoke(app, [*args, "--engine", "heyoka", "--scheduler", "tcp://127.0.0.1:1"])
+    assert bad.exit_code == 2

@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from hybridroute.errors import HybridRouteError
+from hybridroute.errors import UsageError
 from hybridroute.flow.hybrid import HybridRun, run_hybrid, sample_trajectory
 from hybridroute.flow.outcomes import FlowFailure
 from hybridroute.flow.search import crossing_against_direction
@@ -196,9 +196,9 @@ def _finite(value: object, what: str) -> float:
     try:
         v = float(value)  # type: ignore[arg-type]
     except (TypeError, ValueError):
-        raise HybridRouteError(f"{what} must be a number, got {value!r}") from None
+        raise UsageError(f"{what} must be a number, got {value!r}") from None
     if not math.isfinite(v):
-        raise HybridRouteError(f"{what} must be finite, got {v}")
+        raise UsageError(f"{what} must be finite, got {v}")
     return v
 
 
@@ -220,7 +220,7 @@ def start_state(system: HybridSystem, model: NumericModel,
     if isinstance(fixed_point, Mapping):
         unknown = [k for k in fixed_point if k not in names]
         if unknown:
-            raise HybridRouteError(f"fixed_point: {', '.join(map(str, unknown))} not in the state ({', '.join(names)})")
+            raise UsageError(f"fixed_point: {', '.join(map(str, unknown))} not in the state ({', '.join(names)})")
         s = np.array(model.fixed_point, dtype=float)
         given = [names.index(k) for k in fixed_point]
         for k, v in fixed_point.items():
@@ -236,11 +236,11 @@ def start_state(system: HybridSystem, model: NumericModel,
     else:
         s = np.array([_finite(v, "fixed_point") for v in fixed_point], dtype=float)
         if s.shape != (len(names),):
-            raise HybridRouteError(f"fixed_point: {len(s)} values for a state of dimension {len(names)} "
+            raise UsageError(f"fixed_point: {len(s)} values for a state of dimension {len(names)} "
                                    f"({', '.join(names)})")
     miss = float(np.linalg.norm(system.phi(s) - s))
     if miss > FIX_TOL * (1 + float(np.linalg.norm(s))):
-        raise HybridRouteError(f"fixed_point: the point is not in Fix(Phi) (|Phi(s) - s| = {miss:.3g}); give "
+        raise UsageError(f"fixed_point: the point is not in Fix(Phi) (|Phi(s) - s| = {miss:.3g}); give "
                                "components that determine a point of Fix(Phi), see docs/math.md §3")
     return s
 

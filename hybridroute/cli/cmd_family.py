@@ -30,6 +30,10 @@ def family(
     scheduler: Annotated[str | None, typer.Option(
         "--scheduler", help="Run the members on the Dask distributed scheduler at ADDRESS (e.g. "
         "tcp://host:8786; needs the distributed extra).", metavar="ADDRESS", show_default=False)] = None,
+    engine_name: Annotated[str, typer.Option(
+        "--engine", help="scipy (the reference: simulate per member) or heyoka (a Taylor integrator, one JIT "
+        "per model, several times faster per member; needs the fast extra: pip install 'hybridroute[fast]'). "
+        "Both give the same members.", metavar="scipy|heyoka")] = "scipy",
     periods: Annotated[int, typer.Option("--periods", "-k", min=1, help="Periods simulated per member.")] = 1,
     tolerance: Annotated[float | None, typer.Option(
         "--tolerance", min=0.0, help="tau for counting eigenvalues (default: each member's, as simulate "
@@ -62,15 +66,26 @@ def family(
     periodic; 2 the spec or an option (a bad --vary, --solve) cannot be used.
     """
     from hybridroute.cache import load_model
-    from hybridroute.family.engines import make_engine
-    from hybridroute.family.grid import parse_vary
+    from hybridroute.family.engines import Engine, make_engine
+    from hybridroute.family.grid import FamilyInputError, parse_vary
     from hybridroute.family.run import run_family
 
     axes = [parse_vary(text, where=f"--vary {text!r}" if len(vary) == 1 else f"--vary #{k + 1}")
             for k, text in enumerate(vary)]
+    if engine_name not in ("scipy", "heyoka"):
+        raise FamilyInputError(f"--engine: {engine_name!r} is not an engine (scipy or heyoka)")
+    if engine_name == "heyoka" and scheduler:
+        raise FamilyInputError("--engine heyoka runs on local processes (--jobs); --scheduler takes the scipy engine")
     model = load_model(spec)
     options = dataclasses.replace(model.options, periods=periods)
-    engine = make_engine(jobs, scheduler)
+    if engine_name == "heyoka":
+        from hybridroute.cache import reduce_file
+        from hybridroute.family.heyoka_engine import HeyokaEngine
+        from hybridroute.processes import default_jobs
+
+        engine: Engine = HeyokaEngine(reduce_file(spec), jobs=jobs or default_jobs())
+    else:
+        engine = make_engine(jobs, scheduler)
     from .render_family import print_family, progress
 
     try:

@@ -34,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from hybridroute.errors import HybridRouteError
+from hybridroute.errors import HybridRouteError, UsageError
 from hybridroute.options import SimulationOptions
 from hybridroute.vocab import Direction
 
@@ -169,7 +169,7 @@ class NumericModel:
         for name, value in (overrides or {}).items():
             if name not in values:
                 known = ", ".join(self.parameter_names) or "none"
-                raise HybridRouteError(f"'{name}' is not a parameter of {self.name} (parameters: {known})")
+                raise UsageError(f"'{name}' is not a parameter of {self.name} (parameters: {known})")
             values[name] = _finite(value, f"parameter {name}")
         return tuple(values[name] for name in self.parameter_names)
 
@@ -217,9 +217,9 @@ def _finite(value: object, what: str) -> float:
     try:
         v = float(value)  # type: ignore[arg-type]
     except (TypeError, ValueError):
-        raise HybridRouteError(f"{what} must be a number, got {value!r}") from None
+        raise UsageError(f"{what} must be a number, got {value!r}") from None
     if not math.isfinite(v):
-        raise HybridRouteError(f"{what} must be finite, got {v}")
+        raise UsageError(f"{what} must be finite, got {v}")
     return v
 
 
