@@ -106,3 +106,17 @@ def test_generated_code_does_not_use_user_names():
         h="x - math*numpy*builtins", reset="x_dot: -x_dot")
     ns = compile_system(reduce_spec(parse_spec(text)))
     assert_allclose(ns.h(np.array([1.0, 0.0]), 1.0), 1.0 - 6.0, rtol=1e-15)
+
+
+def test_compilation_has_a_cpu_budget(monkeypatch):
+    """Generating the code is bounded like every symbolic stage (HYBRIDROUTE_BUDGET_COMPILE): with a budget
+    of 1 ms of CPU, far below the SLIP's ~0.1 s, compilation is refused with a located, exit-2 error."""
+    from hybridroute.errors import EXIT_INPUT
+    from hybridroute.numeric.compile import CompileBudgetError, compile_model
+
+    system = reduce_spec(load_spec("specs/slip.yaml"))
+    monkeypatch.setenv("HYBRIDROUTE_BUDGET_COMPILE", "0.001")
+    with pytest.raises(CompileBudgetError) as info:
+        compile_model(system)
+    assert info.value.exit_code == EXIT_INPUT
+    assert [p.field for p in info.value.problems] == ["lagrangian"] and info.value.problems[0].line > 0

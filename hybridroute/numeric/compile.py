@@ -48,7 +48,39 @@ def _refuse(system: ReducedSystem, field: str, what: str) -> ThetaDependenceErro
         f"an expression free of {spec.cyclic} (only {spec.cyclic}_dot may appear, through p_{spec.cyclic})")])
 
 
+#: CPU seconds allowed for generating and compiling one model (``HYBRIDROUTE_BUDGET_COMPILE``): the
+#: shipped specs take 0.05-0.2 s; a vector field of hundreds of transcendental terms can take minutes
+COMPILE_SECONDS = 30.0
+
+
+class CompileBudgetError(SpecError):
+    """Generating the numeric code of a spec ran out of its budget (the spec's vector field is too large)."""
+
+
 def compile_model(system: ReducedSystem, cse: bool = True) -> NumericModel:
+    """Generate the code of ``system`` within the compile budget (:func:`_compile_model`).
+
+    Raises:
+        ThetaDependenceError: when the guard or the reduced reset depends on θ.
+        CompileBudgetError: when generating the code takes more than ``COMPILE_SECONDS`` of CPU
+            time (``HYBRIDROUTE_BUDGET_COMPILE`` overrides it).
+    """
+    from hybridroute.errors import SymbolicTimeout
+    from hybridroute.timebox import budget_seconds, timeboxed
+
+    seconds = budget_seconds("compile", COMPILE_SECONDS)
+    try:
+        return timeboxed(lambda: _compile_model(system, cse), seconds, "compiling the numeric model")
+    except SymbolicTimeout:
+        spec = system.spec
+        loc = spec.where("lagrangian")
+        raise CompileBudgetError([SpecProblem(
+            spec.file, loc.line, loc.col, "lagrangian",
+            f"generating the numeric code of the Routh vector field took more than {seconds:g} s of CPU time "
+            "(the compile budget)", "a smaller vector field, or a larger HYBRIDROUTE_BUDGET_COMPILE")]) from None
+
+
+def _compile_model(system: ReducedSystem, cse: bool = True) -> NumericModel:
     """Generate the code of ``system`` (always; see :func:`compiled_model` for the memoized form).
 
     Args:

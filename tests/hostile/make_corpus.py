@@ -168,9 +168,7 @@ case("expanded_high_power", "an expanded high power in L: the reduction's determ
      (1, 2), run=("check",), slow=True)
 case("sin_700_terms", "a Lagrangian of 700 sin terms, within every limit",
      spec(lagrangian="lagrangian: m/2*(r_dot**2 + r**2*theta_dot**2) - k/2*r**2 + "
-          + "+".join(f"sin(r*{i})" for i in range(1, 701))), (0, 1, 2), run=("check", "simulate"), slow=True,
-     xfail="check simulate: compiling 700 sin terms for the flow (lambdify, compile) has no budget yet: 43 s of CPU "
-           "in check, > 180 s in simulate; the numeric core's compile stage is the lead's")
+          + "+".join(f"sin(r*{i})" for i in range(1, 701))), (0, 1, 2), run=("check", "simulate"), slow=True)
 
 for name, what, text, codes, run, slow, xfail in CASES:
     run = run or ("check",)

@@ -2,7 +2,6 @@
 # exit: 0 1 2
 # run: check simulate
 # slow
-# xfail: check simulate: compiling 700 sin terms for the flow (lambdify, compile) has no budget yet: 43 s of CPU in check, > 180 s in simulate; the numeric core's compile stage is the lead's
 hybridroute: 1
 coordinates: [r, theta]
 cyclic: theta
