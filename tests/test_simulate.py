@@ -321,3 +321,30 @@ fixed_point: {x: 0, x_dot: 1}
     assert "reset cannot be evaluated" in res.outcome.message
     assert_allclose(res.t_impact, 1.0, rtol=1e-12)  # the impact itself was found
     assert res.to_dict()["reset_rank"] is None
+
+
+def test_a_restitution_close_to_one_is_zeno_at_its_closed_form_accumulation_time():
+    """A ball dropped from y0 = 1 with restitution e = 0.999: the bounces last t1 = sqrt(2 y0/g) and then
+    2 t1 e^k, so the impacts accumulate at t1 (1 + e)/(1 - e) = 902.596 s (a geometric series). The
+    spacing shrinks by only 1e-3 per bounce, so it is the constant ratio, not the shrinkage (which would
+    need ~9000 impacts), that tells Zeno; the run used to end as 'spacing does not shrink'."""
+    text = """
+hybridroute: 1
+coordinates: [y, x]
+cyclic: x
+parameters: {m: 1.0, g: 9.81, e: 0.999}
+lagrangian: m/2*(y_dot**2 + x_dot**2) - m*g*y
+momentum: 1.0
+guard: {h: y, direction: falling}
+reset: {y_dot: -e*y_dot}
+involution: {y: y}
+fixed_point: {y: 1.0}
+simulation: {periods: 1000}
+"""
+    res = simulate(reduce_spec(parse_spec(text, "ball999.yaml")))
+    t1 = math.sqrt(2 / 9.81)
+    assert res.outcome is not None and res.outcome.kind.name == "zeno"
+    assert res.zeno is not None and res.zeno.impacts < 50
+    # the ratio of an exact restitution law is e to integration accuracy; t_inf inherits ~1e-9 of it
+    assert_allclose(res.zeno.ratio, 0.999, rtol=1e-9)
+    assert_allclose(res.zeno.accumulation_time, t1 * 1.999 / 0.001, rtol=1e-6)

@@ -635,7 +635,7 @@ class _Worker:
                 inside = [a for a in self._watch.against if 0.0 < a < c.t]
                 early = inside[0] if inside else None
             if isinstance(c, FlowFailure):
-                run.zeno = _zeno(run.impacts)
+                run.zeno = _zeno(run.impacts, run.t_end)
                 run.outcome = c
                 if run.zeno is not None or _shrinking(run.impacts):
                     run.outcome = _zeno_outcome(run, f"the flow after the last impact failed: {c.message}")
@@ -659,7 +659,7 @@ class _Worker:
                 return run, segments, samples, early
             run.impacts.append(ImpactEvent(c.t, c.state, s_plus, c.lie, mu, mu_after,
                                            c.theta if theta_after is None else theta_after))
-            run.zeno = _zeno(run.impacts)
+            run.zeno = _zeno(run.impacts, run.t_end)
             if run.zeno is not None:
                 run.outcome = _zeno_outcome(run, "")
                 return run, segments, samples, early

@@ -23,6 +23,8 @@ from .outcomes import Extra, FlowFailure, FlowFailureKind
 
 ZENO_SHRINK = 1e-4  #: impacts are Zeno when their spacing has shrunk below this fraction of the largest ...
 ZENO_RATIOS = 3  #: ... and the last this-many spacing ratios are all < 1 (geometric accumulation)
+ZENO_GEOMETRIC = 8  #: ... or the last this-many ratios are one constant q < 1 (to ZENO_RATIO_TOL): geometric
+ZENO_RATIO_TOL = 1e-6  #: the ratios of an exact restitution law agree to integration accuracy (~1e-9)
 SAMPLES_PER_SEGMENT = 200  #: exported points per flow segment (besides its ends)
 
 
@@ -101,17 +103,30 @@ def accumulation(times: list[float]) -> Zeno:
     return Zeno(len(times), float(times[-1] + gaps[-1] * q / (1.0 - q)), q)
 
 
-def _zeno(impacts: list[ImpactEvent]) -> Zeno | None:
-    """Zeno when the last ZENO_RATIOS spacing ratios are < 1 and the last spacing has shrunk
-    below ZENO_SHRINK of the largest."""
+def _zeno(impacts: list[ImpactEvent], t_end: float | None = None) -> Zeno | None:
+    """Zeno when the impacts accumulate before ``t_end`` (the end of the run; None: unknown).
+
+    Two signs, either suffices: the last ZENO_RATIOS spacing ratios are < 0.99 and the last
+    spacing has shrunk below ZENO_SHRINK of the largest; or the last ZENO_GEOMETRIC ratios are
+    one constant q < 1 to ZENO_RATIO_TOL (a geometric sequence, as a bounce with restitution q
+    gives: q = 0.999 would need ~9000 impacts to shrink by 1e-4) and the accumulation time
+    t_k + d_k q/(1 − q) comes before ``t_end`` (after it, the run ends first, with finitely many impacts).
+    """
     if len(impacts) < ZENO_RATIOS + 2:
         return None
     times = [i.t for i in impacts]
     gaps = np.diff(times)
-    last = (gaps[1:] / gaps[:-1])[-ZENO_RATIOS:]
-    if not (np.all(last < 0.99) and gaps[-1] <= ZENO_SHRINK * gaps.max()):
-        return None
-    return accumulation(times)
+    ratios = gaps[1:] / gaps[:-1]
+    last = ratios[-ZENO_RATIOS:]
+    if np.all(last < 0.99) and gaps[-1] <= ZENO_SHRINK * gaps.max():
+        return accumulation(times)
+    tail = ratios[-ZENO_GEOMETRIC:]
+    if len(tail) == ZENO_GEOMETRIC and np.all(tail < 1.0 - ZENO_RATIO_TOL) and \
+            float(np.ptp(tail)) <= ZENO_RATIO_TOL * float(np.mean(tail)):
+        z = accumulation(times)
+        if t_end is None or z.accumulation_time <= t_end:
+            return z
+    return None
 
 
 def _shrinking(impacts: list[ImpactEvent]) -> bool:
@@ -148,7 +163,7 @@ def run_hybrid(system: HybridSystem, s0: Array, mu0: float, options: SimulationO
     while True:
         c = flow_to_guard(system, s, mu, options, extra=_theta_extra(system, theta), t0=t, keep_trajectory=True)
         if isinstance(c, FlowFailure):
-            run.zeno = _zeno(run.impacts)
+            run.zeno = _zeno(run.impacts, run.t_end)
             run.outcome = c
             if run.zeno is not None or _shrinking(run.impacts):
                 run.outcome = _zeno_outcome(run, f"the flow after the last impact failed: {c.message}")
@@ -172,7 +187,7 @@ def run_hybrid(system: HybridSystem, s0: Array, mu0: float, options: SimulationO
             return run
         run.impacts.append(ImpactEvent(c.t, c.state, s_plus, c.lie_derivative, mu, mu_after,
                                        theta_minus if theta_after is None else theta_after))
-        run.zeno = _zeno(run.impacts)
+        run.zeno = _zeno(run.impacts, run.t_end)
         if run.zeno is not None:
             run.outcome = _zeno_outcome(run, "")
             return run
