@@ -256,3 +256,13 @@ def test_a_guard_still_approached_at_t_max_is_not_called_out_of_reach():
     assert isinstance(out, FlowFailure) and out.kind is FlowFailureKind.guard_not_reached
     assert_allclose(out.closest_h, -5.0, rtol=1e-12)
     assert out.stalled is False
+
+
+def test_a_wall_exactly_at_the_largest_radius_is_a_grazing_touch_not_an_impact():
+    """From r0 = 0.5 with mu = 1 (spring_impact_time's closed form: b = mu/(m r0 w) = 1, so
+    r^2 = A + B cos 2wt with A + |B| = 1): the largest radius is exactly 1 = r_w, where r_dot = 0. The
+    flow touches the wall tangentially (L_X h = r_dot = 0): grazing, never a normal impact (issue 13)."""
+    ns = numeric(SPRING.format(r_w=1.0, r0=0.5))
+    out = first_impact(ns, np.array(ns.model.fixed_point), ns.model.mu0)
+    assert isinstance(out, FlowFailure) and out.kind is FlowFailureKind.grazing
+    assert_allclose(out.t, math.pi / 4, rtol=1e-6)  # the turning point: 2wt = pi (the touch time is a double root)
