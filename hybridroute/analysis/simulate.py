@@ -26,7 +26,7 @@ from hybridroute.errors import UsageError
 from hybridroute.flow.hybrid import HybridRun, run_hybrid, sample_trajectory
 from hybridroute.flow.outcomes import FlowFailure
 from hybridroute.flow.search import crossing_against_direction
-from hybridroute.numeric.model import CompiledSystem, NumericModel
+from hybridroute.numeric.model import CompiledSystem, NumericModel, finite_value
 from hybridroute.numeric.system import Array, HybridSystem
 from hybridroute.options import SimulationOptions
 from hybridroute.poincare.impact import reset_condition, reset_rank
@@ -85,7 +85,7 @@ def simulate(system: ReducedSystem | NumericModel, periods: int | None = None, t
             raise ValueError(f"periods must be at least 1, got {periods}")
         options = replace(options, periods=int(periods))
     hs = model.bind(parameters)
-    mu0 = model.mu0 if mu is None else _finite(mu, "mu")
+    mu0 = model.mu0 if mu is None else finite_value(mu, "mu")
     start = start_state(hs, model, fixed_point)
     fix_dim = fix_dimension(hs, start)
     timings["compile"] = time.perf_counter() - clock
@@ -192,15 +192,6 @@ def _model_of(system: ReducedSystem) -> NumericModel:
     return compiled_model(system)
 
 
-def _finite(value: object, what: str) -> float:
-    try:
-        v = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise UsageError(f"{what} must be a number, got {value!r}") from None
-    if not math.isfinite(v):
-        raise UsageError(f"{what} must be finite, got {v}")
-    return v
-
 
 def start_state(system: HybridSystem, model: NumericModel,
                 fixed_point: Mapping[str, float] | Sequence[float] | None) -> Array:
@@ -224,7 +215,7 @@ def start_state(system: HybridSystem, model: NumericModel,
         s = np.array(model.fixed_point, dtype=float)
         given = [names.index(k) for k in fixed_point]
         for k, v in fixed_point.items():
-            s[names.index(k)] = _finite(v, f"fixed_point.{k}")
+            s[names.index(k)] = finite_value(v, f"fixed_point.{k}")
         free = [i for i in range(len(names)) if i not in given]
         for _ in range(20):
             residual = system.phi(s) - s
@@ -234,7 +225,7 @@ def start_state(system: HybridSystem, model: NumericModel,
             step, *_ = np.linalg.lstsq(J, -residual, rcond=None)
             s[free] += step
     else:
-        s = np.array([_finite(v, "fixed_point") for v in fixed_point], dtype=float)
+        s = np.array([finite_value(v, "fixed_point") for v in fixed_point], dtype=float)
         if s.shape != (len(names),):
             raise UsageError(f"fixed_point: {len(s)} values for a state of dimension {len(names)} "
                                    f"({', '.join(names)})")

@@ -75,7 +75,7 @@ from hybridroute.errors import HybridRouteError
 from hybridroute.flow.hybrid import HybridRun, ImpactEvent, _shrinking, _zeno, _zeno_outcome
 from hybridroute.flow.integrate import GRAZING_TOL, MAX_STEPS
 from hybridroute.flow.outcomes import FlowFailure, FlowFailureKind
-from hybridroute.numeric.model import CompiledSystem, NumericModel
+from hybridroute.numeric.model import CompiledSystem, NumericModel, finite_value
 from hybridroute.options import SimulationOptions
 from hybridroute.poincare.chart import align, flow_projection, onto_guard
 from hybridroute.poincare.impact import ResetCondition, momentum_after, reset_rank, saltation_matrix
@@ -399,7 +399,7 @@ class _Worker:
         try:
             start_d, mu, params = split_point(model, point)
             hs = model.bind(params or None)
-            mu0 = model.mu0 if mu is None else _finite(mu, "mu")
+            mu0 = model.mu0 if mu is None else finite_value(mu, "mu")
             start = start_state(hs, model, start_d or None)
         except HybridRouteError as exc:
             return "error", None, None, None, str(exc)
@@ -531,8 +531,8 @@ class _Worker:
         for i, p in enumerate(points):
             try:
                 start_d, mu, params = split_point(model, p)
-                mu0 = model.mu0 if mu is None else _finite(mu, "mu")
-                vals = [_finite(v, f"fixed_point.{k}") for k, v in start_d.items()]
+                mu0 = model.mu0 if mu is None else finite_value(mu, "mu")
+                vals = [finite_value(v, f"fixed_point.{k}") for k, v in start_d.items()]
             except HybridRouteError as exc:
                 out[i] = ("error", None, None, None, str(exc))
                 parsed.append(None)
@@ -567,7 +567,7 @@ class _Worker:
         try:
             start_d, mu, params = split_point(model, point)
             hs = model.bind(params or None)
-            mu0 = model.mu0 if mu is None else _finite(mu, "mu")
+            mu0 = model.mu0 if mu is None else finite_value(mu, "mu")
             start = start_state(hs, model, start_d or None)
             fix_dim = fix_dimension(hs, start)
         except HybridRouteError as exc:
@@ -948,12 +948,3 @@ def _closure_error(closure: list[float], multiple: int | None) -> float | None:
 def _norm(v: list[float]) -> float:
     return math.sqrt(math.fsum(x * x for x in v))
 
-
-def _finite(value: object, what: str) -> float:
-    try:
-        v = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise HybridRouteError(f"{what} must be a number, got {value!r}") from None
-    if not math.isfinite(v):
-        raise HybridRouteError(f"{what} must be finite, got {v}")
-    return v

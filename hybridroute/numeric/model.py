@@ -170,7 +170,7 @@ class NumericModel:
             if name not in values:
                 known = ", ".join(self.parameter_names) or "none"
                 raise UsageError(f"'{name}' is not a parameter of {self.name} (parameters: {known})")
-            values[name] = _finite(value, f"parameter {name}")
+            values[name] = finite_value(value, f"parameter {name}")
         return tuple(values[name] for name in self.parameter_names)
 
     def bind(self, parameters: Mapping[str, float] | None = None) -> CompiledSystem:
@@ -213,7 +213,8 @@ class NumericModel:
             raise GeneratedCodeError(f"a malformed numeric model ({exc})") from None
 
 
-def _finite(value: object, what: str) -> float:
+def finite_value(value: object, what: str) -> float:
+    """``value`` as a finite float, or a :class:`UsageError` naming ``what``."""
     try:
         v = float(value)  # type: ignore[arg-type]
     except (TypeError, ValueError):
