@@ -91,3 +91,41 @@ def certification_html(cert: Any) -> str:
     facts = f"r = dim Fix(Phi) = {cert.fix_dim}, beta = rank DDelta|TS = {cert.reset_rank}"
     return (f"<div><strong>{escape(cert.spec)}: {verdict}</strong> ({escape(facts)})"
             f"<table><thead><tr>{head}</tr></thead><tbody>{rows}</tbody></table></div>")
+
+
+def _simulation_facts(r: Any) -> list[tuple[str, str]]:
+    """What a simulation established, in the words of the terminal table."""
+    rows = [("outcome", "periodic" if r.periodic else (r.outcome.kind.name if r.outcome is not None
+                                                       else "not periodic"))]
+    if r.t_impact is not None:
+        rows.append(("t_i", f"{r.t_impact:.12g}"))
+    if r.periodic:
+        k = f" ({r.period_multiple} impacts)" if r.period_multiple and r.period_multiple > 1 else ""
+        rows.append(("period", f"{r.period:.12g}{k}"))
+        rows.append(("closure error", f"{r.closure_error:.2e}"))
+    sp = r.spectrum
+    if sp is not None:
+        eig = ", ".join(f"{complex(v).real:+.6g}{complex(v).imag:+.3g}i" for v in sp.eigenvalues)
+        n = len(sp.eigenvalues)
+        rows.append((f"{n} eigenvalue{'s' if n != 1 else ''} of DP", eig))
+        rows.append(("Lambda0, Lambda1 (tau)", f"{sp.Lambda0}, {sp.Lambda1} ({sp.tolerance:.1e})"))
+        rows.append(("verdict", str(sp.verdict)))
+    elif r.spectrum_withheld:
+        rows.append(("spectrum", f"withheld: {r.spectrum_withheld}"))
+    return rows
+
+
+def simulation_repr(r: Any) -> str:
+    facts = dict(_simulation_facts(r))
+    keep = [f"{k}={facts[k]}" for k in ("outcome", "period", "verdict") if k in facts]
+    return f"SimulationResult({r.spec!r}, {', '.join(keep)})"
+
+
+def simulation_html(r: Any) -> str:
+    return _table(f"SimulationResult {r.spec}", _simulation_facts(r))
+
+
+def model_repr(model: Any) -> str:
+    params = ", ".join(f"{k}={v:g}" for k, v in zip(model.parameter_names, model.parameter_values, strict=True))
+    return (f"NumericModel({model.name!r}, n={model.n}, state=({', '.join(model.state_names)}), {params}, "
+            f"{len(model.source.splitlines())} lines of generated code)")

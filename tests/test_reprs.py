@@ -43,3 +43,21 @@ def test_certification_counts_and_escapes():
     rows = html.findall("table/tbody/tr")
     assert [r[0].text for r in rows] == ["lagrangian_regular", "g_regular"]
     assert rows[0][3].text == "det = 1 <ok> & more"
+
+
+def test_simulation_results_and_models_have_short_reprs_and_html() -> None:
+    """The lead's result types too: one line each, no dump of the trajectory or the generated source, and
+    well-formed markup for notebooks (parsed as XML here)."""
+    import xml.etree.ElementTree as ET
+
+    import hybridroute as hr
+
+    system = hr.reduce_spec(hr.load_spec("specs/slip.yaml"))
+    result = hr.simulate(system, periods=1)
+    model = hr.compiled_model(system)
+    for text in (repr(result), repr(model)):
+        assert "\n" not in text and len(text) < 200
+    assert "period=" in repr(result) and "verdict=" in repr(result)
+    root = ET.fromstring(result._repr_html_())
+    cells = [td.text for td in root.iter("td")]
+    assert f"{result.period:.12g}" in cells  # the measured period, as the terminal prints it

@@ -102,6 +102,16 @@ class SimulationResult:
         withheld for a stated reason (``spectrum_withheld``)."""
         return self.outcome is None and (self.spectrum is not None or self.spectrum_withheld is not None)
 
+    def __repr__(self) -> str:
+        from hybridroute.reprs import simulation_repr
+
+        return simulation_repr(self)
+
+    def _repr_html_(self) -> str:
+        from hybridroute.reprs import simulation_html
+
+        return simulation_html(self)
+
     @property
     def periodic(self) -> bool:
         """The run found a periodic orbit: ``period`` is measured (None otherwise: the run stopped,

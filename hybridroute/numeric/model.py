@@ -150,6 +150,11 @@ class NumericModel:
     def dim(self) -> int:
         return 2 * self.n
 
+    def __repr__(self) -> str:
+        from hybridroute.reprs import model_repr
+
+        return model_repr(self)
+
     @functools.cached_property
     def functions(self) -> Mapping[str, Any]:
         """The generated functions, compiled once per model (after :func:`load_source`'s check)."""
