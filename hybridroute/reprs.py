@@ -63,7 +63,9 @@ def system_html(system: Any) -> str:
             ("Routhian", routhian_mathml(system)),
             (f"{spec.cyclic}_dot = Theta", to_mathml(system.theta_dot, spec, spec.theta_dot, display="inline")),
             ("accelerations", "<br/>".join(to_mathml(e, spec, a, display="inline")
-                                          for a, e in zip(spec.xddot, system.accelerations, strict=True))),
+                                          for a, e in zip(spec.xddot, system.accelerations, strict=True))
+             if system.accelerations is not None else
+             f"mass-matrix form M x_ddot = f (n = {system.n}), solved numerically"),
             ("guard", to_mathml(system.guard, spec, display="inline") + f" = 0 ({escape(spec.guard_direction)})")]
     if not system.complete:
         rows.append(("note", "some simplifications ran out of time: correct but not simplified"))

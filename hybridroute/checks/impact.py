@@ -131,7 +131,7 @@ def lie_derivatives(ctx: Context) -> tuple[sympy.Expr, sympy.Expr, sympy.Expr]:
     system = ctx.system
     assert system is not None
     state = sympy.Matrix(system.state)
-    X = sympy.Matrix([ctx.num(e) for e in system.vector_field])
+    X = sympy.Matrix([ctx.num(e) for e in system.explicit_field])
     h = ctx.num(system.guard)
     lie = (sympy.Matrix([h]).jacobian(state) * X)[0, 0]
     lie2 = (sympy.Matrix([lie]).jacobian(state) * X)[0, 0]
@@ -157,7 +157,7 @@ def guard_transversal(ctx: Context, impact: ImpactPoint) -> CheckResult:
     assert system is not None
     h, lie, lie2 = lie_derivatives(ctx)
     grad = [sympy.diff(h, v) for v in system.state]
-    X = [ctx.num(e) for e in system.vector_field]
+    X = [ctx.num(e) for e in system.explicit_field]
     values = _at(ctx, [lie, lie2] + grad + X, s)
     if values is None:
         return CheckResult("guard_transversal", "undecided", "numeric",

@@ -50,7 +50,7 @@ def vector_field_reversible(ctx: Context) -> CheckResult:
     assert system is not None
     state = system.state
     phi = tuple(ctx.num(e) for e in system.phi)
-    X = sympy.Matrix([ctx.num(e) for e in system.vector_field])
+    X = sympy.Matrix([ctx.num(e) for e in system.explicit_field])
     X_at_phi = _compose(tuple(X), phi, state)
     rhs = -(sympy.Matrix(phi).jacobian(sympy.Matrix(state)) * X)
     ev = ctx.on_tp([Pair(f"X(Phi(s))[{n}] + (DPhi X)[{n}]", lhs, r)
@@ -93,7 +93,7 @@ def fixed_point_valid(ctx: Context) -> CheckResult:
     extra = ""
     if ctx.system is not None:
         system = ctx.system
-        for n, e in zip(system.state_names, system.vector_field, strict=True):
+        for n, e in zip(system.state_names, system.explicit_field, strict=True):
             v = sympy.N(ctx.num(e).subs(star), 30)
             if not (v.is_real and v.is_finite):
                 return CheckResult("fixed_point_valid", CheckStatus.failed, Evidence.symbolic,

@@ -62,8 +62,11 @@ def reduction_json(system: ReducedSystem) -> dict[str, Any]:
         "theta_dot": str(system.theta_dot),
         "mass_matrix": [[str(e) for e in row] for row in system.mass_matrix.tolist()],
         "routh_equations": [str(e) for e in system.routh_equations],
-        "accelerations": {str(a): str(e) for a, e in zip(spec.xddot, system.accelerations, strict=True)},
-        "vector_field": [str(e) for e in system.vector_field],
+        "form": "mass-matrix" if system.mass_matrix_form else "explicit",
+        "forcing": [str(e) for e in system.forcing],
+        "accelerations": None if system.accelerations is None else {
+            str(a): str(e) for a, e in zip(spec.xddot, system.accelerations, strict=True)},
+        "vector_field": None if system.vector_field is None else [str(e) for e in system.vector_field],
         "guard": str(system.guard),
         "reset": {n: str(e) for n, e in zip(spec.state_names, system.reset, strict=True)},
         "mu_plus": None if system.mu_plus is None else str(system.mu_plus),
@@ -93,8 +96,15 @@ def reduction_latex(system: ReducedSystem) -> str:
         v = names[spec.symbols[str(xi) + "_dot"]]
         rows.append(rf"\frac{{d}}{{dt}}\frac{{\partial R^{{\mu}}}}{{\partial {v}}} - "
                     rf"\frac{{\partial R^{{\mu}}}}{{\partial {names[xi]}}} &= {tex(e)} = 0")
-    for a, e in zip(spec.xddot, system.accelerations, strict=True):
-        rows.append(rf"{names[a]} &= {tex(e)}")
+    if system.accelerations is None:  # the mass-matrix form: M ẍ = f, row by row
+        for i, e in enumerate(system.forcing):
+            lhs = " + ".join((names[b] if system.mass_matrix[i, j] == 1 else
+                              rf"\left({tex(system.mass_matrix[i, j])}\right) {names[b]}")
+                             for j, b in enumerate(spec.xddot) if system.mass_matrix[i, j] != 0)
+            rows.append(rf"{lhs or 0} &= {tex(e)}")
+    else:
+        for a, e in zip(spec.xddot, system.accelerations, strict=True):
+            rows.append(rf"{names[a]} &= {tex(e)}")
     body = ", \\\\\n".join(rows) + "."
     return "\n".join([r"\begin{align*}", body, r"\end{align*}"])
 
@@ -117,9 +127,20 @@ def print_reduction(system: ReducedSystem) -> None:
     body.append("Routh equations  d/dt ∂R/∂ẋ − ∂R/∂x = 0\n", style="bold")
     for e in system.routh_equations:
         body.append(_pretty(sympy.Eq(e, 0), d, w) + "\n")
-    body.append("\nSolved for ẍ with M = ∂²R/∂ẋ² (the Hessian of R, not of L)\n", style="bold")
-    for a, e in zip(spec.xddot, system.accelerations, strict=True):
-        body.append(_pretty(sympy.Eq(a, e), d, w) + "\n")
+    if system.accelerations is None:
+        body.append(f"\nMass-matrix form M ẍ = f, M = ∂²R/∂ẋ² (the Hessian of R, not of L); with n = {system.n} "
+                    "shape coordinates it is solved for ẍ numerically, not symbolically\n", style="bold")
+        for i in range(system.n):
+            for j in range(i, system.n):
+                if system.mass_matrix[i, j] != 0:
+                    body.append(_pretty(sympy.Eq(sympy.Symbol(f"M_{i + 1}{j + 1}"), system.mass_matrix[i, j]), d, w)
+                                + "\n")
+        for i, e in enumerate(system.forcing):
+            body.append(_pretty(sympy.Eq(sympy.Symbol(f"f_{i + 1}"), e), d, w) + "\n")
+    else:
+        body.append("\nSolved for ẍ with M = ∂²R/∂ẋ² (the Hessian of R, not of L)\n", style="bold")
+        for a, e in zip(spec.xddot, system.accelerations, strict=True):
+            body.append(_pretty(sympy.Eq(a, e), d, w) + "\n")
     body.append("\nGuard on TP\n", style="bold")
     body.append(_pretty(sympy.Eq(sympy.Symbol("h"), system.guard), d, w) + "\n")
     body.append(f"(impacts: h {spec.guard_direction})\n")

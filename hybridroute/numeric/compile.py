@@ -99,28 +99,33 @@ def _compile_model(system: ReducedSystem, cse: bool = True) -> NumericModel:
     t = sympy.Dummy("t")
     w = tuple(sympy.Dummy(f"w{i}") for i in range(dim * (dim - 1)))
     S = sympy.Matrix(s)
-    X = sympy.Matrix(pre.vector_field)
-    DX = X.jacobian(S)
     h = pre.guard
     grad = sympy.Matrix([sympy.diff(h, v) for v in s])
-    lie = (grad.T * X)[0, 0]
     D = sympy.Matrix(pre.reset)
     Phi = sympy.Matrix(pre.phi)
-    XW = DX * sympy.Matrix(dim, dim - 1, w)
 
     def flat(M: sympy.Matrix) -> tuple[sympy.Expr, ...]:
         return tuple(M[i, j] for i in range(M.rows) for j in range(M.cols))
 
     std = (("s", s), ("mu", mu), ("p", p))
     ode = (("mu", mu), ("p", p), ("t", t), ("y", s))
-    functions = [
-        Function("f", std, tuple(X)),
-        Function("f_ode", ode, tuple(X)),
-        Function("var_ode", (("mu", mu), ("p", p), ("t", t), ("y", s + w)), tuple(X) + tuple(XW)),
-        Function("jac", std, flat(DX)),
+    if pre.vector_field is not None:
+        X = sympy.Matrix(pre.vector_field)
+        DX = X.jacobian(S)
+        lie = (grad.T * X)[0, 0]
+        XW = DX * sympy.Matrix(dim, dim - 1, w)
+        functions = [
+            Function("f", std, tuple(X)),
+            Function("f_ode", ode, tuple(X)),
+            Function("var_ode", (("mu", mu), ("p", p), ("t", t), ("y", s + w)), tuple(X) + tuple(XW)),
+            Function("jac", std, flat(DX)),
+            Function("h_lie", std, (h, lie), "tuple"),
+        ]
+    else:
+        functions = _mass_matrix_functions(pre, std)
+    functions += [
         Function("h", std, (h,), "scalar"),
         Function("grad_h", std, tuple(grad)),
-        Function("h_lie", std, (h, lie), "tuple"),
         Function("reset", std, tuple(D)),
         Function("reset_jac", std, flat(D.jacobian(S))),
         Function("phi", (("s", s), ("p", p)), tuple(Phi)),
@@ -142,7 +147,32 @@ def _compile_model(system: ReducedSystem, cse: bool = True) -> NumericModel:
         direction=Direction(spec.guard_direction), full_space_reset=spec.full_space_reset,
         guard_gradient_constant=all(e.free_symbols.isdisjoint(set(s) | {mu}) for e in grad),
         options=spec.simulation, source=source, latex_names=_latex_names(spec),
+        form="mass-matrix" if pre.vector_field is None else "explicit",
     )
+
+
+def _mass_matrix_functions(pre: Prepared, std: tuple[tuple[str, Any], ...]) -> list[Function]:
+    """The generated functions of the mass-matrix form M(s) ẍ = f(s) (docs/architecture.md):
+
+    ``mf(s, mu, p)``: the n(n+1)/2 entries of M on and above the diagonal, row by row, then f;
+    ``mf_jac(s, a, mu, p)``: ∂f/∂s − (∂M/∂s)·a, n × 2n row-major, with a = ẍ at s (the
+    derivative of M ẍ = f: M ∂ẍ/∂s = ∂f/∂s − (∂M/∂s) ẍ). :class:`~hybridroute.numeric.model.
+    CompiledSystem` solves both linear systems numerically; nothing is inverted symbolically.
+    """
+    s = pre.state
+    n = len(s) // 2
+    assert pre.mass_matrix is not None and pre.forcing is not None
+    M = sympy.Matrix(n, n, pre.mass_matrix)
+    f = sympy.Matrix(pre.forcing)
+    a = tuple(sympy.Dummy(f"a{i}") for i in range(n))
+    upper = tuple(M[i, j] for i in range(n) for j in range(i, n))
+    Ma = M * sympy.Matrix(a)
+    G = f.jacobian(sympy.Matrix(s)) - Ma.jacobian(sympy.Matrix(s))
+    return [
+        Function("mf", std, upper + tuple(f)),
+        Function("mf_jac", (("s", s), ("a", a), ("mu", pre.mu), ("p", pre.parameters)),
+                 tuple(G[i, k] for i in range(n) for k in range(2 * n))),
+    ]
 
 
 @dataclass(frozen=True)
@@ -158,13 +188,15 @@ class Prepared:
     parameters: tuple[sympy.Dummy, ...]
     mu: sympy.Dummy
     theta: sympy.Dummy
-    vector_field: tuple[sympy.Expr, ...]
+    vector_field: tuple[sympy.Expr, ...] | None
     guard: sympy.Expr
     reset: tuple[sympy.Expr, ...]
     phi: tuple[sympy.Expr, ...]
     theta_dot: sympy.Expr
     mu_plus: sympy.Expr | None
     theta_reset: sympy.Expr | None
+    mass_matrix: tuple[sympy.Expr, ...] | None = None
+    forcing: tuple[sympy.Expr, ...] | None = None
 
 
 def prepare(system: ReducedSystem) -> Prepared:
@@ -195,8 +227,12 @@ def prepare(system: ReducedSystem) -> Prepared:
             raise AssertionError(f"unexpected symbols {stray} in a compiled expression")
         return out
 
+    M = system.mass_matrix
     return Prepared(
-        state=s, parameters=p, mu=mu, theta=theta, vector_field=tuple(prep(e) for e in system.vector_field),
+        state=s, parameters=p, mu=mu, theta=theta,
+        vector_field=None if system.vector_field is None else tuple(prep(e) for e in system.vector_field),
+        mass_matrix=tuple(prep(M[i, j]) for i in range(M.rows) for j in range(M.cols)),
+        forcing=tuple(prep(e) for e in system.forcing) if system.forcing else None,
         guard=prep(system.guard), reset=tuple(prep(e) for e in system.reset), phi=tuple(prep(e) for e in system.phi),
         theta_dot=prep(system.theta_dot), mu_plus=None if system.mu_plus is None else prep(system.mu_plus),
         theta_reset=None if system.theta_reset is None else prep(system.theta_reset),

@@ -20,6 +20,18 @@ Signatures of the generated functions (``s``: state sequence, ``p``: parameter v
     reset(s, mu, p)        Δ(s)                      reset_jac(s, mu, p)  DΔ(s), flat
     phi(s, p)              Φ(s)                      phi_jac(s, p)        DΦ(s), flat
     mu_plus(s, mu, p)      μ⁺ (full-space resets)    theta_plus(s, th, mu, p)  θ⁺ (resets naming θ)
+
+A model of the mass-matrix form (``form == "mass-matrix"``, n > 2 shape coordinates, see
+:mod:`hybridroute.symbolic.routh`) has, instead of ``f``, ``f_ode``, ``var_ode``, ``jac`` and
+``h_lie``::
+
+    mf(s, mu, p)           the entries of M(s) on and above the diagonal, row by row, then f(s)
+    mf_jac(s, a, mu, p)    ∂f/∂s − (∂M/∂s)·a, n × 2n, flat (a = ẍ at s)
+
+and :class:`CompiledSystem` solves M ẍ = f and M ∂ẍ/∂s = ∂f/∂s − (∂M/∂s) ẍ with
+``numpy.linalg.solve`` (LU with partial pivoting) behind the same five signatures, so the rest of
+the numeric code sees one interface. The generated source stays inside the allow-list: the
+linear algebra is in this module, not in generated code.
 """
 
 from __future__ import annotations
@@ -42,11 +54,14 @@ from .system import Array, RightHandSide, State, kernel_basis
 
 #: Bumped whenever the generated functions or their signatures change (a cached model of another
 #: format is a miss).
-FORMAT = 1
+FORMAT = 2  # 2: the mass-matrix form (``form``, ``mf``, ``mf_jac``)
 
 #: The generated functions every model has, and those it has only for full-space resets.
 REQUIRED = ("f", "f_ode", "var_ode", "jac", "h", "grad_h", "h_lie", "reset", "reset_jac", "phi", "phi_jac",
             "theta_dot")
+#: what a model of the mass-matrix form generates instead of X, DX, the fused ODEs and h_lie
+MASS_MATRIX = ("mf", "mf_jac")
+REQUIRED_MASS_MATRIX = ("mf", "mf_jac", "h", "grad_h", "reset", "reset_jac", "phi", "phi_jac", "theta_dot")
 OPTIONAL = ("mu_plus", "theta_plus")
 
 #: The names generated code may use from ``math`` (what sympy's Python printer emits for the
@@ -128,6 +143,7 @@ class NumericModel:
         options: the spec's ``simulation:`` section.
         latex_names: LaTeX of each state name and of θ (for plot labels).
         source: the generated Python module (:mod:`hybridroute.numeric.codegen`).
+        form: "explicit" (the module computes X) or "mass-matrix" (it computes M and f).
     """
 
     name: str
@@ -145,6 +161,7 @@ class NumericModel:
     options: SimulationOptions
     source: str
     latex_names: Mapping[str, str] = field(default_factory=dict)
+    form: str = "explicit"
 
     @property
     def dim(self) -> int:
@@ -159,10 +176,11 @@ class NumericModel:
     def functions(self) -> Mapping[str, Any]:
         """The generated functions, compiled once per model (after :func:`load_source`'s check)."""
         namespace = load_source(self.source)
-        missing = [name for name in REQUIRED if not callable(namespace.get(name))]
+        required = REQUIRED_MASS_MATRIX if self.form == "mass-matrix" else REQUIRED
+        missing = [name for name in required if not callable(namespace.get(name))]
         if missing:
             raise GeneratedCodeError(f"generated code lacks {', '.join(missing)}")
-        return {name: namespace[name] for name in REQUIRED + OPTIONAL if callable(namespace.get(name))}
+        return {name: namespace[name] for name in REQUIRED + MASS_MATRIX + OPTIONAL if callable(namespace.get(name))}
 
     def parameters(self, overrides: Mapping[str, float] | None = None) -> tuple[float, ...]:
         """The parameter values in ``parameter_names`` order, with ``overrides`` applied.
@@ -213,9 +231,66 @@ class NumericModel:
                 guard_gradient_constant=bool(data["guard_gradient_constant"]),
                 options=SimulationOptions(**data["options"]), source=str(data["source"]),
                 latex_names={str(k): str(v) for k, v in data.get("latex_names", {}).items()},
+                form=_form(data.get("form", "explicit")),
             )
         except (KeyError, TypeError, ValueError) as exc:
             raise GeneratedCodeError(f"a malformed numeric model ({exc})") from None
+
+
+def _form(value: object) -> str:
+    if value not in ("explicit", "mass-matrix"):
+        raise ValueError(f"form {value!r}")
+    return str(value)
+
+
+def mass_matrix_functions(n: int, mf: Any, mf_jac: Any, grad_h: Any, h: Any) -> dict[str, Any]:
+    """``f``, ``jac``, ``f_ode``, ``var_ode`` and ``h_lie`` (the signatures of the explicit form)
+    from a mass-matrix model's generated ``mf`` and ``mf_jac``, solving the linear systems with
+    numpy (module docstring)."""
+    dim = 2 * n
+    upper = np.triu_indices(n)
+    k = n * (n + 1) // 2
+
+    def system(s: Sequence[float], mu: float, p: tuple[float, ...]) -> tuple[Array, Array]:
+        values = mf(s, mu, p)
+        M = np.empty((n, n))
+        M[upper] = values[:k]
+        M.T[upper] = values[:k]
+        return M, np.linalg.solve(M, values[k:])
+
+    def f(s: Sequence[float], mu: float, p: tuple[float, ...]) -> list[float]:
+        _, a = system(s, mu, p)
+        return list(s[n:]) + a.tolist()
+
+    def derivative(s: Sequence[float], mu: float, p: tuple[float, ...]) -> tuple[Array, Array]:
+        """(ẍ, ∂ẍ/∂s) at s."""
+        M, a = system(s, mu, p)
+        G = np.array(mf_jac(s, a.tolist(), mu, p), dtype=float).reshape(n, dim)
+        return a, np.linalg.solve(M, G)
+
+    def jac(s: Sequence[float], mu: float, p: tuple[float, ...]) -> list[float]:
+        _, A = derivative(s, mu, p)
+        J = np.zeros((dim, dim))
+        J[:n, n:] = np.eye(n)
+        J[n:] = A
+        return J.ravel().tolist()  # type: ignore[no-any-return]
+
+    def f_ode(mu: float, p: tuple[float, ...], t: float, y: Sequence[float]) -> list[float]:
+        return f(y, mu, p)
+
+    def var_ode(mu: float, p: tuple[float, ...], t: float, y: Sequence[float]) -> list[float]:
+        s = list(y[:dim])
+        a, A = derivative(s, mu, p)
+        W = np.array(y[dim:], dtype=float).reshape(dim, dim - 1)
+        DW = np.concatenate((W[n:], A @ W))  # DX = [[0, I], [A]]
+        return s[n:] + a.tolist() + DW.ravel().tolist()  # type: ignore[no-any-return]
+
+    def h_lie(s: Sequence[float], mu: float, p: tuple[float, ...]) -> tuple[float, float]:
+        grad = grad_h(s, mu, p)
+        X = f(s, mu, p)
+        return h(s, mu, p), math.fsum(g * v for g, v in zip(grad, X, strict=True))
+
+    return {"f": f, "jac": jac, "f_ode": f_ode, "var_ode": var_ode, "h_lie": h_lie}
 
 
 def finite_value(value: object, what: str) -> float:
@@ -247,6 +322,8 @@ class CompiledSystem:
         self.direction = model.direction
         self.full_space_reset = model.full_space_reset
         fns = model.functions
+        if model.form == "mass-matrix":
+            fns = {**fns, **mass_matrix_functions(model.n, fns["mf"], fns["mf_jac"], fns["grad_h"], fns["h"])}
         self._f, self._jac, self._f_ode, self._var_ode = fns["f"], fns["jac"], fns["f_ode"], fns["var_ode"]
         self._h, self._grad_h, self._h_lie = fns["h"], fns["grad_h"], fns["h_lie"]
         self._reset, self._reset_jac = fns["reset"], fns["reset_jac"]

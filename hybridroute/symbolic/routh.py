@@ -6,13 +6,25 @@ the Routhian with the opposite sign; their equations of motion are the same.)
 The first-order vector field uses the Hessian of **R**, ``M = ∂²R/∂ẋ²``:
 ``ẍ = M⁻¹ (∂R/∂x − (∂²R/∂ẋ∂x) ẋ)``. The paper writes the Hessian of L there, which is wrong as
 soon as L couples ẋ and θ̇.
+
+Two forms (docs/math.md §2). Up to :data:`EXPLICIT_MAX_N` shape coordinates the equations are
+solved for ẍ symbolically and simplified (the explicit form, what ``reduce`` prints). Beyond, the
+reduction keeps the mass-matrix form ``M(s) ẍ = f(s)`` with ``f = ∂R/∂x − (∂²R/∂ẋ∂x) ẋ``: M is
+never inverted symbolically (the inverse of a 3 × 3 pendulum mass matrix has ~10⁵ operations),
+the generated code solves the linear system at run time, and no global ``simplify`` runs on the
+large expressions (only on those of at most :data:`SIMPLIFY_MAX_OPS` operations). There M is
+built from the identity ``∂²R/∂ẋ² = (L_ẋẋ − L_ẋθ̇ L_θ̇ẋ / L_θ̇θ̇)`` at ``θ̇ = Θ`` (differentiate
+``∂R/∂ẋ = ∂L/∂ẋ`` at ``θ̇ = Θ`` with ``∂Θ/∂ẋ = −L_θ̇ẋ / L_θ̇θ̇``): the same matrix, from smaller
+expressions than the Hessian of R written out; likewise ``∂R/∂x = ∂L/∂x`` at ``θ̇ = Θ``.
 """
 
 from __future__ import annotations
 
 import functools
+import random
 from dataclasses import dataclass
 
+import mpmath
 import sympy
 
 from hybridroute.errors import SpecError, SpecProblem, SymbolicTimeout
@@ -22,6 +34,10 @@ from hybridroute.timebox import budget_seconds, cpu_seconds, timeboxed
 from .tools import SIMPLIFY_SECONDS, ZeroTest, sample_point, simplify_bounded, zero_test
 
 REDUCE_SECONDS = 10.0  #: CPU seconds for one reduction (the shipped specs take under 1 s)
+#: the largest n solved for ẍ symbolically (the explicit form); beyond, the mass-matrix form
+EXPLICIT_MAX_N = 2
+#: in the mass-matrix form, only expressions of at most this many operations are simplified
+SIMPLIFY_MAX_OPS = 40
 
 
 @dataclass(frozen=True)
@@ -35,10 +51,13 @@ class ReducedSystem:
         routhian: R^μ(x, ẋ).
         lagrangian_hessian: ∂²L/∂q̇² (L regular when its determinant is not 0).
         mass_matrix: M = ∂²R/∂ẋ² (R regular when its determinant is not 0).
+        forcing: f(s) = ∂R/∂x − (∂²R/∂ẋ∂x) ẋ, so that the Routh equations are M ẍ = f.
         routh_equations: d/dt ∂R/∂ẋ − ∂R/∂x, one per shape coordinate, in the symbols x, ẋ, ẍ
             (each is 0 along solutions).
-        accelerations: ẍ(s), the Routh equations solved for ẍ.
-        vector_field: X(s) = (ẋ, ẍ(s)), in state order.
+        accelerations: ẍ(s), the Routh equations solved for ẍ; None in the mass-matrix form
+            (n > :data:`EXPLICIT_MAX_N`), where only M and f are kept.
+        vector_field: X(s) = (ẋ, ẍ(s)), in state order; None in the mass-matrix form (see
+            :attr:`explicit_field`).
         guard: h on TP (θ̇ replaced by Θ); it still contains θ if the spec's guard does.
         reset: Δ(s) on TP, in state order (θ̇ replaced by Θ of the pre-impact state). For a
             reset on TP, μ is kept: after the impact θ̇ = Θ(Δ(s); μ).
@@ -60,8 +79,8 @@ class ReducedSystem:
     lagrangian_hessian: sympy.ImmutableMatrix
     mass_matrix: sympy.ImmutableMatrix
     routh_equations: tuple[sympy.Expr, ...]
-    accelerations: tuple[sympy.Expr, ...]
-    vector_field: tuple[sympy.Expr, ...]
+    accelerations: tuple[sympy.Expr, ...] | None
+    vector_field: tuple[sympy.Expr, ...] | None
     guard: sympy.Expr
     reset: tuple[sympy.Expr, ...]
     theta_reset: sympy.Expr | None
@@ -70,6 +89,22 @@ class ReducedSystem:
     phi: tuple[sympy.Expr, ...]
     fixed_point: tuple[sympy.Expr, ...]
     complete: bool
+    forcing: tuple[sympy.Expr, ...] = ()
+
+    @property
+    def mass_matrix_form(self) -> bool:
+        """True when the reduction kept M ẍ = f and did not solve it for ẍ symbolically."""
+        return self.vector_field is None
+
+    @functools.cached_property
+    def explicit_field(self) -> tuple[sympy.Expr, ...]:
+        """X(s) = (ẋ, M⁻¹f) as expressions: :attr:`vector_field`, or in the mass-matrix form M⁻¹f
+        by an unsimplified LU solve, computed on first use only (the checks that need X
+        symbolically pay it, within their own time bounds; the generated code never does)."""
+        if self.vector_field is not None:
+            return self.vector_field
+        acc = sympy.Matrix(self.mass_matrix).LUsolve(sympy.Matrix(self.forcing))
+        return tuple(self.spec.xdot) + tuple(acc)
 
     @property
     def state(self) -> tuple[sympy.Symbol, ...]:
@@ -134,8 +169,6 @@ def _real_roots(roots: list[sympy.Expr], spec: Spec, p_theta: sympy.Expr, second
     parameters and μ (sympy's solve returns every complex branch: θ̇³ + θ̇ = μ has three), and
     that solve p_θ(Θ) = μ there: solving √θ̇ = μ gives θ̇ = μ², which is no solution for μ < 0
     (√(μ²) = |μ|), so that branch is dropped and such a spec is refused."""
-    import random
-
     rng = random.Random(0)
     points = [dict(zip(spec.state, spec.fixed_point, strict=True))]
     points += [sample_point(spec.state, rng) for _ in range(3)]
@@ -231,8 +264,12 @@ def _reduce(spec: Spec, seconds: float) -> ReducedSystem:
     q_all = spec.q + spec.qdot + spec.parameter_symbols
     complete = True
 
+    explicit = len(x) <= EXPLICIT_MAX_N
+
     def simp(e: sympy.Expr) -> sympy.Expr:
         nonlocal complete
+        if not explicit and sympy.count_ops(e) > SIMPLIFY_MAX_OPS:
+            return e  # mass-matrix form: no global simplify on a large expression (a choice, not a timeout)
         out, finished = simplify_bounded(e, seconds)
         complete = complete and finished
         return out
@@ -250,7 +287,7 @@ def _reduce(spec: Spec, seconds: float) -> ReducedSystem:
     H_L = sympy.hessian(L, spec.qdot)
     p_theta = sympy.diff(L, theta_dot)
     d2 = sympy.diff(p_theta, theta_dot)
-    if _zero(H_L.det(method="berkowitz"), q_all, seconds).zero is True:
+    if _singular(H_L, q_all, seconds, explicit):
         problems.append(_problem(spec, "lagrangian", "the Lagrangian is singular: det d2L/dq_dot2 = 0",
                                  "a regular Lagrangian, whose velocity Hessian is invertible"))
     if _zero(d2, q_all, seconds).zero is True:
@@ -291,20 +328,37 @@ def _reduce(spec: Spec, seconds: float) -> ReducedSystem:
 
     # Routhian R^μ = (L − μ θ̇)|θ̇=Θ and its Routh equations.
     R = simp((L - MU * theta_dot).subs(theta_dot, Theta))
-    M = sympy.hessian(R, xdot)
-    det_M = M.det(method="berkowitz")
-    if _zero(det_M, x + xdot + spec.parameter_symbols + (MU,), seconds).zero is True:
+    if explicit:
+        M = sympy.hessian(R, xdot)
+        dR_dxdot = sympy.Matrix([sympy.diff(R, v) for v in xdot])
+        dR_dx = sympy.Matrix([sympy.diff(R, xi) for xi in x])
+    else:
+        # the same matrix and gradient from L (module docstring): ∂R/∂ẋ = ∂L/∂ẋ at θ̇ = Θ, and
+        # ∂²R/∂ẋ² = L_ẋẋ − L_ẋθ̇ L_θ̇ẋ / L_θ̇θ̇ there; no Hessian of the substituted R
+        at = {theta_dot: Theta}
+        L_v = [sympy.diff(L, v) for v in xdot]
+        b = [sympy.diff(p_theta, v) for v in xdot]
+        M = sympy.Matrix(len(x), len(x), lambda i, j: _cancel(
+            (sympy.diff(L_v[i], xdot[j]) - b[i] * b[j] / d2).subs(at), seconds) if j >= i else 0)
+        M = M + M.T - sympy.diag(*[M[i, i] for i in range(len(x))])
+        dR_dxdot = sympy.Matrix([_cancel(e.subs(at), seconds) for e in L_v])
+        dR_dx = sympy.Matrix([_cancel(sympy.diff(L, xi).subs(at), seconds) for xi in x])  # ∂R/∂x = ∂L/∂x at θ̇ = Θ
+    if _singular(M, x + xdot + spec.parameter_symbols + (MU,), seconds, explicit):
         raise _fail(spec, "lagrangian", "the Routhian is singular: det d2R/dx_dot2 = 0",
                     "a Routhian whose velocity Hessian is invertible")
-    dR_dx = sympy.Matrix([sympy.diff(R, xi) for xi in x])
-    dR_dxdot = sympy.Matrix([sympy.diff(R, v) for v in xdot])
     mixed = dR_dxdot.jacobian(sympy.Matrix(x))  # (∂²R/∂ẋ∂x)_{ab} = ∂²R/∂ẋ_a∂x_b
     xdot_vec = sympy.Matrix(xdot)
     rhs = dR_dx - mixed * xdot_vec
     routh = tuple(simp(e) for e in (M * sympy.Matrix(xddot) + mixed * xdot_vec - dR_dx))
-    acc = M.LUsolve(rhs)
-    accelerations = tuple(simp(a) for a in acc)
-    vector_field = tuple(xdot) + accelerations
+    # f is what the generated code of the mass-matrix form evaluates; the explicit form keeps it
+    # as derived (nothing uses it there, and a simplification more would only cost time)
+    forcing = tuple(rhs) if explicit else tuple(_cancel(e, seconds) for e in rhs)
+    accelerations: tuple[sympy.Expr, ...] | None = None
+    vector_field: tuple[sympy.Expr, ...] | None = None
+    if explicit:
+        acc = M.LUsolve(rhs)
+        accelerations = tuple(simp(a) for a in acc)
+        vector_field = tuple(xdot) + accelerations
 
     # Guard and reset on TP: θ̇ is replaced by Θ of the (pre-impact) state.
     guard = simp(spec.guard.subs(theta_dot, Theta))
@@ -329,5 +383,48 @@ def _reduce(spec: Spec, seconds: float) -> ReducedSystem:
         lagrangian_hessian=sympy.ImmutableMatrix(H_L), mass_matrix=sympy.ImmutableMatrix(M.applyfunc(simp)),
         routh_equations=routh, accelerations=accelerations, vector_field=vector_field, guard=guard,
         reset=reset, theta_reset=theta_reset, mu_plus=mu_plus, involution=tuple(F), phi=phi,
-        fixed_point=spec.fixed_point, complete=complete,
+        fixed_point=spec.fixed_point, complete=complete, forcing=forcing,
     )
+
+
+def _cancel(e: sympy.Expr, seconds: float) -> sympy.Expr:
+    """``sympy.cancel(e)`` (a normal form of rational functions, much cheaper than simplify) when it
+    finishes within a tenth of ``seconds`` and gives fewer operations; else ``e``."""
+    try:
+        out = timeboxed(lambda: sympy.cancel(e), seconds / 10, "cancel")
+    except SymbolicTimeout:
+        return e
+    return out if sympy.count_ops(out) < sympy.count_ops(e) else e
+
+
+def _singular(M: sympy.Matrix, variables: tuple[sympy.Symbol, ...], seconds: float, explicit: bool) -> bool:
+    """Whether det M vanishes identically in ``variables`` (then the reduction refuses the spec).
+
+    In the explicit form, by :func:`zero_test` of the symbolic determinant. In the mass-matrix
+    form the determinant of an n × n matrix of trigonometric entries is not expanded: M is
+    evaluated at random rational points (30 digits) and its determinant computed numerically. A
+    determinant that is not 0 at one point is conclusive (M is not singular everywhere); 0 at
+    every point is what the explicit form's numeric fallback concludes too. Where M is singular
+    somewhere (not everywhere) is for the ``lagrangian_regular`` check to find.
+    """
+    if explicit:
+        return _zero(M.det(method="berkowitz"), variables, seconds).zero is True
+    rng = random.Random(0)
+    used = 0
+    for _ in range(24):
+        point = sample_point(variables, rng)
+        try:
+            with mpmath.workdps(30):
+                entries = [[complex(sympy.N(e.xreplace(point), 30)) for e in M.row(i)] for i in range(M.rows)]
+                det = mpmath.det(mpmath.matrix(entries))
+        except (TypeError, ValueError, ZeroDivisionError):
+            continue
+        if det != det:  # NaN: not a usable point
+            continue
+        used += 1
+        scale = max(1.0, max(abs(v) for row in entries for v in row)) ** M.rows
+        if abs(det) > 1e-20 * scale:
+            return False
+        if used >= 6:
+            break
+    return used > 0
