@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
+from typing import Any
 
 import mpmath
 import sympy
@@ -94,6 +95,60 @@ def nonzero(label: str, value: sympy.Expr, star: dict[sympy.Symbol, sympy.Expr],
     return NonZero(label, simplified, finished, finished and simplified == 0, at_star,
                    None if smallest is None else smallest[0], len(values), len(points) - len(values),
                    max(v for v, _ in values) if values else None, None if smallest is None else smallest[1])
+
+
+#: a velocity Hessian of more rows than this is not expanded into its determinant symbolically
+SYMBOLIC_DET_MAX = 3
+
+
+def nonzero_det(label: str, matrix: sympy.Matrix, star: dict[sympy.Symbol, sympy.Expr],
+                variables: Sequence[sympy.Symbol], points: Sequence[Point], digits: int,
+                seconds: float) -> NonZero:
+    """:func:`nonzero` of ``det matrix``, for a matrix too large to expand its determinant
+    symbolically (the mass-matrix form, issue 11): the entries are evaluated at ``digits``
+    digits and the determinant is taken numerically (mpmath's LU) at γ* and at every point. This
+    is numeric evidence only: it is never reported as a symbolic decision (``finished`` is False)."""
+    k = matrix.rows
+    entries = [matrix[i, j] for i in range(k) for j in range(k)]
+
+    def det_of(values: Sequence[Any]) -> Any:
+        with mpmath.workdps(digits):
+            return mpmath.det(mpmath.matrix([list(values[i * k:(i + 1) * k]) for i in range(k)]))
+
+    at_star: float | None = None
+    try:
+        with mpmath.workdps(digits):
+            star_values = [mpmath.mpmathify(complex(sympy.N(e.subs(star), digits))) for e in entries]
+            v = det_of(star_values)
+        v = complex(v)
+        at_star = v.real if abs(v.imag) < 1e-30 and v == v and abs(v) != float("inf") else None
+    except (TypeError, ValueError, ZeroDivisionError):
+        at_star = None
+    fn = compile_mpmath(variables, entries)
+    values: list[tuple[float, Point]] = []
+
+    def sample() -> None:
+        for p in points:
+            v = evaluate(fn, p, digits)
+            if v is not None:
+                values.append((float(abs(det_of(v))), p))
+
+    try:
+        timeboxed(sample, numeric_seconds(seconds), f"evaluating {label}")
+    except SymbolicTimeout:
+        pass  # the points evaluated so far are the evidence
+    smallest = min(values, key=lambda vp: vp[0]) if values else None
+    return NonZero(label, sympy.Symbol(label), False, False, at_star,
+                   None if smallest is None else smallest[0], len(values), len(points) - len(values),
+                   max(v for v, _ in values) if values else None, None if smallest is None else smallest[1])
+
+
+def _det_nonzero(label: str, matrix: sympy.Matrix, star: dict[sympy.Symbol, sympy.Expr],
+                 variables: Sequence[sympy.Symbol], points: Sequence[Point], digits: int,
+                 seconds: float) -> NonZero:
+    if matrix.rows > SYMBOLIC_DET_MAX:
+        return nonzero_det(label, matrix, star, variables, points, digits, seconds)
+    return nonzero(label, matrix.det(method="berkowitz"), star, variables, points, digits, seconds)
 
 
 def _is_zero(x: float | None, digits: int) -> bool:
@@ -221,14 +276,13 @@ def lagrangian_regular(ctx: Context) -> CheckResult:
     star, star_names = _tq_star(ctx)
     where = where_to_sample(ctx)
     H_L = sympy.hessian(ctx.num(spec.lagrangian), spec.qdot)
-    parts = [nonzero("det d2L/dq_dot2", H_L.det(method="berkowitz"), star, ctx.tq_variables, where.tq, ctx.digits,
-                     ctx.seconds)]
+    parts = [_det_nonzero("det d2L/dq_dot2", H_L, star, ctx.tq_variables, where.tq, ctx.digits, ctx.seconds)]
     names = [ctx.tq_names]
     if ctx.system is not None:
         M = ctx.system.mass_matrix.applyfunc(ctx.num)
         tp_vars = ctx.system.state if where.orbit else ctx.domain.variables
-        parts.append(nonzero("det d2R/dx_dot2", sympy.Matrix(M).det(method="berkowitz"), star,
-                             tp_vars, where.tp, ctx.digits, ctx.seconds))
+        parts.append(_det_nonzero("det d2R/dx_dot2", sympy.Matrix(M), star, tp_vars, where.tp, ctx.digits,
+                                  ctx.seconds))
         names.append(tuple(str(v) for v in tp_vars))
     out = _nonzero_result("lagrangian_regular", parts, star_names, ctx.digits, "regularity", where, names,
                           ctx.spec.simulation.rtol)

@@ -299,6 +299,9 @@ def _reduce(spec: Spec, seconds: float) -> ReducedSystem:
     # θ̇ = Θ(x, ẋ; μ) from p_θ = μ: in closed form when p_θ is linear in θ̇ (mechanical L).
     if _zero(sympy.diff(d2, theta_dot), q_all, seconds).zero is True:
         Theta = (MU - p_theta.subs(theta_dot, 0)) / d2
+        if not explicit:  # μ/L_θ̇θ̇ − p_θ|θ̇=0 / L_θ̇θ̇ with the second quotient cancelled: the
+            # form in which Θ + (what p_θ adds to θ̇) cancels term by term in ∂L/∂ẋ at θ̇ = Θ
+            Theta = MU / d2 - _cancel(p_theta.subs(theta_dot, 0) / d2, seconds)
     else:
         # solved for a real θ̇ with a real μ (MU itself carries no assumptions)
         td, mu_r = sympy.Dummy("theta_dot", real=True), sympy.Dummy("mu", real=True)
