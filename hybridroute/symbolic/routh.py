@@ -11,8 +11,9 @@ Two forms (docs/math.md §2). Up to :data:`EXPLICIT_MAX_N` shape coordinates the
 solved for ẍ symbolically and simplified (the explicit form, what ``reduce`` prints). Beyond, the
 reduction keeps the mass-matrix form ``M(s) ẍ = f(s)`` with ``f = ∂R/∂x − (∂²R/∂ẋ∂x) ẋ``: M is
 never inverted symbolically (the inverse of a 3 × 3 pendulum mass matrix has ~10⁵ operations),
-the generated code solves the linear system at run time, and no global ``simplify`` runs on the
-large expressions (only on those of at most :data:`SIMPLIFY_MAX_OPS` operations). There M is
+the generated code solves the linear system at run time, and no global ``simplify`` runs (with 12
+state variables one simplify of a 30-operation Routh equation takes seconds); M, ∂R/∂x, ∂R/∂ẋ and
+f get ``cancel`` only, bounded, and kept when it shortens them. There M is
 built from the identity ``∂²R/∂ẋ² = (L_ẋẋ − L_ẋθ̇ L_θ̇ẋ / L_θ̇θ̇)`` at ``θ̇ = Θ`` (differentiate
 ``∂R/∂ẋ = ∂L/∂ẋ`` at ``θ̇ = Θ`` with ``∂Θ/∂ẋ = −L_θ̇ẋ / L_θ̇θ̇``): the same matrix, from smaller
 expressions than the Hessian of R written out; likewise ``∂R/∂x = ∂L/∂x`` at ``θ̇ = Θ``.
@@ -36,8 +37,6 @@ from .tools import SIMPLIFY_SECONDS, ZeroTest, sample_point, simplify_bounded, z
 REDUCE_SECONDS = 10.0  #: CPU seconds for one reduction (the shipped specs take under 1 s)
 #: the largest n solved for ẍ symbolically (the explicit form); beyond, the mass-matrix form
 EXPLICIT_MAX_N = 2
-#: in the mass-matrix form, only expressions of at most this many operations are simplified
-SIMPLIFY_MAX_OPS = 40
 
 
 @dataclass(frozen=True)
@@ -268,8 +267,8 @@ def _reduce(spec: Spec, seconds: float) -> ReducedSystem:
 
     def simp(e: sympy.Expr) -> sympy.Expr:
         nonlocal complete
-        if not explicit and sympy.count_ops(e) > SIMPLIFY_MAX_OPS:
-            return e  # mass-matrix form: no global simplify on a large expression (a choice, not a timeout)
+        if not explicit:
+            return e  # mass-matrix form: no global simplify (a choice, not a timeout; see the module docstring)
         out, finished = simplify_bounded(e, seconds)
         complete = complete and finished
         return out
