@@ -188,8 +188,9 @@ def blueprint(system: ReducedSystem, direction: Direction | str | None = None) -
         e = sympy.sympify(e)
         return hy.from_sympy(e, table) if e.free_symbols else hy.expression(float(e))
 
-    X = [conv(e) for e in pre.vector_field]
-    lie = sum((sympy.diff(pre.guard, v) * f for v, f in zip(pre.state, pre.vector_field, strict=True)),
+    field = pre.explicit_field()
+    X = [conv(e) for e in field]
+    lie = sum((sympy.diff(pre.guard, v) * f for v, f in zip(pre.state, field, strict=True)),
               sympy.Integer(0))
     flow = tuple(zip(svars, X, strict=True)) + ((theta, conv(pre.theta_dot)),)
     return Blueprint(dim=d, parameters=m, direction=str(Direction(direction or system.spec.guard_direction)),

@@ -198,6 +198,16 @@ class Prepared:
     mass_matrix: tuple[sympy.Expr, ...] | None = None
     forcing: tuple[sympy.Expr, ...] | None = None
 
+    def explicit_field(self) -> tuple[sympy.Expr, ...]:
+        """X = (ẋ, ẍ): :attr:`vector_field`, or in the mass-matrix form M⁻¹f by an unsimplified
+        symbolic LU solve (for an engine that needs X as expressions, a Taylor integrator)."""
+        if self.vector_field is not None:
+            return self.vector_field
+        assert self.mass_matrix is not None and self.forcing is not None
+        n = len(self.state) // 2
+        acc = sympy.Matrix(n, n, self.mass_matrix).LUsolve(sympy.Matrix(self.forcing))
+        return tuple(self.state[n:]) + tuple(acc)
+
 
 def prepare(system: ReducedSystem) -> Prepared:
     """``system``'s expressions with the state, the parameters, μ and θ replaced by generated symbols.
