@@ -54,6 +54,7 @@ def _euler_lagrange(L: sympy.Expr, q: list[sympy.Symbol], qd: list[sympy.Symbol]
 @pytest.mark.parametrize("n", [1, 2, 3, 4, 5, 6])
 def test_rotor_chain_accelerations_equal_euler_lagrange(n: int) -> None:
     system = reduce_spec(parse_spec(scaling_specs.rotor_chain(n), "rotor.yaml"))
+    # n = 2 stays explicit: M_R = I is diagonal (the rule of symbolic/routh.py's _explicit_form)
     assert system.mass_matrix_form == (n > EXPLICIT_MAX_N)
     compiled = compile_system(system)
     assert compiled.model.form == ("mass-matrix" if n > EXPLICIT_MAX_N else "explicit")

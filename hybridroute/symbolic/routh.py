@@ -35,7 +35,9 @@ from hybridroute.timebox import budget_seconds, cpu_seconds, timeboxed
 from .tools import SIMPLIFY_SECONDS, ZeroTest, sample_point, simplify_bounded, zero_test
 
 REDUCE_SECONDS = 10.0  #: CPU seconds for one reduction (the shipped specs take under 1 s)
-#: the largest n solved for ẍ symbolically (the explicit form); beyond, the mass-matrix form
+#: the largest n solved for ẍ symbolically (the explicit form); beyond, the mass-matrix form.
+#: n = 2 is explicit only when M is diagonal (the SLIP); a full 2 × 2 M of trigonometric entries
+#: (a double pendulum) takes longer to invert and simplify than the reduction's CPU budget
 EXPLICIT_MAX_N = 2
 
 
@@ -263,7 +265,7 @@ def _reduce(spec: Spec, seconds: float) -> ReducedSystem:
     q_all = spec.q + spec.qdot + spec.parameter_symbols
     complete = True
 
-    explicit = len(x) <= EXPLICIT_MAX_N
+    explicit = _explicit_form(L, xdot, theta_dot, seconds)
 
     def simp(e: sympy.Expr) -> sympy.Expr:
         nonlocal complete
@@ -387,6 +389,19 @@ def _reduce(spec: Spec, seconds: float) -> ReducedSystem:
         reset=reset, theta_reset=theta_reset, mu_plus=mu_plus, involution=tuple(F), phi=phi,
         fixed_point=spec.fixed_point, complete=complete, forcing=forcing,
     )
+
+
+def _explicit_form(L: sympy.Expr, xdot: tuple[sympy.Symbol, ...], theta_dot: sympy.Symbol, seconds: float) -> bool:
+    """Whether to solve for ẍ symbolically: n = 1, or n = 2 with a diagonal M = ∂²R/∂ẋ²
+    (its off-diagonal entry L_ẋ₁ẋ₂ − L_ẋ₁θ̇ L_ẋ₂θ̇ / L_θ̇θ̇ cancels to 0); see :data:`EXPLICIT_MAX_N`."""
+    n = len(xdot)
+    if n <= 1:
+        return True
+    if n > EXPLICIT_MAX_N:
+        return False
+    d2 = sympy.diff(L, theta_dot, 2)
+    off = sympy.diff(L, xdot[0], xdot[1]) - sympy.diff(L, xdot[0], theta_dot) * sympy.diff(L, xdot[1], theta_dot) / d2
+    return off == 0 or _cancel(off, seconds) == 0
 
 
 def _cancel(e: sympy.Expr, seconds: float) -> sympy.Expr:
