@@ -213,7 +213,9 @@ def test_coupled_systems_agree_with_euler_lagrange_of_L() -> None:
                  two_dof):  # a full, state-dependent M and coupling in both shape velocities
         system = reduced_text(text)
         spec = system.spec
-        for got, want in zip(system.accelerations, euler_lagrange_shape_accelerations(spec), strict=True):
+        # two_dof has a full M: the mass-matrix form, whose ẍ is M⁻¹f (explicit_field)
+        accelerations = system.explicit_field[system.n:]
+        for got, want in zip(accelerations, euler_lagrange_shape_accelerations(spec), strict=True):
             assert_same(got, want, spec.state + spec.parameter_symbols + (MU,), points=12)
 
 
