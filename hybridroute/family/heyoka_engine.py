@@ -184,8 +184,10 @@ def blueprint(system: ReducedSystem, direction: Direction | str | None = None) -
     table.update({p: hy.par[i] for i, p in enumerate(pre.parameters)})
     table[pre.mu] = hy.par[m]
 
+    from hybridroute.symbolic.tools import as_sympy
+
     def conv(e: Any) -> Any:
-        e = sympy.sympify(e)
+        e = as_sympy(e)  # sympy objects and numbers only: never text
         return hy.from_sympy(e, table) if e.free_symbols else hy.expression(float(e))
 
     field = pre.explicit_field()
@@ -803,7 +805,7 @@ def evaluate_chunk(bp: Blueprint, data: Mapping[str, Any], points: Sequence[Mapp
     """In a worker process: the members of ``points`` (the model as plain data, no sympy needed)."""
     import json
 
-    key = json.dumps(data, sort_keys=True)
+    key = json.dumps(data, sort_keys=True, allow_nan=False)
     model = _MODELS.get(key)
     if model is None:
         model = _MODELS[key] = NumericModel.from_data(data)
