@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable, Mapping, Sequence
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 from typing import Any, Protocol, runtime_checkable
 
@@ -197,7 +198,6 @@ class PoolEngine:
                  tolerance: float | None = None, on_result: OnMember | None = None) -> list[MemberResult]:
         if self.jobs == 1 or len(points) < IN_PROCESS_BELOW:
             return ScipyEngine().evaluate(model, points, options, tolerance=tolerance, on_result=on_result)
-        from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 
         from hybridroute.processes import context
 
@@ -207,18 +207,7 @@ class PoolEngine:
             pending: dict[Future[list[MemberResult]], range] = {
                 pool.submit(evaluate_chunk, None, [points[i] for i in r], options, tolerance): r
                 for r in chunks(len(points), self.jobs)}
-            try:
-                while pending:
-                    finished, _ = wait(pending, return_when=FIRST_COMPLETED)
-                    for fut in finished:
-                        r = pending.pop(fut)
-                        for i, m in zip(r, fut.result(), strict=True):
-                            out[i] = m
-                            if on_result is not None:
-                                on_result(i, m)
-            except BaseException:
-                pool.shutdown(wait=False, cancel_futures=True)
-                raise
+            collect(pool, pending, out, on_result)
         return [m for m in out if m is not None]
 
     def impacts(self, model: NumericModel, points: Sequence[Point], options: SimulationOptions) -> list[Impact]:
@@ -283,6 +272,24 @@ class DaskEngine:
         self.client.close()
 
 
+def collect(pool: ProcessPoolExecutor, pending: dict[Future[list[MemberResult]], range],
+            out: list[MemberResult | None], on_result: OnMember | None) -> None:
+    """Gather the chunks of ``pending`` (future → the indices of its points) into ``out`` as they
+    finish, reporting each member; on any interruption cancel what has not started."""
+    try:
+        while pending:
+            finished, _ = wait(pending, return_when=FIRST_COMPLETED)
+            for fut in finished:
+                r = pending.pop(fut)
+                for i, m in zip(r, fut.result(), strict=True):
+                    out[i] = m
+                    if on_result is not None:
+                        on_result(i, m)
+    except BaseException:
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+
+
 def make_engine(jobs: int | None = None, scheduler: str | None = None) -> Engine:
     """The engine for ``--jobs`` / ``--scheduler``: Dask when a scheduler is given, else a local
     pool of ``jobs`` processes (None: the cores this process may use), in-process for 1."""
@@ -296,4 +303,4 @@ def make_engine(jobs: int | None = None, scheduler: str | None = None) -> Engine
 
 
 __all__ = ["DaskEngine", "Engine", "Impact", "OnImpact", "OnMember", "Point", "PoolEngine", "ScipyEngine",
-           "evaluate_chunk", "first_impact", "make_engine"]
+           "collect", "evaluate_chunk", "first_impact", "make_engine"]

@@ -72,7 +72,7 @@ import numpy as np
 from hybridroute.analysis.simulate import MU_TOL, fix_dimension, start_state
 from hybridroute.analysis.verdict import first_return, not_periodic, stability
 from hybridroute.errors import HybridRouteError
-from hybridroute.flow.hybrid import HybridRun, ImpactEvent, _shrinking, _zeno, _zeno_outcome
+from hybridroute.flow.hybrid import HybridRun, apply_impact, flow_failed
 from hybridroute.flow.integrate import GRAZING_TOL, MAX_STEPS
 from hybridroute.flow.outcomes import FlowFailure, FlowFailureKind
 from hybridroute.numeric.model import CompiledSystem, NumericModel, finite_value
@@ -638,10 +638,7 @@ class _Worker:
                 inside = [a for a in self._watch.against if 0.0 < a < c.t]
                 early = inside[0] if inside else None
             if isinstance(c, FlowFailure):
-                run.zeno = _zeno(run.impacts, run.t_end)
-                run.outcome = c
-                if run.zeno is not None or _shrinking(run.impacts):
-                    run.outcome = _zeno_outcome(run, f"the flow after the last impact failed: {c.message}")
+                flow_failed(run, c)
                 return run, segments, samples, early
             segments.append((t, c.t, mu))
             samples.update({k: (v[0], v[1], mu) for k, v in taken.items()})
@@ -650,36 +647,11 @@ class _Worker:
                 times = [2 * k * c.t for k in range(1, options.periods + 1)]
             if c.t >= run.t_end:
                 return run, segments, samples, early
-            try:
-                mu_after = hs.mu_plus(c.state, mu)
-                mu_after = mu if mu_after is None else mu_after
-                theta_after = hs.theta_plus(c.state, c.theta, mu)
-                s_plus = hs.reset(c.state, mu)
-            except (ArithmeticError, ValueError):
-                kind = FlowFailureKind.non_finite
-                run.outcome = FlowFailure(kind, f"{kind.value} (the reset cannot be evaluated at the impact at t = "
-                                          f"{c.t:g})", c.t, c.state)
+            after = apply_impact(hs, run, c.t, c.state, c.lie, c.theta, mu, options)
+            if after is None:
                 return run, segments, samples, early
-            run.impacts.append(ImpactEvent(c.t, c.state, s_plus, c.lie, mu, mu_after,
-                                           c.theta if theta_after is None else theta_after))
-            run.zeno = _zeno(run.impacts, run.t_end)
-            if run.zeno is not None:
-                run.outcome = _zeno_outcome(run, "")
-                return run, segments, samples, early
-            if len(run.impacts) >= options.max_impacts:
-                if _shrinking(run.impacts):
-                    run.outcome = _zeno_outcome(run, f"(simulation.max_impacts = {options.max_impacts} reached)")
-                else:
-                    kind = FlowFailureKind.too_many_steps
-                    run.outcome = FlowFailure(kind, f"Stopped after simulation.max_impacts = {options.max_impacts} "
-                                              f"impacts, at t = {c.t:g} < {run.t_end:g} = 2K t_i; their spacing does "
-                                              "not shrink (not Zeno): raise simulation.max_impacts.", c.t, s_plus)
-                return run, segments, samples, early
-            if not (np.all(np.isfinite(s_plus)) and math.isfinite(mu_after)):
-                run.outcome = FlowFailure(FlowFailureKind.non_finite, f"{FlowFailureKind.non_finite.value} "
-                                          f"(the reset gives a non-finite state at t = {c.t:g})", c.t, c.state)
-                return run, segments, samples, early
-            s, mu, theta, t = s_plus, mu_after, run.impacts[-1].theta, c.t
+            s, mu, theta = after
+            t = c.t
 
     def _member(self, point: Mapping[str, float], hs: CompiledSystem, start: Array, mu0: float, fix_dim: int,
                 options: SimulationOptions, tolerance: float | None) -> MemberResult:
@@ -869,9 +841,11 @@ class HeyokaEngine:
                 if on_result is not None:
                     on_result(i, m)
             return out
-        from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+        from concurrent.futures import Future, ProcessPoolExecutor
 
         from hybridroute.report.runner import _context, _exit_with
+
+        from .engines import collect
 
         data = model.to_data()
         size = max(1, math.ceil(len(points) / (4 * self.jobs)))
@@ -882,18 +856,7 @@ class HeyokaEngine:
             pending: dict[Future[list[MemberResult]], range] = {
                 pool.submit(evaluate_chunk, self.blueprint, data, [dict(points[i]) for i in r], options,
                             tolerance): r for r in ranges}
-            try:
-                while pending:
-                    finished, _ = wait(pending, return_when=FIRST_COMPLETED)
-                    for fut in finished:
-                        r = pending.pop(fut)
-                        for i, m in zip(r, fut.result(), strict=True):
-                            results[i] = m
-                            if on_result is not None:
-                                on_result(i, m)
-            except BaseException:
-                pool.shutdown(wait=False, cancel_futures=True)
-                raise
+            collect(pool, pending, results, on_result)
         return [m for m in results if m is not None]
 
     def impact_times(self, model: NumericModel, points: Sequence[Mapping[str, float]],

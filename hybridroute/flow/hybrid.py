@@ -155,6 +155,52 @@ def _theta_extra(system: HybridSystem, theta0: float) -> Extra:
     return Extra(np.array([theta0]), rhs)
 
 
+def flow_failed(run: HybridRun, failure: FlowFailure) -> None:
+    """A flow of the run ended without an impact: that is the run's outcome, or Zeno when the impacts
+    before it were accumulating (the flow after them fails at the accumulation point)."""
+    run.zeno = _zeno(run.impacts, run.t_end)
+    run.outcome = failure
+    if run.zeno is not None or _shrinking(run.impacts):
+        run.outcome = _zeno_outcome(run, f"the flow after the last impact failed: {failure.message}")
+
+
+def apply_impact(system: HybridSystem, run: HybridRun, t: float, s_minus: Array, lie: float, theta_minus: float,
+                 mu: float, options: SimulationOptions) -> tuple[Array, float, float] | None:
+    """The impact at ``t``: Δ, μ⁺ and θ⁺, recorded in ``run``; then the rules that may stop the run
+    (Zeno, ``max_impacts``, a non-finite post-impact state). Every engine's hybrid loop uses this one
+    definition. Returns (s⁺, μ⁺, θ⁺) to flow on from, or None when ``run.outcome`` says why not."""
+    try:
+        mu_after = system.mu_plus(s_minus, mu)
+        mu_after = mu if mu_after is None else mu_after
+        theta_after = system.theta_plus(s_minus, theta_minus, mu)
+        s_plus = system.reset(s_minus, mu)
+    except (ArithmeticError, ValueError):
+        kind = FlowFailureKind.non_finite
+        run.outcome = FlowFailure(kind, f"{kind.value} (the reset cannot be evaluated at the impact at t = "
+                                  f"{t:g})", t, s_minus)
+        return None
+    run.impacts.append(ImpactEvent(t, s_minus, s_plus, lie, mu, mu_after,
+                                   theta_minus if theta_after is None else theta_after))
+    run.zeno = _zeno(run.impacts, run.t_end)
+    if run.zeno is not None:
+        run.outcome = _zeno_outcome(run, "")
+        return None
+    if len(run.impacts) >= options.max_impacts:
+        if _shrinking(run.impacts):
+            run.outcome = _zeno_outcome(run, f"(simulation.max_impacts = {options.max_impacts} reached)")
+        else:
+            kind = FlowFailureKind.too_many_steps
+            run.outcome = FlowFailure(kind, f"Stopped after simulation.max_impacts = {options.max_impacts} "
+                                      f"impacts, at t = {t:g} < {run.t_end:g} = 2K t_i; their spacing does not "
+                                      "shrink (not Zeno): raise simulation.max_impacts.", t, s_plus)
+        return None
+    if not (np.all(np.isfinite(s_plus)) and math.isfinite(mu_after)):
+        run.outcome = FlowFailure(FlowFailureKind.non_finite, f"{FlowFailureKind.non_finite.value} "
+                                  f"(the reset gives a non-finite state at t = {t:g})", t, s_minus)
+        return None
+    return s_plus, mu_after, run.impacts[-1].theta
+
+
 def run_hybrid(system: HybridSystem, s0: Array, mu0: float, options: SimulationOptions, periods: int) -> HybridRun:
     """The hybrid flow from ``s0`` with momentum ``mu0`` until 2·``periods``·t_i⁻ (t_i⁻ the first
     impact time), a failure, Zeno, or ``options.max_impacts`` impacts."""
@@ -163,10 +209,7 @@ def run_hybrid(system: HybridSystem, s0: Array, mu0: float, options: SimulationO
     while True:
         c = flow_to_guard(system, s, mu, options, extra=_theta_extra(system, theta), t0=t, keep_trajectory=True)
         if isinstance(c, FlowFailure):
-            run.zeno = _zeno(run.impacts, run.t_end)
-            run.outcome = c
-            if run.zeno is not None or _shrinking(run.impacts):
-                run.outcome = _zeno_outcome(run, f"the flow after the last impact failed: {c.message}")
+            flow_failed(run, c)
             return run
         assert c.trajectory is not None
         run.segments.append(Segment(t, c.t, mu, c.trajectory))
@@ -174,37 +217,11 @@ def run_hybrid(system: HybridSystem, s0: Array, mu0: float, options: SimulationO
             run.t_end = 2 * periods * c.t
         if c.t >= run.t_end:
             return run
-        theta_minus = float(c.extra[0])
-        try:
-            mu_after = system.mu_plus(c.state, mu)
-            mu_after = mu if mu_after is None else mu_after
-            theta_after = system.theta_plus(c.state, theta_minus, mu)
-            s_plus = system.reset(c.state, mu)
-        except (ArithmeticError, ValueError):
-            kind = FlowFailureKind.non_finite
-            run.outcome = FlowFailure(kind, f"{kind.value} (the reset cannot be evaluated at the impact at t = "
-                                      f"{c.t:g})", c.t, c.state)
+        after = apply_impact(system, run, c.t, c.state, c.lie_derivative, float(c.extra[0]), mu, options)
+        if after is None:
             return run
-        run.impacts.append(ImpactEvent(c.t, c.state, s_plus, c.lie_derivative, mu, mu_after,
-                                       theta_minus if theta_after is None else theta_after))
-        run.zeno = _zeno(run.impacts, run.t_end)
-        if run.zeno is not None:
-            run.outcome = _zeno_outcome(run, "")
-            return run
-        if len(run.impacts) >= options.max_impacts:
-            if _shrinking(run.impacts):
-                run.outcome = _zeno_outcome(run, f"(simulation.max_impacts = {options.max_impacts} reached)")
-            else:
-                kind = FlowFailureKind.too_many_steps
-                run.outcome = FlowFailure(kind, f"Stopped after simulation.max_impacts = {options.max_impacts} "
-                                          f"impacts, at t = {c.t:g} < {run.t_end:g} = 2K t_i; their spacing does not "
-                                          "shrink (not Zeno): raise simulation.max_impacts.", c.t, s_plus)
-            return run
-        if not (np.all(np.isfinite(s_plus)) and math.isfinite(mu_after)):
-            run.outcome = FlowFailure(FlowFailureKind.non_finite, f"{FlowFailureKind.non_finite.value} "
-                                      f"(the reset gives a non-finite state at t = {c.t:g})", c.t, c.state)
-            return run
-        s, mu, theta, t = s_plus, mu_after, run.impacts[-1].theta, c.t
+        s, mu, theta = after
+        t = c.t
 
 
 def sample_trajectory(system: HybridSystem, run: HybridRun, cyclic: str) -> Trajectory:
