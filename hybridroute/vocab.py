@@ -73,6 +73,24 @@ class Direction(str, enum.Enum):
         return self.value
 
 
+class SolveOutcome(str, enum.Enum):
+    """How the locus solve of one family member ended (``family --solve``). Values are the member
+    outcomes."""
+
+    solved = "solved"
+    no_solution = "no-solution"
+    singular = "singular-jacobian"
+    fold = "fold"
+
+
+class BoundaryKind(str, enum.Enum):
+    """How an unpinned eigenvalue of a family crosses the unit circle. Values are the JSON ``kind``."""
+
+    fold = "fold"  #: through +1
+    flip = "flip"  #: through −1 (period doubling)
+    complex_pair = "complex-pair"  #: a pair e^{±iω}, ω ∉ {0, π}
+
+
 def values(vocabulary: type[enum.Enum]) -> tuple[str, ...]:
     """The user-facing strings of a vocabulary, in declaration order (for the field table)."""
     return tuple(str(member.value) for member in vocabulary)

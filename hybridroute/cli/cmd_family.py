@@ -17,13 +17,14 @@ from .app import exit_on_error
 @exit_on_error
 def family(
     spec: Annotated[Path, typer.Argument(help="A spec file (YAML).", metavar="SPEC", show_default=False)],
-    vary: Annotated[list[str], typer.Option(
+    vary: Annotated[list[str] | None, typer.Option(
         "--vary", help="An axis NAME=START:STOP:COUNT (COUNT values from START to STOP); NAME is a free "
-        "component of gamma*, mu, or a parameter. Repeat for a grid.", metavar="NAME=START:STOP:COUNT",
-        show_default=False)],
+        "component of gamma*, mu, or a parameter. Repeat for a grid. Default: the spec's family: section.",
+        metavar="NAME=START:STOP:COUNT", show_default=False)] = None,
     solve: Annotated[list[str] | None, typer.Option(
         "--solve", help="Solve this name (a free component of gamma*, mu or a parameter) member by member so "
-        "that Delta(s-) = Phi(s-); repeat for as many as the locus's codimension in S.", metavar="NAME", show_default=False)] = None,
+        "that Delta(s-) = Phi(s-); repeat for as many as the locus's codimension in S. Without --vary it "
+        "replaces the family: section's solve.", metavar="NAME", show_default=False)] = None,
     jobs: Annotated[int | None, typer.Option(
         "--jobs", "-j", min=1, help="Worker processes (default: the cores available; 1: in this process).",
         show_default=False)] = None,
@@ -34,10 +35,12 @@ def family(
         "--engine", help="scipy (the reference: simulate per member) or heyoka (a Taylor integrator, one JIT "
         "per model, several times faster per member; needs the fast extra: pip install 'hybridroute[fast]'). "
         "Both give the same members.", metavar="scipy|heyoka")] = "scipy",
-    periods: Annotated[int, typer.Option("--periods", "-k", min=1, help="Periods simulated per member.")] = 1,
+    periods: Annotated[int | None, typer.Option(
+        "--periods", "-k", min=1, help="Periods simulated per member (default: the family: section's, else 1).",
+        show_default=False)] = None,
     tolerance: Annotated[float | None, typer.Option(
-        "--tolerance", min=0.0, help="tau for counting eigenvalues (default: each member's, as simulate "
-        "chooses).", show_default=False)] = None,
+        "--tolerance", min=0.0, help="tau for counting eigenvalues (default: the family: section's, else each "
+        "member's, as simulate chooses).", show_default=False)] = None,
     out: Annotated[Path | None, typer.Option(
         "--out", help="Write members.jsonl (as members finish; a rerun resumes from it), members.csv and "
         "summary.json here.", show_default=False)] = None,
@@ -60,7 +63,13 @@ def family(
     crosses the unit circle between neighbours, the crossing is located by bisection (fold, flip
     or complex pair); pinned eigenvalues (constant over the family) are reported with the reason.
 
-    Example:  hybridroute family specs/slip_touchdown.yaml --vary xi=0.85:0.9:6 --solve phi_dot
+    Without --vary the sweep is the spec's family: section (its vary, solve, periods and
+    tolerance; --solve, --periods and --tolerance replace the field they name). With --vary the
+    command line defines the sweep and the section is not read. The section's expect: is judged
+    by `hybridroute report`, not here.
+
+    Examples:  hybridroute family specs/slip_touchdown.yaml --vary xi=0.85:0.9:6 --solve phi_dot
+               hybridroute family specs/slip.yaml        (the spec's family: section)
 
     Exit codes: 0 the sweep ran (failing members are part of the result); 1 no member is
     periodic; 2 the spec or an option (a bad --vary, --solve) cannot be used.
@@ -70,14 +79,26 @@ def family(
     from hybridroute.family.grid import FamilyInputError, parse_vary
     from hybridroute.family.run import run_family
 
-    axes = [parse_vary(text, where=f"--vary {text!r}" if len(vary) == 1 else f"--vary #{k + 1}")
-            for k, text in enumerate(vary)]
+    if vary:
+        axes = [parse_vary(text, where=f"--vary {text!r}" if len(vary) == 1 else f"--vary #{k + 1}")
+                for k, text in enumerate(vary)]
+    else:
+        from hybridroute.spec import load_spec
+
+        declared = load_spec(spec).family
+        if declared is None:
+            raise FamilyInputError(f"{spec}: no --vary, and the spec has no family: section (give --vary "
+                                   "NAME=START:STOP:COUNT, or declare the family in the spec: docs/family.md)")
+        axes = list(declared.vary)
+        solve = solve or list(declared.solve)
+        periods = periods or declared.periods
+        tolerance = tolerance if tolerance is not None else declared.tolerance
     if engine_name not in ("scipy", "heyoka"):
         raise FamilyInputError(f"--engine: {engine_name!r} is not an engine (scipy or heyoka)")
     if engine_name == "heyoka" and scheduler:
         raise FamilyInputError("--engine heyoka runs on local processes (--jobs); --scheduler takes the scipy engine")
     model = load_model(spec)
-    options = dataclasses.replace(model.options, periods=periods)
+    options = dataclasses.replace(model.options, periods=periods or 1)
     if engine_name == "heyoka":
         from hybridroute.cache import reduce_file
         from hybridroute.family.heyoka_engine import HeyokaEngine

@@ -12,11 +12,12 @@ doubling), or as a complex pair e^{±iω}. It is located by bisection on that ax
 
 from __future__ import annotations
 
-import enum
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
+
+from hybridroute.vocab import BoundaryKind
 
 from .member import MemberResult
 
@@ -24,14 +25,6 @@ DEFAULT_TAU = 1e-6  #: τ for a member without one (it has no spectrum, so it is
 #: the bisection stops when the bracket is this fraction of the axis's range (or of 1 + |value| for
 #: a one-point axis): 2^-20 ≈ 1e-6, 20 members per boundary
 BISECTION_RTOL = 1e-6
-
-
-class BoundaryKind(str, enum.Enum):
-    """How an unpinned eigenvalue crosses the unit circle. Values are the JSON ``kind``."""
-
-    fold = "fold"  #: through +1
-    flip = "flip"  #: through −1 (period doubling)
-    complex_pair = "complex-pair"  #: a pair e^{±iω}, ω ∉ {0, π}
 
 
 @dataclass(frozen=True)

@@ -20,7 +20,7 @@ from hybridroute.errors import HybridRouteError
 from hybridroute.numeric.model import NumericModel
 from hybridroute.options import SimulationOptions
 
-MU = "mu"  #: the name of the momentum on a family axis
+from .axes import MU
 
 
 @dataclass(frozen=True)

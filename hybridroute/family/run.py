@@ -21,6 +21,7 @@ from hybridroute.options import SimulationOptions
 from . import io
 from .boundaries import BISECTION_RTOL, Boundary, Pinned, has_spectrum, locate, outside, pinned_eigenvalues
 from .engines import Engine, ScipyEngine
+from .axes import overlap_problems
 from .grid import Axis, FamilyInputError, Grid, check_names
 from .member import MU, MemberResult
 from .solve import Solution, SolveOutcome, locus_codimension, solve_member
@@ -150,10 +151,8 @@ def run_family(model: NumericModel, axes: Sequence[Axis], solve: Sequence[str] =
     check_names(model, names, "--vary")
     if solve:
         check_names(model, solve, "--solve")
-        both = sorted(set(names) & set(solve))
-        if both:
-            raise FamilyInputError(f"--solve: {', '.join(both)} is also varied (--vary); a name is either swept or "
-                                   "solved for")
+        for p in overlap_problems(names, solve):
+            raise FamilyInputError(f"--solve: {p.message} by --vary ({p.expected})")
     grid = Grid(tuple(axes))
     indices = list(grid.indices())
     arguments = {"axes": [a.text() for a in axes], "solve": list(solve), "periods": options.periods,

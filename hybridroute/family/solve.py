@@ -16,7 +16,6 @@ right after the Jacobian's smallest singular value fell).
 
 from __future__ import annotations
 
-import enum
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -25,6 +24,7 @@ import numpy as np
 
 from hybridroute.numeric.model import NumericModel
 from hybridroute.options import SimulationOptions
+from hybridroute.vocab import SolveOutcome
 
 from .engines import Engine, Impact
 from .member import split_point
@@ -38,15 +38,6 @@ SINGULAR_RTOL = 1e-7
 STEP_MAX = 0.5  #: a Newton step moves the unknowns by at most STEP_MAX·(1 + |u|)
 HALVINGS = 10  #: step halvings tried before a Newton step counts as failed
 FD_SCALE = 1e-5  #: the finite-difference step in an unknown u: FD_SCALE·(1 + |u|) (~ sqrt(rtol 1e-10))
-
-
-class SolveOutcome(str, enum.Enum):
-    """How the solve of one member ended. Values are the member outcomes."""
-
-    solved = "solved"
-    no_solution = "no-solution"
-    singular = "singular-jacobian"
-    fold = "fold"
 
 
 @dataclass(frozen=True)

@@ -286,6 +286,53 @@ def _spectrum(result: SpecResult) -> list[Block]:
     return blocks
 
 
+#: members listed in a report's family table; the rest are in results.json
+FAMILY_ROWS = 50
+
+
+def _family(result: SpecResult) -> list[Block]:
+    cases = result.cases_of("family")
+    if not cases:
+        return []
+    fam = result.family
+    blocks: list[Block] = [Heading(3, "Family")]
+    if fam is None:
+        return blocks + [Para(f"The declared family did not finish: {cases[0].detail or cases[0].message}", BAD)]
+    axes = ", ".join(f"{a['name']} = {_num(a['start'], 8)} … {_num(a['stop'], 8)} ({a['count']} values)"
+                     for a in fam.get("axes") or ())
+    solve = f"; solved for {', '.join(fam['solve'])} on the locus Δ = Φ" if fam.get("solve") else ""
+    outcomes = ", ".join(f"{k} {v}" for k, v in sorted((fam.get("outcomes") or {}).items()))
+    blocks.append(Para(f"The spec's family: section, as hybridroute family runs it: {axes}{solve}. "
+                       f"Outcomes: {outcomes}."))
+    members = list(fam.get("members") or ())
+    rows = []
+    for m in members[:FAMILY_ROWS]:
+        point = ", ".join(f"{k} = {_num(v, 8)}" for k, v in {**m.get("point", {}), **m.get("solved", {})}.items())
+        eig = m.get("eigenvalues") or []
+        largest = max((abs(complex(float(re), float(im))) for re, im in eig
+                       if re is not None and im is not None), default=None)
+        verdict = m.get("verdict")
+        rows.append((Cell(point), Cell(str(m.get("outcome")), OK if m.get("outcome") == "periodic" else WARN),
+                     Cell(_num(m.get("period"), 10)), Cell(_num(largest, 8)), Cell(_num(m.get("Lambda0"))),
+                     Cell(_num(m.get("Lambda1"))), Cell(verdict or "—", _VERDICT_TONE.get(verdict or "", MUTED))))
+    blocks.append(Table(("Member", "Outcome", "Period", "max |λ|", "Λ₀", "Λ₁", "Verdict"), tuple(rows)))
+    if len(members) > FAMILY_ROWS:
+        blocks.append(Para(f"… {len(members) - FAMILY_ROWS} more members in results.json.", MUTED))
+    pinned = [f"{p['count']} × {_num(p['value'])}: {p['reason']}" for p in fam.get("pinned") or ()]
+    if pinned:
+        blocks += [Para("Pinned multipliers (in every member):", MUTED), Items(tuple(Cell(t) for t in pinned))]
+    bounds = tuple((Cell(str(b.get("axis"))), Cell(str(b.get("kind"))), Cell(_num(b.get("at"), 10)),
+                    Cell(f"{_num((b.get('bracket') or [None])[0], 10)} … {_num((b.get('bracket') or [None, None])[1], 10)}"),
+                    Cell(", ".join(f"{k} = {_num(v, 8)}" for k, v in (b.get("where") or {}).items())))
+                   for b in fam.get("boundaries") or ())
+    if bounds:
+        blocks.append(Table(("Axis", "Kind", "At", "Bracket", "Other axes"), bounds))
+    else:
+        blocks.append(Para("No stability boundary: no unpinned eigenvalue crosses the unit circle between neighbours.",
+                           MUTED))
+    return blocks
+
+
 def _expectations(result: SpecResult) -> list[Block]:
     cases = result.cases_of("expect")
     if not cases:
@@ -306,7 +353,7 @@ def _section(result: SpecResult) -> list[Block]:
         blocks += [Heading(3, "Routhian"), Math(result.routhian_latex, result.routhian_mathml or "")]
     if result.routhian is None:
         return blocks + _expectations(result)
-    blocks += _checks(result) + _simulation(result) + _spectrum(result) + _expectations(result)
+    blocks += _checks(result) + _simulation(result) + _spectrum(result) + _family(result) + _expectations(result)
     if result.simulation is not None:
         blocks += [Heading(3, "Plots"), Figures(result.plots, result.plot_note)]
     return blocks

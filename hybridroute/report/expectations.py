@@ -9,11 +9,12 @@ reason in the message: an expectation is a promise that the number exists.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import replace
 from typing import Any
 
-from hybridroute.spec import Expectations, Tolerance
+from hybridroute.spec import Expectations, FamilyExpectations, Tolerance
+from hybridroute.vocab import Verdict
 
 from .outcome import FAILED, PASSED, Case
 
@@ -166,4 +167,85 @@ def evaluate_expectations(expect: Expectations | None, check: Result, simulation
         else:
             missing = why_missing.get("check", "no check result")
         out.append(_compare(f"checks.{check_id}", status, got, missing))
+    return tuple(out)
+
+
+#: the verdicts a family's ``stable`` count counts
+STABLE_VERDICTS = (Verdict.asymptotically_stable.value, Verdict.neutrally_stable.value)
+
+
+def _member_at(family: dict[str, Any], at: Mapping[str, float]) -> dict[str, Any] | None:
+    """The member of ``family`` at the grid point ``at`` (the spec reader made it a grid value, so
+    it equals the member's own coordinate up to the JSON round trip)."""
+    for m in family.get("members") or ():
+        point = m.get("point") or {}
+        if all(point.get(k) is not None and abs(float(point[k]) - v) <= 1e-12 * (1 + abs(v)) for k, v in at.items()):
+            return dict(m)
+    return None
+
+
+def _boundaries_text(found: list[dict[str, Any]]) -> str:
+    return "; ".join(f"{b.get('kind')} on {b.get('axis')} at {format_value(b.get('at'))}" for b in found) or "none"
+
+
+def evaluate_family_expectations(expect: FamilyExpectations | None, family: Result, missing: str) -> tuple[Case, ...]:
+    """Judge the ``family.expect:`` section against the family the report ran.
+
+    Args:
+        expect: the expectations (None: none).
+        family: :func:`hybridroute.report.family.family_object` of the run, or None when it did not finish.
+        missing: why there is no family, for the messages of every expectation when ``family`` is None.
+
+    Returns:
+        one case of kind ``expect`` per expectation, named ``family.<field>`` (a member's fields as
+        ``family.members[xi=0.9].verdict``, a boundary as ``family.boundaries[k]``).
+    """
+    if expect is None:
+        return ()
+    out: list[Case] = []
+    fam = family if isinstance(family, dict) else None
+    for m in expect.members:
+        name = f"family.members[{m.label()}]"
+        member = None if fam is None else _member_at(fam, m.at)
+        why = missing if fam is None else f"the family has no member at {m.label()}"
+        fields: list[tuple[str, Any, Any]] = [
+            (key, getattr(m, key), None if member is None else member.get(key))
+            for key in ("outcome", "verdict", "period", "t_impact", "Lambda0", "Lambda1")]
+        fields += [(f"solved.{k}", tol, None if member is None else (member.get("solved") or {}).get(k))
+                   for k, tol in m.solved.items()]
+        for key, expected, got in fields:
+            if expected is None:
+                continue
+            reason = why
+            if member is not None and got is None:
+                error = str(member.get("error") or "").strip().split("\n")[0]
+                reason = f"the member's outcome is {member.get('outcome')}" + (f": {error}" if error else "")
+            out.append(_compare(f"{name}.{key}", expected, got, reason))
+    members = [] if fam is None else list(fam.get("members") or ())
+    if expect.stable is not None:
+        got = None if fam is None else sum(1 for x in members if x.get("verdict") in STABLE_VERDICTS)
+        out.append(_compare("family.stable", expect.stable, got, missing))
+    found = [] if fam is None else [dict(b) for b in fam.get("boundaries") or ()]
+    for k, b in enumerate(expect.boundaries):
+        low, high = b.within
+        text = f"a {b.kind} on {b.axis} within [{low:.10g}, {high:.10g}]"
+        on_axis = [x for x in found if x.get("axis") == b.axis]
+        hit = next((x for x in on_axis if x.get("kind") == b.kind and x.get("at") is not None
+                    and low <= float(x["at"]) <= high), None)
+        if fam is None:
+            out.append(Case("expect", f"family.boundaries[{k}]", FAILED, f"expected {text}, got nothing: {missing}",
+                            text, None, declared=True))
+        elif hit is not None:
+            out.append(Case("expect", f"family.boundaries[{k}]", PASSED, "", text, _boundaries_text([hit]),
+                            declared=True))
+        else:
+            got_text = _boundaries_text(on_axis)
+            out.append(Case("expect", f"family.boundaries[{k}]", FAILED, f"expected {text}, got {got_text}", text,
+                            got_text, declared=True))
+    if expect.boundary_count is not None:
+        got = None if fam is None else len(found)
+        case = _compare("family.boundary_count", expect.boundary_count, got, missing)
+        if case.bad and fam is not None:
+            case = replace(case, detail=_boundaries_text(found))
+        out.append(case)
     return tuple(out)

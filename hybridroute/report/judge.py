@@ -21,10 +21,16 @@ from __future__ import annotations
 
 from typing import Any
 
-from hybridroute.spec import Expectations
+from hybridroute.spec import Expectations, FamilyExpectations
 from hybridroute.vocab import CheckStatus
 
-from .expectations import evaluate_expectations, format_value, has_period, simulation_outcome
+from .expectations import (
+    evaluate_expectations,
+    evaluate_family_expectations,
+    format_value,
+    has_period,
+    simulation_outcome,
+)
 from .outcome import ERROR, FAILED, PASSED, SKIPPED, Case
 
 
@@ -139,9 +145,26 @@ def _bound_cases(sim: dict[str, Any], check: dict[str, Any] | None) -> list[Case
     return out
 
 
+def _family_cases(declares: bool, expect: FamilyExpectations | None, family: dict[str, Any] | None,
+                  error: str | None, before: str | None = None) -> list[Case]:
+    """The case of the declared family (it ran, or why not) and its expectations."""
+    if not declares:
+        return []
+    if family is not None:
+        periodic = sum(1 for m in family.get("members") or () if m.get("outcome") == "periodic")
+        case = Case("family", "family", PASSED, "", got=f"{len(family.get('members') or ())} members, {periodic} periodic")
+        why = ""
+    else:
+        why = before or (f"the family did not finish: {first_line(error)}" if error else "the family did not run")
+        case = Case("family", "family", ERROR, why, detail=error or why)
+    return [case, *evaluate_family_expectations(expect, family, why)]
+
+
 def judge(*, expect: Expectations | None, spec_error: str | None = None, check: dict[str, Any] | None = None,
           check_error: str | None = None, simulation: dict[str, Any] | None = None,
-          simulation_error: str | None = None) -> tuple[Case, ...]:
+          simulation_error: str | None = None, declares_family: bool = False,
+          family_expect: FamilyExpectations | None = None, family: dict[str, Any] | None = None,
+          family_error: str | None = None) -> tuple[Case, ...]:
     """All cases of one spec.
 
     Args:
@@ -149,6 +172,8 @@ def judge(*, expect: Expectations | None, spec_error: str | None = None, check: 
         spec_error: why the spec could not be read or reduced (then nothing else ran).
         check, check_error: the ``check --json`` object, or why certification did not finish.
         simulation, simulation_error: the ``simulate --json`` object, or why it did not finish.
+        declares_family, family_expect: whether the spec has a ``family:`` section, and its ``expect:``.
+        family, family_error: the family the report ran, or why it did not finish.
     """
     if spec_error is not None:
         # Nothing was simulated. Checks may have run on the spec alone (a reduction that refuses
@@ -158,7 +183,8 @@ def judge(*, expect: Expectations | None, spec_error: str | None = None, check: 
         known = [Case("spec", "spec", ERROR, first_line(spec_error), detail=spec_error)]
         if check is not None:
             known += [_certified_case(check, expect), *_check_cases(check, expect)]
-        return (*known, *evaluate_expectations(expect, check, None, missing))
+        return (*known, *evaluate_expectations(expect, check, None, missing),
+                *_family_cases(declares_family, family_expect, None, None, missing["simulation"]))
     cases: list[Case] = [Case("spec", "spec", PASSED)]
     missing = {}
     if check is None:
@@ -182,4 +208,5 @@ def judge(*, expect: Expectations | None, spec_error: str | None = None, check: 
         elif not has_period(simulation):  # what an expected period meets: there is none
             missing["simulation"] = "the orbit is not periodic: " + "; ".join(map(str, simulation.get("not_periodic") or ()))
     cases.extend(evaluate_expectations(expect, check, simulation, missing))
+    cases.extend(_family_cases(declares_family, family_expect, family, family_error))
     return tuple(cases)

@@ -17,7 +17,7 @@ ERROR = "error"  #: a result that could not be computed: unreadable spec, crashe
 SKIPPED = "skipped"  #: not judged (e.g. a check that is undecided but not needed)
 
 #: case kinds, in the order they are listed
-KINDS = ("spec", "certified", "check", "simulation", "bounds", "expect")
+KINDS = ("spec", "certified", "check", "simulation", "bounds", "family", "expect")
 
 
 @dataclass(frozen=True)
@@ -76,12 +76,13 @@ class SpecResult:
         path: the spec's path as found under the command's PATH arguments (rows sort by it).
         name: the spec's ``name`` (the file's stem when it could not be read).
         description: the spec's one-line description.
-        stage: where the spec stopped when ``error`` is set: load, reduce, check, simulate or timeout.
+        stage: where the spec stopped when ``error`` is set: load, reduce, check, simulate, family or timeout.
         error: why the spec has no complete result (full message), else None.
         routhian, routhian_latex, routhian_mathml: R^μ as sympy text, as LaTeX and as a MathML
             ``<math>`` element, when the reduction worked.
         check: the ``check --json`` object, when certification ran.
         simulation: the ``simulate --json`` object, when the simulation ran.
+        family: the spec's declared family (:func:`hybridroute.report.family.family_object`), when it ran.
         cases: the judged cases (see :mod:`hybridroute.report.judge`).
         plots: figures for the HTML report (empty without the ``plot`` extra).
         plot_note: why there are no plots, when there are none.
@@ -99,6 +100,7 @@ class SpecResult:
     routhian_mathml: str | None = None
     check: dict[str, Any] | None = None
     simulation: dict[str, Any] | None = None
+    family: dict[str, Any] | None = None
     cases: tuple[Case, ...] = ()
     plots: tuple[Plot, ...] = ()
     plot_note: str = ""

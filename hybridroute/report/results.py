@@ -1,7 +1,9 @@
 """Render the report as JSON (``results.json``), one object per spec.
 
 Each object carries the ``check --json`` and ``simulate --json`` objects unchanged (``check``,
-``simulation``; null when that stage did not finish), the expectations with expected and got, and
+``simulation``; null when that stage did not finish), the declared family (``family``: the
+``summary.json`` of ``family --out`` without its wall time and engine; null when the spec declares
+none or it did not finish), the expectations with expected and got, and
 every judged case. Non-finite numbers become null, so that any JSON parser reads the file.
 """
 
@@ -27,6 +29,7 @@ def spec_object(result: SpecResult) -> dict[str, Any]:
         "routhian_latex": result.routhian_latex,
         "check": result.check,
         "simulation": result.simulation,
+        "family": result.family,
         "expectations": [dict(c.to_dict(), met=not c.bad) for c in result.cases_of("expect")],
         "cases": [c.to_dict() for c in result.cases],
     }

@@ -33,13 +33,22 @@ def _context() -> multiprocessing.context.BaseContext:
     return context(["hybridroute.report.preload"])
 
 
-def _exit_with(caller: int) -> None:
-    """The worker initializer: exit with the caller (:func:`hybridroute.processes.exit_with`), and
-    mark the process as one that runs specs only, so a hard CPU limit may end it (worker.cpu_limit)."""
+def _exit_with(caller: int, family_jobs: int = 1) -> None:
+    """The worker initializer: exit with the caller (:func:`hybridroute.processes.exit_with`), mark
+    the process as one that runs specs only, so a hard CPU limit may end it (worker.cpu_limit), and
+    give a declared family its share of the jobs (worker.FAMILY_JOBS)."""
     exit_with(caller)
     from . import worker
 
     worker.IN_POOL = True
+    worker.FAMILY_JOBS = family_jobs
+
+
+def family_share(requested: int, running: int) -> int:
+    """Worker processes for the declared family of one spec: ``report --jobs`` divided among the
+    specs that run at once (at least 1), so that a report never runs more than ``--jobs``
+    processes busy at a time: one spec alone gets every job, two specs with --jobs 2 get one each."""
+    return max(1, requested // max(1, running))
 
 
 def _crashed(path: str, why: str) -> SpecResult:
@@ -52,15 +61,15 @@ def _crashed(path: str, why: str) -> SpecResult:
 Evaluate = Callable[[str, "float | None", bool], SpecResult]
 
 
-def _pool(jobs: int) -> ProcessPoolExecutor:
+def _pool(jobs: int, family_jobs: int) -> ProcessPoolExecutor:
     return ProcessPoolExecutor(max_workers=jobs, mp_context=_context(), initializer=_exit_with,
-                               initargs=(os.getpid(),))
+                               initargs=(os.getpid(), family_jobs))
 
 
 def _in_pool(paths: Sequence[str], jobs: int, args: tuple[float | None, bool], evaluate: Evaluate,
-             done: Callable[[SpecResult], None]) -> list[str]:
+             done: Callable[[SpecResult], None], family_jobs: int = 1) -> list[str]:
     """Run ``paths`` in one pool; returns the paths left unfinished because a worker died."""
-    with _pool(jobs) as pool:
+    with _pool(jobs, family_jobs) as pool:
         pending: dict[Future[SpecResult], str] = {pool.submit(evaluate, p, *args): p for p in paths}
         try:
             while pending:
@@ -94,12 +103,14 @@ def run_specs(paths: Sequence[str], jobs: int | None = None, timeout: float | No
         evaluate: what is run for each spec (a module-level function; tests replace it).
 
     Returns:
-        the :class:`Report`, sorted by path. When a worker dies, the specs it took down with it are
+        the :class:`Report`, sorted by path. A spec's declared family runs on its share of
+        ``jobs`` (:func:`family_share`). When a worker dies, the specs it took down with it are
         run again, each in a process of its own, so that only the spec that kills its process gets
         an error row and the batch goes on.
     """
     paths = sorted(paths)
-    jobs = min(jobs or default_jobs(), len(paths)) or 1
+    requested = jobs or default_jobs()
+    jobs = min(requested, len(paths)) or 1
     results: list[SpecResult] = []
 
     def done(result: SpecResult) -> None:
@@ -108,12 +119,19 @@ def run_specs(paths: Sequence[str], jobs: int | None = None, timeout: float | No
             on_result(result, len(results), len(paths))
 
     if jobs == 1:
-        for p in paths:
-            done(evaluate(p, timeout, plots))
+        from . import worker
+
+        saved, worker.FAMILY_JOBS = worker.FAMILY_JOBS, family_share(requested, 1)
+        try:
+            for p in paths:
+                done(evaluate(p, timeout, plots))
+        finally:
+            worker.FAMILY_JOBS = saved
     else:
         try:
-            for path in _in_pool(paths, jobs, (timeout, plots), evaluate, done):
-                if _in_pool([path], 1, (timeout, plots), evaluate, done):
+            share = family_share(requested, jobs)
+            for path in _in_pool(paths, jobs, (timeout, plots), evaluate, done, share):
+                if _in_pool([path], 1, (timeout, plots), evaluate, done, family_share(requested, 1)):
                     done(_crashed(path, "the worker process running this spec died (killed, out of memory, out "
                                         "of CPU time in compiled code, or a crash in compiled code)"))
         finally:

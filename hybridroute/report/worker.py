@@ -15,7 +15,7 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 from hybridroute.errors import HybridRouteError
-from hybridroute.spec import Expectations
+from hybridroute.spec import Expectations, FamilyExpectations
 from hybridroute.timebox import can_bound
 
 from .judge import first_line, judge
@@ -23,6 +23,8 @@ from .outcome import Plot, SpecResult
 
 #: set in pool workers (by the runner's initializer): only there may a spec's hard CPU limit end the process
 IN_POOL = False
+#: worker processes a spec's declared family may use: its share of report --jobs (set by the runner)
+FAMILY_JOBS = 1
 #: CPU seconds past a spec's --timeout after which the kernel ends its worker process: the wall-clock
 #: bound is a signal, which Python handles only between bytecodes, never inside one long C call
 HARD_LIMIT_MARGIN = 30.0
@@ -115,10 +117,10 @@ def routhian_latex(system: Any) -> str:
 
 
 #: the stages of a spec, in order; ``timeout`` is not one (it is where a spec that ran out of time stopped)
-STAGES = ("load", "reduce", "check", "simulate", "plot")
+STAGES = ("load", "reduce", "check", "simulate", "family", "plot")
 #: where the failure of a stage goes in the facts of a spec
 _ERROR_FIELD = {"load": "spec_error", "reduce": "spec_error", "check": "check_error",
-                "simulate": "simulation_error", "plot": "plot_note"}
+                "simulate": "simulation_error", "family": "family_error", "plot": "plot_note"}
 
 
 @dataclass(frozen=True)
@@ -132,6 +134,9 @@ class SpecFacts:
         routhian, routhian_latex, routhian_mathml: R^μ as text, LaTeX and MathML, when the reduction worked.
         check, check_error: the ``check --json`` object, or why certification did not finish.
         simulation, simulation_error: the ``simulate --json`` object, or why it did not finish.
+        declares_family, family_expect: whether the spec has a ``family:`` section, and its ``expect:``.
+        family, family_error: the declared family (:func:`hybridroute.report.family.family_object`),
+            or why it did not finish.
         plots, plot_note: the figures, or why there are none.
     """
 
@@ -148,6 +153,10 @@ class SpecFacts:
     check_error: str | None = None
     simulation: dict[str, Any] | None = None
     simulation_error: str | None = None
+    declares_family: bool = False
+    family_expect: FamilyExpectations | None = None
+    family: dict[str, Any] | None = None
+    family_error: str | None = None
     plots: tuple[Plot, ...] = ()
     plot_note: str = ""
 
@@ -213,7 +222,9 @@ def _run(path: str, progress: _Progress, want_plots: bool) -> None:
     except SpecError as exc:
         progress.update(spec_error=str(exc), spec_stage="load")
         return
-    progress.update(name=spec.name, description=spec.description or "", expect=spec.expect, stage="reduce")
+    progress.update(name=spec.name, description=spec.description or "", expect=spec.expect, stage="reduce",
+                    declares_family=spec.family is not None,
+                    family_expect=None if spec.family is None else spec.family.expect)
 
     from hybridroute.analysis.simulate import simulate
     from hybridroute.checks.budget import certify_within_budget
@@ -236,6 +247,16 @@ def _run(path: str, progress: _Progress, want_plots: bool) -> None:
     progress.update(stage="simulate")
     result = simulate(system)
     progress.update(simulation=result.to_dict())
+    if spec.family is not None:
+        progress.update(stage="family")
+        from hybridroute.numeric.compile import compiled_model
+
+        from .family import family_object, located, run_declared
+
+        try:
+            progress.update(family=family_object(run_declared(compiled_model(system), spec.family, FAMILY_JOBS)))
+        except HybridRouteError as exc:  # what only the compiled model can refuse: located at the section
+            progress.update(family_error=located(spec, exc))
     if want_plots:
         progress.update(stage="plot")
         from .figures import draw
@@ -249,12 +270,14 @@ def _result(path: str, facts: SpecFacts, seconds: float) -> SpecResult:
     sim = facts.simulation
     error, stage = None, None
     for message, where in ((facts.spec_error, facts.spec_stage or facts.stage), (facts.check_error, "check"),
-                           (facts.simulation_error, "simulate")):
+                           (facts.simulation_error, "simulate"), (facts.family_error, "family")):
         if message:
             error, stage = message, where
             break
     cases = judge(expect=facts.expect, spec_error=facts.spec_error, check=facts.check,
-                  check_error=facts.check_error, simulation=sim, simulation_error=facts.simulation_error)
+                  check_error=facts.check_error, simulation=sim, simulation_error=facts.simulation_error,
+                  declares_family=facts.declares_family, family_expect=facts.family_expect, family=facts.family,
+                  family_error=facts.family_error)
     sim_case = next((c for c in cases if c.kind == "simulation"), None)
     if error is None and sim_case is not None and sim_case.bad and isinstance(sim, dict):
         # a failed simulation is the row's error; one that stopped as the spec expects is its result
@@ -262,7 +285,7 @@ def _result(path: str, facts: SpecFacts, seconds: float) -> SpecResult:
     return SpecResult(
         path=path, name=facts.name, description=facts.description, stage=stage, error=error,
         routhian=facts.routhian, routhian_latex=facts.routhian_latex, routhian_mathml=facts.routhian_mathml,
-        check=facts.check, simulation=sim,
+        check=facts.check, simulation=sim, family=facts.family,
         cases=cases, plots=facts.plots, plot_note=facts.plot_note, seconds=seconds,
     )
 

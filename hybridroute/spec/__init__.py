@@ -7,6 +7,7 @@ values, γ*, every problem at once).
 """
 
 from .build import load_spec, parse_spec
-from .model import MU, Expectations, Spec, Tolerance
+from .model import MU, Expectations, FamilyDeclaration, FamilyExpectations, Spec, Tolerance
 
-__all__ = ["MU", "Expectations", "Spec", "Tolerance", "load_spec", "parse_spec"]
+__all__ = ["MU", "Expectations", "FamilyDeclaration", "FamilyExpectations", "Spec", "Tolerance", "load_spec",
+           "parse_spec"]

@@ -24,6 +24,7 @@ from hybridroute.timebox import budget_seconds, cpu_seconds, timeboxed
 
 from . import format as fmt
 from .expr import name_problem, parse_expression, shown
+from .family import read_family
 from .model import MU, Expectations, Spec, Tolerance
 from .yamlio import MAX_BYTES, Document, Location, Path, dotted, read_yaml
 
@@ -231,6 +232,9 @@ class _Builder:
         sim = self.options(data, "simulation", fmt.SPEC.child("simulation"), SimulationOptions, param_names, values)
         chk = self.options(data, "check", fmt.SPEC.child("check"), CheckOptions, param_names, values)
         expect = self.expectations(data, param_names, values)
+        family = read_family(self, data, str(data.get("name") or self.default_name), [symbols[n] for n in
+                             [*shape, *(c + "_dot" for c in shape)]], [n for n, _ in params], involution, fixed,
+                             param_names, values) if coords else None
         name = data.get("name") or self.default_name
         if self.problems:
             raise self.error()
@@ -243,7 +247,7 @@ class _Builder:
             symbols=MappingProxyType(dict(symbols)), parameters=tuple(params), lagrangian=lagrangian,
             momentum=momentum, guard=guard, guard_direction=direction, reset=reset, involution=involution,
             fixed_point=fixed, fixed_point_given=given, simulation=sim, check=chk, expect=expect,
-            locations=MappingProxyType(self.locations),
+            locations=MappingProxyType(self.locations), family=family,
         )
 
     def names(self, data: dict[str, Any]) -> tuple[dict[str, sympy.Symbol], list[str], str, list[str]]:

@@ -13,7 +13,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-from hybridroute.vocab import CheckStatus, Direction, Integrator, Verdict, values
+from hybridroute.vocab import BoundaryKind, CheckStatus, Direction, Integrator, SolveOutcome, Verdict, values
 
 FORMAT_VERSION = 1
 
@@ -30,6 +30,10 @@ EXPR_MAP = "expr_map"  # a mapping of names to expressions (keys checked by mean
 ENUM_MAP = "enum_map"  # a mapping of names to one of ``choices``
 SECTION = "section"  # a mapping with the fixed ``children``
 TOLERANCE = "tolerance"  # a number, or {value, rtol, atol}
+AXES = "axes"  # a non-empty list of NAME=START:STOP:COUNT (the family's axes; read by hybridroute.family.axes)
+SECTIONS = "sections"  # a list of mappings, each with the fixed ``children``
+TOLERANCE_MAP = "tolerance_map"  # a mapping of names to expected values (TOLERANCE)
+INTERVAL = "interval"  # [low, high], two numbers (or expressions of parameters)
 
 
 @dataclass(frozen=True)
@@ -62,6 +66,54 @@ SIMULATION_OUTCOMES = ("completed", "guard_not_reached", "non_finite", "grazing"
 METHODS = values(Integrator)
 
 _TOL_DOC = "An expected value: a number (compared with rtol 1e-6), or {value, rtol, atol}"
+
+#: a family member's outcome (hybridroute.family.member.MemberResult.outcome)
+MEMBER_OUTCOMES = ("periodic", "not-periodic", *SIMULATION_OUTCOMES[1:], "error",
+                   *(v for v in values(SolveOutcome) if v != SolveOutcome.solved))
+BOUNDARY_KINDS = values(BoundaryKind)
+
+FAMILY = Field(
+    "family", SECTION, "A default family of orbits (docs/family.md): what hybridroute family SPEC sweeps without "
+    "--vary, and what hybridroute report runs and judges.", children=(
+        Field("vary", AXES, "The axes, each NAME=START:STOP:COUNT as for --vary (COUNT values from START to STOP; "
+              "NAME a free component of gamma*, mu, or a parameter); several make a grid, the first axis slowest.",
+              required=True),
+        Field("solve", NAMES, "Names solved member by member so that Delta(s-) = Phi(s-), as for --solve: free "
+              "components of gamma*, mu or parameters, not varied, as many as the locus's codimension in S."),
+        Field("periods", INT, "Periods simulated per member.", default=1, minimum=1, maximum=1000),
+        Field("tolerance", NUMBER, "The tolerance tau for counting eigenvalues of every member. Default: each "
+              "member's, as simulate chooses.", exclusive_minimum=0, maximum=0.5),
+        Field("expect", SECTION, "Results established by the user about the family; hybridroute report fails when "
+              "one moves.", children=(
+                  Field("members", SECTIONS, "Expected members, each named by its grid point.", children=(
+                      Field("at", EXPR_MAP, "The member: a value of every axis, one of the axis's grid values.",
+                            required=True),
+                      Field("outcome", ENUM, "Expected outcome of the member.", choices=MEMBER_OUTCOMES),
+                      Field("verdict", ENUM, "Expected stability verdict of the member.", choices=VERDICTS),
+                      Field("period", TOLERANCE, "Expected period 2 t_i of the member. " + _TOL_DOC),
+                      Field("t_impact", TOLERANCE, "Expected impact time t_i of the member. " + _TOL_DOC),
+                      Field("Lambda0", INT, "Expected number of the member's eigenvalues with |lambda| = 0.",
+                            minimum=0),
+                      Field("Lambda1", INT, "Expected number of the member's eigenvalues with |lambda| = 1.",
+                            minimum=0),
+                      Field("solved", TOLERANCE_MAP, "Expected solved values of the member, by solved name. "
+                            + _TOL_DOC),
+                  )),
+                  Field("stable", INT, "Expected number of stable members (verdict asymptotically-stable or "
+                        "neutrally-stable).", minimum=0),
+                  Field("boundaries", SECTIONS, "Expected stability boundaries: each is met by a boundary located on "
+                        "the axis, of the kind, within the range.", children=(
+                            Field("axis", NAME, "The axis the boundary lies on.", required=True),
+                            Field("kind", ENUM, "How the eigenvalue crosses the unit circle: through +1 (fold), "
+                                  "-1 (flip) or as a complex pair.", required=True, choices=BOUNDARY_KINDS),
+                            Field("within", INTERVAL, "[low, high]: the range of the axis where it lies.",
+                                  required=True),
+                        )),
+                  Field("boundary_count", INT, "Expected number of stability boundaries located on all axes "
+                        "together (0: none).", minimum=0),
+              )),
+    ),
+)
 
 SPEC = Field(
     "spec", SECTION, "A hybridroute spec: a simple hybrid Routhian system.", children=(
@@ -125,6 +177,7 @@ SPEC = Field(
             Field("simulation", ENUM, "Expected outcome of the simulation: completed, or why it stops (e.g. zeno).",
                   choices=SIMULATION_OUTCOMES),
         )),
+        FAMILY,
     ),
 )
 
@@ -196,6 +249,10 @@ _CHECKERS: dict[str, tuple[Callable[[Any], bool], str]] = {
     ENUM_MAP: (lambda v: isinstance(v, dict), "a mapping of names to values"),
     SECTION: (lambda v: isinstance(v, dict), "a mapping"),
     TOLERANCE: (lambda v: _is_number(v) or isinstance(v, (str, dict)), "a number or {value, rtol, atol}"),
+    AXES: (lambda v: isinstance(v, list), "a list of NAME=START:STOP:COUNT"),
+    SECTIONS: (lambda v: isinstance(v, list), "a list of mappings"),
+    TOLERANCE_MAP: (lambda v: isinstance(v, dict), "a mapping of names to expected values"),
+    INTERVAL: (lambda v: isinstance(v, list), "[low, high]"),
 }
 
 
@@ -262,6 +319,8 @@ def _walk(f: Field, value: Any, path: tuple[str | int, ...], w: _Walker) -> None
                 w.add(path + (k,), f"unknown value {v!r}", "one of: " + ", ".join(f.choices))
     if f.kind == TOLERANCE and isinstance(value, dict):
         _walk(Field(f.name, SECTION, f.doc, children=TOLERANCE_FIELDS), value, path, w)
+    if f.kind in (AXES, SECTIONS, TOLERANCE_MAP, INTERVAL):
+        _walk_family_kind(f, value, path, w)
     if f.kind == SECTION:
         names = [c.name for c in f.children]
         for k, v in value.items():
@@ -276,6 +335,29 @@ def _walk(f: Field, value: Any, path: tuple[str | int, ...], w: _Walker) -> None
             if c.required and c.name not in value:
                 what = c.doc.split(". ")[0].rstrip(".")
                 w.add(path + (c.name,), f"missing required field '{c.name}'", what[:1].lower() + what[1:])
+
+
+def _walk_family_kind(f: Field, value: Any, path: tuple[str | int, ...], w: _Walker) -> None:
+    """The kinds of the ``family:`` section: their items (their meaning is checked by the spec reader)."""
+    if f.kind == AXES:
+        if not value:
+            w.add(path, "the list is empty", "at least one axis NAME=START:STOP:COUNT")
+        for i, item in enumerate(value):
+            if not isinstance(item, str):
+                w.add(path + (i,), f"expected NAME=START:STOP:COUNT, got {_type_name(item)}", "an axis")
+    elif f.kind == SECTIONS:
+        item_field = Field(f.name, SECTION, f.doc, children=f.children)
+        for i, item in enumerate(value):
+            _walk(item_field, item, path + (i,), w)
+    elif f.kind == TOLERANCE_MAP:
+        for k, v in value.items():
+            _walk(Field(str(k), TOLERANCE, f.doc), v, path + (k,), w)
+    elif f.kind == INTERVAL:
+        if len(value) != 2:
+            w.add(path, f"{len(value)} value(s), not 2", "[low, high]")
+        for i, item in enumerate(value):
+            if not (isinstance(item, str) or _is_number(item)):
+                w.add(path + (i,), f"expected a number, got {_type_name(item)}", "a number")
 
 
 def validate_structure(data: Any) -> list[StructureProblem]:
@@ -331,6 +413,15 @@ def _schema(f: Field) -> dict[str, Any]:
     elif f.kind == TOLERANCE:
         out = {"anyOf": [{"type": "number"}, {"type": "string", "minLength": 1},
                          _schema(Field(f.name, SECTION, f.doc, children=TOLERANCE_FIELDS))]}
+    elif f.kind == AXES:
+        out = {"type": "array", "minItems": 1,
+               "items": {"type": "string", "pattern": r"^[A-Za-z][A-Za-z0-9_]*=[^:]+:[^:]+:[0-9]+$"}}
+    elif f.kind == SECTIONS:
+        out = {"type": "array", "items": _schema(Field(f.name, SECTION, f.doc, children=f.children))}
+    elif f.kind == TOLERANCE_MAP:
+        out = {"type": "object", "additionalProperties": _schema(Field(f.name, TOLERANCE, f.doc))}
+    elif f.kind == INTERVAL:
+        out = {"type": "array", "minItems": 2, "maxItems": 2, "items": number_or_expr}
     elif f.kind == SECTION:
         out = {
             "type": "object",
@@ -366,6 +457,8 @@ _KIND_TEXT = {
     STR: "string", INT: "integer (or expression)", BOOL: "true/false", NAME: "name", NAMES: "list of names",
     EXPR: "expression", NUMBER: "number (or expression)", ENUM: "one of", EXPR_MAP: "mapping name → expression",
     ENUM_MAP: "mapping id → status", SECTION: "section", TOLERANCE: "expected value",
+    AXES: "list of NAME=START:STOP:COUNT", SECTIONS: "list of sections", TOLERANCE_MAP: "mapping name → expected value",
+    INTERVAL: "[low, high]",
 }
 
 
@@ -378,6 +471,8 @@ def field_paths(f: Field = SPEC, prefix: str = "") -> list[tuple[str, Field]]:
         out.append((path, c))
         if c.kind == SECTION:
             out += field_paths(c, path + ".")
+        elif c.kind == SECTIONS:
+            out += field_paths(c, path + "[].")
         elif c.kind == TOLERANCE:
             out += field_paths(Field(c.name, SECTION, c.doc, children=TOLERANCE_FIELDS), path + ".")
     return out

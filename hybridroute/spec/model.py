@@ -13,6 +13,7 @@ from types import MappingProxyType
 
 import sympy
 
+from hybridroute.family.axes import Axis
 from hybridroute.options import CheckOptions, SimulationOptions
 from hybridroute.symbolic.involution import reversing_map
 
@@ -51,6 +52,57 @@ class Expectations:
 
 
 @dataclass(frozen=True)
+class MemberExpectation:
+    """An expected member of the spec's family: its grid point ``at`` (axis name → grid value)
+    and what it should measure (all optional besides ``at``)."""
+
+    at: Mapping[str, float]
+    outcome: str | None = None
+    verdict: str | None = None
+    period: Tolerance | None = None
+    t_impact: Tolerance | None = None
+    Lambda0: int | None = None
+    Lambda1: int | None = None
+    solved: Mapping[str, Tolerance] = field(default_factory=lambda: MappingProxyType({}))
+
+    def label(self) -> str:
+        """``xi=0.9``: how the report names the member."""
+        return ",".join(f"{k}={v:g}" for k, v in self.at.items())
+
+
+@dataclass(frozen=True)
+class BoundaryExpectation:
+    """A stability boundary expected on ``axis``, of ``kind``, located within ``within``."""
+
+    axis: str
+    kind: str
+    within: tuple[float, float]
+
+
+@dataclass(frozen=True)
+class FamilyExpectations:
+    """The ``family.expect:`` section."""
+
+    members: tuple[MemberExpectation, ...] = ()
+    stable: int | None = None
+    boundaries: tuple[BoundaryExpectation, ...] = ()
+    boundary_count: int | None = None
+
+
+@dataclass(frozen=True)
+class FamilyDeclaration:
+    """The spec's default family (``family:``): the axes, the solved names, the periods per member,
+    τ, and the expectations. Its names were checked as ``--vary`` / ``--solve`` are
+    (:func:`hybridroute.family.axes.name_problems`)."""
+
+    vary: tuple[Axis, ...]
+    solve: tuple[str, ...] = ()
+    periods: int = 1
+    tolerance: float | None = None
+    expect: FamilyExpectations | None = None
+
+
+@dataclass(frozen=True)
 class Spec:
     """A validated spec. Expressions are sympy; numbers are exact.
 
@@ -70,6 +122,7 @@ class Spec:
         fixed_point: γ* = (x*, ẋ*) in state order, exact; ``fixed_point_given`` says which
             components the user gave (the rest were completed from Φ(s) = s).
         locations: field path (e.g. ``"guard.h"``) → where it is in the file.
+        family: the default family (``family:``), or None.
     """
 
     file: str
@@ -92,6 +145,7 @@ class Spec:
     check: CheckOptions
     expect: Expectations | None
     locations: Mapping[str, Location]
+    family: FamilyDeclaration | None = None
 
     # -- views in the notation of docs/math.md ----------------------------------------------------
     @property
