@@ -57,3 +57,20 @@ expect:
     vector_field_reversible: pass
     reset_matches_Phi: pass
     zeno_reset_clear: warn    # Delta(S) ⊂ S: the reset lands on the guard (docs/math.md §2 caveat)
+# The default family (hybridroute family specs/slip.yaml; hybridroute report runs and judges it):
+# three mid-stance orbits. Delta = Phi on all of S for every member, so P∘P = id and each spectrum is
+# {-1, 1, 1} (docs/math.md §5, §9): every member is neutrally stable and, all eigenvalues being pinned
+# on the unit circle, no stability boundary can lie between them. The member at xi = 0.9 is the
+# spec's gamma*: its period is the reference of expect: above (bench/reference_values.py).
+family:
+  vary: [xi=0.85:0.95:3]
+  expect:
+    members:
+      - at: {xi: 0.9}
+        outcome: periodic
+        period: {value: 0.3536550992041192, rtol: 1.0e-8}
+        Lambda0: 0
+        Lambda1: 3
+        verdict: neutrally-stable
+    stable: 3
+    boundary_count: 0

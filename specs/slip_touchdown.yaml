@@ -51,3 +51,20 @@ expect:
   Lambda0: 1
   Lambda1: 1
   verdict: unstable
+# The default family: gamma* = (xi, 0, 0, phi_dot) with phi_dot solved so that the impact lands on the
+# locus phi = phi0 (Delta = Phi there), for three leg lengths. At xi = 0.9 the solution is phi_dot = 1,
+# the gamma* that phi0 was computed from (bench/slip_touchdown_angle.py, plain solve_ivp); rtol 1e-7:
+# the solve stops at |Delta - Phi| <= 10 (rtol (1 + |s-|) + atol) ~ 3e-9 and d(phi)/d(phi_dot) at the
+# impact is of order 0.1, so phi_dot is within ~3e-8. Its period and spectrum are the expect: above.
+family:
+  vary: [xi=0.86:0.9:3]
+  solve: [phi_dot]
+  expect:
+    members:
+      - at: {xi: 0.9}
+        outcome: periodic
+        solved: {phi_dot: {value: 1.0, rtol: 1.0e-7}}
+        period: {value: 0.35365509920417714, rtol: 1.0e-8}
+        Lambda0: 1
+        Lambda1: 1
+        verdict: unstable

@@ -39,6 +39,12 @@ def report(
     `period: {value: 0.3537, rtol: 1e-6}`, `Lambda1: 3`, `verdict: neutrally-stable`,
     `checks: {routhian_invariant: pass}`. A result outside its expectation fails.
 
+    A spec's optional family: section declares a family of orbits (docs/family.md): the report
+    runs it as `hybridroute family SPEC` does (on the spec's share of --jobs, within --timeout),
+    shows its members and stability boundaries, and judges its expect:, e.g. `stable: 3`,
+    `boundaries: [{axis: q, kind: fold, within: [0.34, 0.36]}]`, `members: [{at: {q: 0},
+    verdict: neutrally-stable}]`.
+
     Example:  hybridroute report specs/ --out report/ --jobs 2
 
     Exit codes: 0 every spec certified and as expected; 1 some spec failed (a check, the

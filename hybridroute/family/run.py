@@ -19,9 +19,9 @@ from hybridroute.numeric.model import NumericModel
 from hybridroute.options import SimulationOptions
 
 from . import io
+from .axes import overlap_problems
 from .boundaries import BISECTION_RTOL, Boundary, Pinned, has_spectrum, locate, outside, pinned_eigenvalues
 from .engines import Engine, ScipyEngine
-from .axes import overlap_problems
 from .grid import Axis, FamilyInputError, Grid, check_names
 from .member import MU, MemberResult
 from .solve import Solution, SolveOutcome, locus_codimension, solve_member
