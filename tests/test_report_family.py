@@ -83,6 +83,8 @@ def test_a_family_whose_expectations_hold(tmp_path: Path) -> None:
     names = {tc.get("name") for tc in junit.iter("testcase")}
     assert {"family", "expect: family.boundaries[0]", "expect: family.stable"} <= names
     assert "### Family" in md and "| q | flip |" in md
+    html = (tmp_path / "report" / "index.html").read_text()
+    assert ">Family</h3>" in html and "neutrally-stable" in html
 
 
 def test_a_missed_family_expectation_fails_the_report_and_says_which(tmp_path: Path) -> None:
@@ -116,16 +118,19 @@ def test_a_missed_family_expectation_fails_the_report_and_says_which(tmp_path: P
     assert "expect: family.stable: expected 4, got 3" in failures_md
 
 
-def test_report_and_family_give_the_same_members(tmp_path: Path) -> None:
-    # report on one spec with --jobs 2 gives the family both jobs (a pool of 2 processes); family
-    # --jobs 1 runs the members in its own process: the same code on the same inputs, the same numbers
-    spec = gain_with("    stable: 3\n", tmp_path)
-    code, results, _, _ = report(tmp_path, str(spec), "--jobs", "2")
+def report_and_family(tmp_path: Path, spec: Path, jobs: str) -> tuple[dict, dict]:
+    """The family of ``report SPEC --jobs JOBS`` (results.json) and of ``family SPEC --jobs 1 --json``."""
+    code, results, _, _ = report(tmp_path, str(spec), "--jobs", jobs)
     assert code == EXIT_OK
     r = CliRunner().invoke(app, ["family", str(spec), "--jobs", "1", "--json"])
     assert r.exit_code == EXIT_OK
-    cli = json.loads(r.stdout)
-    fam = results["specs"][0]["family"]
+    return results["specs"][0]["family"], json.loads(r.stdout)
+
+
+def test_report_and_family_give_the_same_members(tmp_path: Path) -> None:
+    # report on one spec with --jobs 2 gives the family both jobs (a pool of 2 processes); family
+    # --jobs 1 runs the members in its own process: the same code on the same inputs, the same numbers
+    fam, cli = report_and_family(tmp_path, gain_with("    stable: 3\n", tmp_path), "2")
     assert [a["values"] for a in fam["axes"]] == [a["values"] for a in cli["axes"]]
     keys = cli["members"][0].keys()
     assert [{k: m[k] for k in keys} for m in fam["members"]] == cli["members"]
@@ -134,12 +139,7 @@ def test_report_and_family_give_the_same_members(tmp_path: Path) -> None:
 
 def test_the_shipped_touchdown_family_agrees_with_family_and_with_a_shooting_reference(tmp_path: Path) -> None:
     spec = SPECS / "slip_touchdown.yaml"
-    code, results, _, _ = report(tmp_path, str(spec), "--jobs", "1")
-    assert code == EXIT_OK
-    r = CliRunner().invoke(app, ["family", str(spec), "--jobs", "1", "--json"])
-    assert r.exit_code == EXIT_OK
-    cli = json.loads(r.stdout)
-    fam = results["specs"][0]["family"]
+    fam, cli = report_and_family(tmp_path, spec, "1")
     assert [{k: m[k] for k in cli["members"][0]} for m in fam["members"]] == cli["members"]
     # the spec's phi0 is the lift-off angle of gamma* = (0.9, 0, 0, 1); shooting phi_dot* for it
     # with plain solve_ivp gives back 1, and the sensitivity d phi-/d phi_dot* justifies the spec's rtol
@@ -228,3 +228,25 @@ def test_a_declared_solve_refused_at_run_time_is_a_located_report_error(tmp_path
 def test_the_family_gets_its_share_of_the_jobs() -> None:
     assert [family_share(2, 1), family_share(2, 2), family_share(4, 2), family_share(1, 1), family_share(3, 2)] == \
         [2, 1, 2, 1, 1]
+
+
+def test_a_family_that_did_not_finish_is_an_error_and_misses_its_expectations() -> None:
+    from hybridroute.report.judge import judge
+    from hybridroute.spec.model import BoundaryExpectation, FamilyExpectations
+
+    expect = FamilyExpectations(stable=1, boundaries=(BoundaryExpectation("q", "fold", (0.3, 0.4)),))
+    cases = judge(expect=None, check={"ok": True, "checks": []}, simulation={"ok": True, "period": 1.0},
+                  declares_family=True, family_expect=expect, family_error="did not finish within 5 s")
+    family = [c for c in cases if c.kind == "family" or c.name.startswith("family.")]
+    assert [(c.kind, c.name, c.status) for c in family] == [
+        ("family", "family", "error"), ("expect", "family.stable", "failed"), ("expect", "family.boundaries[0]", "failed")]
+    assert all("the family did not finish: did not finish within 5 s" in c.message for c in family)
+    # a spec without a family: section has no family case at all
+    assert not [c for c in judge(expect=None, check={"ok": True, "checks": []}, simulation={"ok": True})
+                if c.kind == "family"]
+
+
+def test_the_command_line_refuses_a_grid_too_large(tmp_path: Path) -> None:
+    r = CliRunner().invoke(app, ["family", str(GAIN), "--jobs", "1", "--vary", "q=0:1:1001", "--vary", "a=0:1:1000"])
+    assert r.exit_code == EXIT_INPUT
+    assert "--vary: a grid of 1001000 members is too large (at most 1000000 members" in r.stderr

@@ -225,13 +225,18 @@ def run_cli(path: Path) -> tuple[int, str, str]:
 @pytest.mark.parametrize(("changes", "expected"), [c[1:] for c in CASES + REDUCTION_CASES],
                          ids=[c[0] for c in CASES + REDUCTION_CASES])
 def test_bad_spec_gives_exact_lines_and_exit_2(tmp_path: Path, changes: dict[int, str], expected: list[str]) -> None:
-    path = tmp_path / "bad.yaml"
-    path.write_text(variant(changes))
+    assert_refused(tmp_path / "bad.yaml", variant(changes), expected)
+    assert not (tmp_path / "MARKER").exists()
+
+
+def assert_refused(path: Path, text: str, expected: list[str]) -> None:
+    """The spec ``text``, written to ``path``, is refused with exit 2 and exactly the ``expected``
+    lines (each ``LINE:COL: field: message (expected)``, the file's name in front), no traceback."""
+    path.write_text(text)
     code, stdout, stderr = run_cli(path)
     assert code == EXIT_INPUT
     assert "Traceback" not in stderr + stdout
     assert stderr.splitlines() == [f"{path}:{line}" for line in expected]
-    assert not (tmp_path / "MARKER").exists()
 
 
 def test_base_spec_is_valid() -> None:
@@ -274,7 +279,7 @@ def test_control_characters_in_keys_are_escaped(tmp_path: Path) -> None:
     assert stderr.splitlines() == [f"{path}:20:1: a\\nb\\x1b[2J: unknown field 'a\\nb\\x1b[2J' "
                                    "(one of: hybridroute, name, description, coordinates, cyclic, parameters, "
                                    "lagrangian, momentum, guard, reset, involution, fixed_point, simulation, "
-                                   "check, expect)"]
+                                   "check, expect, family)"]
 
 
 def test_non_printable_yaml_is_located(tmp_path: Path) -> None:

@@ -13,9 +13,8 @@ from pathlib import Path
 import pytest
 import yaml
 from test_schema import VALIDATOR
-from test_spec_errors import BASE, run_cli
+from test_spec_errors import BASE, assert_refused
 
-from hybridroute.errors import EXIT_INPUT
 from hybridroute.family.axes import AXIS_SYNTAX, Axis, axis_problem, name_problems, projector
 from hybridroute.family.grid import FamilyInputError, check_names
 from hybridroute.spec import parse_spec
@@ -94,18 +93,26 @@ family:
         "neutrally-stable, unstable, not-periodic; did you mean 'unstable'?)",
         "24:48: family.expect.boundaries[0].within: 1 value(s), not 2 ([low, high])",
     ]),
+    ("too-large", """\
+family:
+  vary: [r=0.9:1.1:1001, k=1:2:1000, m=1:2:1000001]
+""", [
+        # 1001 x 1000 = 1 001 000 members, and one COUNT alone above the bound of 10^6
+        f"21:38: family.vary[2]: 'm=1:2:1000001': COUNT must be at most 1000000 ({AXIS_SYNTAX})",
+    ]),
+    ("too-large-grid", """\
+family:
+  vary: [r=0.9:1.1:1001, k=1:2:1000]
+""", [
+        "21:9: family.vary: a grid of 1001000 members is too large (at most 1000000 members: fewer or coarser axes)",
+    ]),
 ]
 
 
 @pytest.mark.parametrize(("section", "expected"), [c[1:] for c in CASES], ids=[c[0] for c in CASES])
 def test_a_bad_family_section_gives_exact_located_lines_and_exit_2(tmp_path: Path, section: str,
                                                                     expected: list[str]) -> None:
-    path = tmp_path / "bad.yaml"
-    path.write_text(spec_with(section))
-    code, stdout, stderr = run_cli(path)
-    assert code == EXIT_INPUT
-    assert "Traceback" not in stderr + stdout
-    assert stderr.splitlines() == [f"{path}:{line}" for line in expected]
+    assert_refused(tmp_path / "bad.yaml", spec_with(section), expected)
 
 
 def test_a_good_section_is_read_with_its_grid_values() -> None:

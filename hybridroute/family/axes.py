@@ -22,6 +22,9 @@ from hybridroute.errors import EXIT_INPUT, HybridRouteError
 MU = "mu"  #: the name of the momentum on a family axis
 FREE_RTOL = 1e-8  #: a γ* component is free in Fix(Φ) when its rows of (I + DΦ)/2 have rank this far above 0
 AXIS_SYNTAX = "NAME=START:STOP:COUNT, e.g. xi=0.85:0.95:11"
+#: members of one family at most (the product of the axes' counts): the grid and its records are held
+#: in memory, so a count is bounded before any value is computed (10⁶: the issue's cluster-sized family)
+MAX_MEMBERS = 1_000_000
 
 
 class FamilyInputError(HybridRouteError):
@@ -52,10 +55,9 @@ class Axis:
         """The index of the grid value equal to ``value`` (to 1e-9 of the axis's spacing, so that a
         value written with fewer digits than ``linspace`` prints still names its member), else None."""
         spacing = abs(self.stop - self.start) / (self.count - 1) if self.count > 1 else 1.0 + abs(self.start)
-        for k, v in enumerate(self.values):
-            if abs(v - value) <= 1e-9 * spacing:
-                return k
-        return None
+        values = np.asarray(self.values)
+        k = int(np.argmin(np.abs(values - value)))
+        return k if abs(float(values[k]) - value) <= 1e-9 * spacing else None
 
 
 @dataclass(frozen=True)
@@ -90,6 +92,8 @@ def axis_problem(text: str) -> tuple[Axis | None, str]:
         return None, f"COUNT '{parts[2]}' is not a whole number"
     if count < 1:
         return None, "COUNT must be at least 1"
+    if count > MAX_MEMBERS:
+        return None, f"COUNT must be at most {MAX_MEMBERS}"
     if count > 1 and start == stop:
         return None, "START equals STOP with COUNT > 1"
     return Axis(name, start, stop, count), ""
@@ -105,6 +109,14 @@ def parse_vary(text: str, where: str = "--vary") -> Axis:
     if axis is None:
         raise FamilyInputError(f"{where}: {text!r}: {what} (expected {AXIS_SYNTAX})")
     return axis
+
+
+def grid_problem(axes: Sequence[Axis]) -> tuple[str, str] | None:
+    """(message, expected) when the grid of ``axes`` has more than :data:`MAX_MEMBERS` members, else None."""
+    size = math.prod(a.count for a in axes)
+    if size > MAX_MEMBERS:
+        return f"a grid of {size} members is too large", f"at most {MAX_MEMBERS} members: fewer or coarser axes"
+    return None
 
 
 def projector(phi_jacobian: np.ndarray) -> np.ndarray:
@@ -161,5 +173,5 @@ def overlap_problems(varied: Sequence[str], solved: Sequence[str]) -> list[NameP
             for k, name in enumerate(solved) if name in varied]
 
 
-__all__ = ["AXIS_SYNTAX", "MU", "Axis", "FamilyInputError", "NameProblem", "axis_problem", "free_of",
-           "name_problems", "overlap_problems", "parse_vary", "projector"]
+__all__ = ["AXIS_SYNTAX", "MAX_MEMBERS", "MU", "Axis", "FamilyInputError", "NameProblem", "axis_problem", "free_of",
+           "grid_problem", "name_problems", "overlap_problems", "parse_vary", "projector"]

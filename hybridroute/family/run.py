@@ -19,7 +19,7 @@ from hybridroute.numeric.model import NumericModel
 from hybridroute.options import SimulationOptions
 
 from . import io
-from .axes import overlap_problems
+from .axes import grid_problem, overlap_problems
 from .boundaries import BISECTION_RTOL, Boundary, Pinned, has_spectrum, locate, outside, pinned_eigenvalues
 from .engines import Engine, ScipyEngine
 from .grid import Axis, FamilyInputError, Grid, check_names
@@ -148,6 +148,9 @@ def run_family(model: NumericModel, axes: Sequence[Axis], solve: Sequence[str] =
     names = [a.name for a in axes]
     if not axes:
         raise FamilyInputError("--vary: at least one axis is needed (NAME=START:STOP:COUNT)")
+    too_large = grid_problem(axes)
+    if too_large is not None:
+        raise FamilyInputError(f"--vary: {too_large[0]} ({too_large[1]})")
     check_names(model, names, "--vary")
     if solve:
         check_names(model, solve, "--solve")

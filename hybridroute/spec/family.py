@@ -22,6 +22,7 @@ from hybridroute.family.axes import (
     AXIS_SYNTAX,
     Axis,
     axis_problem,
+    grid_problem,
     name_problems,
     overlap_problems,
     projector,
@@ -74,6 +75,10 @@ def read_family(b: _Builder, data: dict[str, Any], spec_name: str, state: Sequen
         else:
             axes.append((i, axis))
     all_axes = isinstance(vary, list) and len(axes) == len(vary) and bool(axes)
+    too_large = grid_problem([a for _, a in axes]) if all_axes else None
+    if too_large is not None:
+        b.add(FAMILY + ("vary",), *too_large)
+        all_axes = False
     raw_solve = raw.get("solve")
     solve = [str(n) for n in raw_solve] if isinstance(raw_solve, list) else []
     names = [a.name for _, a in axes]

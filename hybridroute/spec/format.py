@@ -304,11 +304,7 @@ def _walk(f: Field, value: Any, path: tuple[str | int, ...], w: _Walker) -> None
         extra = f"; did you mean '{hint[0]}'?" if hint else ""
         w.add(path, f"unknown value '{value}'", "one of: " + ", ".join(f.choices) + extra)
     if f.kind == NAMES:
-        if not value:
-            w.add(path, "the list is empty", "at least one name")
-        for i, item in enumerate(value):
-            if not isinstance(item, str):
-                w.add(path + (i,), f"expected a name, got {_type_name(item)}", "a name")
+        _strings(value, path, w, "a name", "at least one name")
     if f.kind == EXPR_MAP:
         for k, v in value.items():
             if not (isinstance(v, str) or _is_number(v)):
@@ -337,14 +333,19 @@ def _walk(f: Field, value: Any, path: tuple[str | int, ...], w: _Walker) -> None
                 w.add(path + (c.name,), f"missing required field '{c.name}'", what[:1].lower() + what[1:])
 
 
+def _strings(value: list[Any], path: tuple[str | int, ...], w: _Walker, item: str, at_least: str) -> None:
+    """A non-empty list whose items are strings (names, axes)."""
+    if not value:
+        w.add(path, "the list is empty", at_least)
+    for i, x in enumerate(value):
+        if not isinstance(x, str):
+            w.add(path + (i,), f"expected {item}, got {_type_name(x)}", item)
+
+
 def _walk_family_kind(f: Field, value: Any, path: tuple[str | int, ...], w: _Walker) -> None:
     """The kinds of the ``family:`` section: their items (their meaning is checked by the spec reader)."""
     if f.kind == AXES:
-        if not value:
-            w.add(path, "the list is empty", "at least one axis NAME=START:STOP:COUNT")
-        for i, item in enumerate(value):
-            if not isinstance(item, str):
-                w.add(path + (i,), f"expected NAME=START:STOP:COUNT, got {_type_name(item)}", "an axis")
+        _strings(value, path, w, "NAME=START:STOP:COUNT", "at least one axis NAME=START:STOP:COUNT")
     elif f.kind == SECTIONS:
         item_field = Field(f.name, SECTION, f.doc, children=f.children)
         for i, item in enumerate(value):
