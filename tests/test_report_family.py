@@ -49,9 +49,9 @@ def gain_with(expect: str, tmp_path: Path) -> Path:
     return path
 
 
-def report(tmp_path: Path, *args: str) -> tuple[int, dict, ET.Element, str]:
+def report(tmp_path: Path, *args: str, plots: bool = False) -> tuple[int, dict, ET.Element, str]:
     out = tmp_path / "report"
-    r = CliRunner().invoke(app, ["report", *args, "--out", str(out), "--no-plots"])
+    r = CliRunner().invoke(app, ["report", *args, "--out", str(out), "--plots" if plots else "--no-plots"])
     results = json.loads((out / "results.json").read_text())
     return r.exit_code, results, ET.parse(out / "junit.xml").getroot(), (out / "report.md").read_text()
 
@@ -69,7 +69,7 @@ def test_a_family_whose_expectations_hold(tmp_path: Path) -> None:
       - {{axis: q, kind: fold, within: [0.349, 0.351]}}
     boundary_count: 2
 """, tmp_path)
-    code, results, junit, md = report(tmp_path, str(spec), "--jobs", "1")
+    code, results, junit, md = report(tmp_path, str(spec), "--jobs", "1", plots=True)
     assert code == EXIT_OK
     (row,) = results["specs"]
     family = {e["name"]: e for e in row["expectations"] if e["name"].startswith("family.")}
@@ -85,6 +85,7 @@ def test_a_family_whose_expectations_hold(tmp_path: Path) -> None:
     assert "### Family" in md and "| q | flip |" in md
     html = (tmp_path / "report" / "index.html").read_text()
     assert ">Family</h3>" in html and "neutrally-stable" in html
+    assert "The declared family: the period and every |λ| against the axis" in html  # family --plot's figure
 
 
 def test_a_missed_family_expectation_fails_the_report_and_says_which(tmp_path: Path) -> None:

@@ -53,3 +53,22 @@ def draw(result: Any, system: Any = None) -> tuple[tuple[Plot, ...], str]:
             kind = Path(p).stem.rsplit("_", 1)[-1]
             plots.append(Plot(_CAPTIONS.get(kind, Path(p).stem), base64.b64encode(Path(p).read_bytes()).decode("ascii")))
     return tuple(plots), "" if plots else "No figures: the simulation produced no trajectory."
+
+
+_FAMILY_CAPTIONS = {
+    "family": "The declared family: the period and every |λ| against the axis (stable stretches shaded, "
+              "stability boundaries dashed)",
+    "stability_map": "The declared family: max |λ| over the grid, centred on 1, with the located boundary points",
+}
+
+
+def draw_family(result: Any) -> tuple[Plot, ...]:
+    """The figures of a :class:`~hybridroute.family.run.FamilyResult` (those of ``family --plot``);
+    none without matplotlib (the simulation's figures already say so)."""
+    if not matplotlib_available():
+        return ()
+    from hybridroute.family.plots import write_plots
+
+    with tempfile.TemporaryDirectory(prefix="hybridroute-plots-") as folder:
+        return tuple(Plot(_FAMILY_CAPTIONS.get(p.stem, p.stem), base64.b64encode(p.read_bytes()).decode("ascii"))
+                     for p in write_plots(result, Path(folder)))

@@ -247,6 +247,7 @@ def _run(path: str, progress: _Progress, want_plots: bool) -> None:
     progress.update(stage="simulate")
     result = simulate(system)
     progress.update(simulation=result.to_dict())
+    swept = None
     if spec.family is not None:
         progress.update(stage="family")
         from hybridroute.numeric.compile import compiled_model
@@ -254,7 +255,8 @@ def _run(path: str, progress: _Progress, want_plots: bool) -> None:
         from .family import family_object, located, run_declared
 
         try:
-            progress.update(family=family_object(run_declared(compiled_model(system), spec.family, FAMILY_JOBS)))
+            swept = run_declared(compiled_model(system), spec.family, FAMILY_JOBS)
+            progress.update(family=family_object(swept))
         except HybridRouteError as exc:  # what only the compiled model can refuse: located at the section
             progress.update(family_error=located(spec, exc))
     if want_plots:
@@ -262,6 +264,10 @@ def _run(path: str, progress: _Progress, want_plots: bool) -> None:
         from .figures import draw
 
         drawn, note = draw(result, system)
+        if swept is not None:
+            from .figures import draw_family
+
+            drawn += draw_family(swept)
         progress.update(plots=drawn, plot_note=note)
 
 
