@@ -177,7 +177,14 @@ def residuals(pairs: Sequence[Pair], variables: Sequence[sympy.Symbol], points: 
     if not pairs:
         return Numeric(len(points), 0, 0.0, None)
     fn = compile_mpmath(variables, [p.lhs for p in pairs] + [p.rhs for p in pairs])
-    k = len(pairs)
+    return residuals_of(lambda point: evaluate(fn, point, digits), [p.label for p in pairs], points, names, digits)
+
+
+def residuals_of(values_at: Callable[[Point], list | None], labels: Sequence[str], points: Sequence[Point],
+                 names: Sequence[str], digits: int) -> Numeric:
+    """:func:`residuals` for an identity evaluated by ``values_at(point)``: the k left-hand sides
+    then the k right-hand sides (k = ``len(labels)``), or None where they are not defined."""
+    k = len(labels)
     used = skipped = 0
     worst_abs = 0.0
     worst_rel = mpmath.mpf(0)
@@ -185,19 +192,19 @@ def residuals(pairs: Sequence[Pair], variables: Sequence[sympy.Symbol], points: 
     with mpmath.workdps(digits):
         threshold = mpmath.mpf(10) ** (-(digits // 2))
         for point in points:
-            values = evaluate(fn, point, digits)
+            values = values_at(point)
             if values is None:
                 skipped += 1
                 continue
             used += 1
-            for i, pair in enumerate(pairs):
+            for i, label in enumerate(labels):
                 lhs, rhs = values[i], values[k + i]
                 r = abs(lhs - rhs)
                 rel = r / max(1, abs(lhs), abs(rhs))
                 worst_abs = max(worst_abs, float(r))
                 if rel > threshold and rel > worst_rel:
                     worst_rel = rel
-                    worst = Counterexample({n: float(v) for n, v in zip(names, point, strict=True)}, float(r), pair.label)
+                    worst = Counterexample({n: float(v) for n, v in zip(names, point, strict=True)}, float(r), label)
     return Numeric(used, skipped, worst_abs, worst)
 
 
@@ -220,11 +227,21 @@ def decide(pairs: Sequence[Pair], variables: Sequence[sympy.Symbol], points: Seq
     else:
         diffs = [(p.label, (restrict or (lambda e: e))(p.lhs - p.rhs)) for p in pairs]
         symbolic = simplify_to_zero(diffs, seconds)
+    numeric = bounded_numeric(lambda: residuals(pairs, variables, points, names, digits), len(points), seconds)
+    return combine(symbolic, numeric)
+
+
+def bounded_numeric(compute: Callable[[], Numeric], points: int, seconds: float) -> Numeric:
+    """``compute()`` within :func:`numeric_seconds` of ``seconds``; no evidence when it runs out."""
     try:
-        numeric = timeboxed(lambda: residuals(pairs, variables, points, names, digits),
-                            numeric_seconds(seconds), "numeric evidence")
+        return timeboxed(compute, numeric_seconds(seconds), "numeric evidence")
     except SymbolicTimeout:  # an expression mpmath takes forever on: no numeric evidence
-        numeric = Numeric(0, len(points), 0.0, None, timed_out=True)
+        return Numeric(0, points, 0.0, None, timed_out=True)
+
+
+def combine(symbolic: Symbolic, numeric: Numeric) -> Decision:
+    """The decision from both kinds of evidence: a numeric counterexample fails the identity;
+    residuals within the threshold at some points, or an exact proof, make it hold."""
     if numeric.counterexample is not None:
         return Decision(False, Evidence.numeric, symbolic, numeric)
     if numeric.points:

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import mpmath
 import numpy as np
@@ -19,6 +19,7 @@ import sympy
 from hybridroute.errors import HybridRouteError, SymbolicTimeout
 from hybridroute.timebox import timeboxed
 
+from . import massmatrix
 from .context import Context
 from .evidence import compile_mpmath, evaluate
 from .result import CheckResult, Counterexample
@@ -138,6 +139,43 @@ def lie_derivatives(ctx: Context) -> tuple[sympy.Expr, sympy.Expr, sympy.Expr]:
     return h, lie, lie2
 
 
+def _mass_matrix_lie(ctx: Context, s: tuple[float, ...]) -> tuple[Any, Any, list[Any], list[Any]] | None:
+    """(L_X h, L_X² h, ∇h, X) at ``s`` in the mass-matrix form, from M ẍ = f solved in mpmath
+    (:func:`.massmatrix.lie_values`): no X as expressions."""
+    system = ctx.system
+    assert system is not None
+    evaluator = massmatrix.field_evaluator(ctx)
+    h = ctx.num(system.guard)
+    grad_h = compile_mpmath(system.state, [sympy.diff(h, v) for v in system.state])
+    with mpmath.workdps(ctx.digits):
+        return massmatrix.lie_values(evaluator, grad_h, tuple(mpmath.mpf(v) for v in s))
+
+
+def _transversal_values(ctx: Context, s: tuple[float, ...]) -> list | None:
+    """[L_X h, L_X² h, ∇h..., X...] at ``s`` in mpmath, or None where they are not defined."""
+    system = ctx.system
+    assert system is not None
+    if system.mass_matrix_form:
+        out = _mass_matrix_lie(ctx, s)
+        return None if out is None else [out[0], out[1], *out[2], *out[3]]
+    h, lie, lie2 = lie_derivatives(ctx)
+    grad = [sympy.diff(h, v) for v in system.state]
+    X = [ctx.num(e) for e in system.explicit_field]
+    return _at(ctx, [lie, lie2] + grad + X, s)
+
+
+def _h_lie_at(ctx: Context, s: tuple[float, ...]) -> list | None:
+    """[h, L_X h] at ``s`` in mpmath, or None where they are not defined."""
+    system = ctx.system
+    assert system is not None
+    h = ctx.num(system.guard)
+    if system.mass_matrix_form:
+        out = _mass_matrix_lie(ctx, s)
+        h_value = _at(ctx, [h], s)
+        return None if out is None or h_value is None else [h_value[0], out[0]]
+    return _at(ctx, [h, lie_derivatives(ctx)[1]], s)
+
+
 def guard_transversal(ctx: Context, impact: ImpactPoint) -> CheckResult:
     """L_X h ≠ 0 at s⁻, by a margin that integration error cannot fake.
 
@@ -155,10 +193,7 @@ def guard_transversal(ctx: Context, impact: ImpactPoint) -> CheckResult:
     assert s is not None
     system = ctx.system
     assert system is not None
-    h, lie, lie2 = lie_derivatives(ctx)
-    grad = [sympy.diff(h, v) for v in system.state]
-    X = [ctx.num(e) for e in system.explicit_field]
-    values = _at(ctx, [lie, lie2] + grad + X, s)
+    values = _transversal_values(ctx, s)
     if values is None:
         return CheckResult("guard_transversal", "undecided", "numeric",
                            "L_X h cannot be evaluated at the impact point", None, 1, 1)
@@ -284,7 +319,7 @@ def zeno_reset_clear(ctx: Context, impact: ImpactPoint) -> CheckResult:
         assert impact.state is not None
         s_plus = _at(ctx, reset, impact.state)
         if s_plus is not None:
-            after_h = _at(ctx, [h, lie_derivatives(ctx)[1]], tuple(float(v) for v in s_plus))
+            after_h = _h_lie_at(ctx, tuple(float(v) for v in s_plus))
             if after_h is not None:
                 after = (float(after_h[0]), float(after_h[1]), tuple(float(v) for v in s_plus))
     direction = ctx.spec.guard_direction

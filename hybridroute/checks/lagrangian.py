@@ -31,6 +31,12 @@ from .result import CheckResult, Counterexample
 DOUBLE_EPS = 2.220446049250313e-16
 
 
+#: the largest quantity (in operations) that :func:`nonzero` simplifies. Above it the simplified
+#: form is too long to print anyway (the detail prints fewer than 40 operations), and simplify
+#: took 1.3 s on the 270-operation det ∂²L/∂q̇² of a double pendulum on a turntable
+SIMPLIFY_MAX_OPS = 100
+
+
 @dataclass(frozen=True)
 class Where:
     """The points a regularity check evaluates at: in ``tq`` (q, q̇) and ``tp`` (the state s)
@@ -65,12 +71,18 @@ class NonZero:
 
 def nonzero(label: str, value: sympy.Expr, star: dict[sympy.Symbol, sympy.Expr], variables: Sequence[sympy.Symbol],
             points: Sequence[Point], digits: int, seconds: float) -> NonZero:
-    """Decide whether ``value`` (numbers for parameters) is non-zero at γ* and near it."""
-    try:
-        simplified = timeboxed(lambda: sympy.simplify(value), seconds, f"simplify {label}")
-        finished = True
-    except SymbolicTimeout:
-        simplified, finished = value, False
+    """Decide whether ``value`` (numbers for parameters) is non-zero at γ* and near it.
+
+    ``value`` is simplified only when it has at most :data:`SIMPLIFY_MAX_OPS` operations: the
+    decision rests on its exact value at γ* and on the samples, which need no simplification;
+    the simplified form is printed (when short) and tells "0 identically" from "0 at γ*"."""
+    simplified, finished = value, False
+    if sympy.count_ops(value) <= SIMPLIFY_MAX_OPS:
+        try:
+            simplified = timeboxed(lambda: sympy.simplify(value), seconds, f"simplify {label}")
+            finished = True
+        except SymbolicTimeout:
+            pass
     at = simplified.subs(star)
     try:
         at_value = complex(sympy.N(at, digits))

@@ -9,12 +9,14 @@ fails only when X is not reversible either; otherwise it warns.
 
 from __future__ import annotations
 
+import mpmath
 import sympy
 
 from hybridroute.vocab import CheckStatus, Evidence
 
+from . import massmatrix
 from .context import Context, result
-from .evidence import Pair
+from .evidence import Pair, bounded_numeric, combine, residuals_of, simplify_to_zero
 from .result import CheckResult, Counterexample
 
 
@@ -45,19 +47,35 @@ def involution_Phi(ctx: Context) -> CheckResult:
 
 
 def vector_field_reversible(ctx: Context) -> CheckResult:
-    """X(Φ(s)) = −DΦ(s)·X(s) on TP: Φ is a reversing symmetry of the Routh vector field."""
+    """X(Φ(s)) = −DΦ(s)·X(s) on TP: Φ is a reversing symmetry of the Routh vector field.
+
+    In the mass-matrix form X is never written out: the proof is by the identities (i) and (ii)
+    of :mod:`.massmatrix` in M and f, and the numeric evidence solves M ẍ = f at each point."""
     system = ctx.system
     assert system is not None
+    labels = [f"X(Phi(s))[{n}] + (DPhi X)[{n}]" for n in system.state_names]
+    holds = "X(Phi(s)) = -DPhi(s) X(s): Phi reverses the Routh flow"
+    fails = ("X(Phi(s)) differs from -DPhi(s) X(s): Phi is not a reversing symmetry, so orbits from "
+             "Fix(Phi) need not be symmetric")
+    if system.mass_matrix_form:
+        d = ctx.domain
+        symbolic = simplify_to_zero(massmatrix.structure_pairs(system, ctx.num), ctx.seconds)
+        values = massmatrix.reversibility_values(ctx, d.variables)
+        numeric = bounded_numeric(lambda: residuals_of(values, labels, d.tp, d.names, ctx.digits), len(d.tp),
+                                  ctx.seconds)
+        ev = combine(symbolic, numeric)
+        how = ("; mass-matrix form: the proof is DF^T M(Phi(s)) DF = M(s) and DF^T f(Phi(s)) = f(s) + "
+               "DF^T M(Phi(s)) D2F[x_dot, x_dot], which give it where M is regular (docs/math.md §3)"
+               if symbolic.proven else "")
+        how += "; the residuals solve M x_ddot = f at each point (mpmath LU)" if numeric.points else ""
+        return result("vector_field_reversible", ev, holds + how, fails + how)
     state = system.state
     phi = tuple(ctx.num(e) for e in system.phi)
     X = sympy.Matrix([ctx.num(e) for e in system.explicit_field])
     X_at_phi = _compose(tuple(X), phi, state)
     rhs = -(sympy.Matrix(phi).jacobian(sympy.Matrix(state)) * X)
-    ev = ctx.on_tp([Pair(f"X(Phi(s))[{n}] + (DPhi X)[{n}]", lhs, r)
-                    for n, lhs, r in zip(system.state_names, X_at_phi, rhs, strict=True)])
-    return result("vector_field_reversible", ev, "X(Phi(s)) = -DPhi(s) X(s): Phi reverses the Routh flow",
-                  "X(Phi(s)) differs from -DPhi(s) X(s): Phi is not a reversing symmetry, so orbits from "
-                  "Fix(Phi) need not be symmetric")
+    ev = ctx.on_tp([Pair(label, lhs, r) for label, lhs, r in zip(labels, X_at_phi, rhs, strict=True)])
+    return result("vector_field_reversible", ev, holds, fails)
 
 
 def routhian_invariant(ctx: Context, reversible: CheckResult) -> CheckResult:
@@ -93,7 +111,13 @@ def fixed_point_valid(ctx: Context) -> CheckResult:
     extra = ""
     if ctx.system is not None:
         system = ctx.system
-        for n, e in zip(system.state_names, system.explicit_field, strict=True):
+        if system.mass_matrix_form:  # X(γ*) by solving M ẍ = f there: no X as expressions
+            evaluator = massmatrix.field_evaluator(ctx)
+            if evaluator(tuple(mpmath.mpmathify(star[s]) for s in system.state)) is None:
+                return CheckResult("fixed_point_valid", CheckStatus.failed, Evidence.numeric,
+                                   "the vector field is not defined at gamma* (M or f is not finite there, "
+                                   "or M x_ddot = f has no unique solution)", Counterexample(names, float("inf"), "x_ddot"))
+        for n, e in ([] if system.mass_matrix_form else zip(system.state_names, system.explicit_field, strict=True)):
             v = sympy.N(ctx.num(e).subs(star), 30)
             if not (v.is_real and v.is_finite):
                 return CheckResult("fixed_point_valid", CheckStatus.failed, Evidence.symbolic,
@@ -104,6 +128,7 @@ def fixed_point_valid(ctx: Context) -> CheckResult:
             return CheckResult("fixed_point_valid", CheckStatus.warn, Evidence.symbolic,
                                "gamma* is in Fix(Phi) but lies on S (h(gamma*) = 0): the first crossing is "
                                "decided by the guard direction", None)
-        extra = f"; X(gamma*) is finite, h(gamma*) = {float(h):.6g}"
+        how = " (M x_ddot = f solved there)" if system.mass_matrix_form else ""
+        extra = f"; X(gamma*) is finite{how}, h(gamma*) = {float(h):.6g}"
     return CheckResult("fixed_point_valid", CheckStatus.passed, Evidence.symbolic,
                        "Phi(gamma*) = gamma* exactly" + extra, None)

@@ -354,9 +354,11 @@ def _reduce(spec: Spec, seconds: float) -> ReducedSystem:
     xdot_vec = sympy.Matrix(xdot)
     rhs = dR_dx - mixed * xdot_vec
     routh = tuple(simp(e) for e in (M * sympy.Matrix(xddot) + mixed * xdot_vec - dR_dx))
-    # f is what the generated code of the mass-matrix form evaluates; the explicit form keeps it
-    # as derived (nothing uses it there, and a simplification more would only cost time)
-    forcing = tuple(rhs) if explicit else tuple(_cancel(e, seconds) for e in rhs)
+    # f is what the generated code of the mass-matrix form evaluates, kept as derived from the
+    # cancelled ∂R/∂x and ∂R/∂ẋ in both forms: a cancel of the sum gained nothing on the rotor
+    # chain and the turntable pendulums and cost 0.2-0.5 s each (the generated code eliminates
+    # the common subexpressions anyway)
+    forcing = tuple(rhs)
     accelerations: tuple[sympy.Expr, ...] | None = None
     vector_field: tuple[sympy.Expr, ...] | None = None
     if explicit:
@@ -404,9 +406,19 @@ def _explicit_form(L: sympy.Expr, xdot: tuple[sympy.Symbol, ...], theta_dot: sym
     return off == 0 or _cancel(off, seconds) == 0
 
 
+#: an expression of more operations than this is not given to ``cancel`` in the mass-matrix form:
+#: on the 118-620-operation sums of a 5-link pendulum on a turntable each cancel ran into its
+#: bound without shortening anything, while the terms it does shorten (M's entries, ∂R/∂ẋ, Θ)
+#: have at most ~150; a size, not a time, keeps the outcome independent of the machine's load
+CANCEL_MAX_OPS = 200
+
+
 def _cancel(e: sympy.Expr, seconds: float) -> sympy.Expr:
-    """``sympy.cancel(e)`` (a normal form of rational functions, much cheaper than simplify) when it
-    finishes within a tenth of ``seconds`` and gives fewer operations; else ``e``."""
+    """``sympy.cancel(e)`` (a normal form of rational functions, much cheaper than simplify) when
+    ``e`` has at most :data:`CANCEL_MAX_OPS` operations, and it finishes within a tenth of
+    ``seconds`` and gives fewer operations; else ``e``."""
+    if sympy.count_ops(e) > CANCEL_MAX_OPS:
+        return e
     try:
         out = timeboxed(lambda: sympy.cancel(e), seconds / 10, "cancel")
     except SymbolicTimeout:

@@ -79,14 +79,20 @@ def zero_test(expr: sympy.Expr, variables: Iterable[sympy.Symbol], seconds: floa
               samples: int = 24, seed: int = 0, digits: int = 30) -> ZeroTest:
     """Decide whether ``expr`` is identically zero in ``variables``.
 
-    First exactly (``simplify`` within ``seconds``); if that does not reach 0 or runs out of time,
-    by evaluating at ``samples`` random points with ``digits`` significant digits. A non-zero
-    value at a point where the expression is defined is a counterexample, so a numeric "not
-    zero" is conclusive; a numeric "zero" is evidence, not proof.
+    First at one random point (a value that is not 0 where the expression is defined is a
+    counterexample, so no ``simplify`` is spent on an expression that plainly is not 0: that was
+    most of the Routh reduction of a pendulum on a turntable); then exactly (``simplify`` within
+    ``seconds``); if that does not reach 0 or runs out of time, by evaluating at ``samples``
+    random points with ``digits`` significant digits. A numeric "not zero" is conclusive; a
+    numeric "zero" is evidence, not proof.
     """
     variables = list(variables)
     if expr == 0:
         return ZeroTest(True, "symbolic")
+    probe = sample_point(variables, random.Random(seed + 1))
+    value = _abs_value(expr, probe, digits)
+    if value is not None and value > _zero_bound(digits):
+        return ZeroTest(False, "numeric", 1, value, {str(k): float(v) for k, v in probe.items()})
     timed_out = False
     try:
         simplified = timeboxed(lambda: sympy.simplify(expr), seconds, "simplify")
@@ -101,18 +107,30 @@ def zero_test(expr: sympy.Expr, variables: Iterable[sympy.Symbol], seconds: floa
         if used >= samples:
             break
         point = sample_point(variables, rng)
-        try:
-            value = complex(sympy.N(expr.subs(point), digits))
-        except (TypeError, ValueError, ZeroDivisionError):
-            continue
-        if value != value or abs(value) == float("inf"):  # NaN or inf: not a usable point
+        r = _abs_value(expr, point, digits)
+        if r is None:  # not defined, NaN or inf: not a usable point
             continue
         used += 1
-        r = abs(value)
-        if r > 10.0 ** (-(digits // 2)):  # far above the rounding of a digits-digit evaluation
+        if r > _zero_bound(digits):
             ce = {str(k): float(v) for k, v in point.items()}
             return ZeroTest(False, "numeric", used, r, ce, timed_out)
         worst = max(worst, r)
     if used == 0:
         return ZeroTest(None, "numeric", 0, 0.0, None, timed_out)
     return ZeroTest(True, "numeric", used, worst, None, timed_out)
+
+
+def _zero_bound(digits: int) -> float:
+    """|value| above this is not 0: far above the rounding of a ``digits``-digit evaluation."""
+    return 10.0 ** (-(digits // 2))
+
+
+def _abs_value(expr: sympy.Expr, point: dict[sympy.Symbol, sympy.Expr], digits: int) -> float | None:
+    """|expr| at ``point`` with ``digits`` digits; None where it is not defined or not finite."""
+    try:
+        value = complex(sympy.N(expr.subs(point), digits))
+    except (TypeError, ValueError, ZeroDivisionError):
+        return None
+    if value != value or abs(value) == float("inf"):
+        return None
+    return abs(value)
