@@ -173,27 +173,60 @@ def _turntable_reference(n: int):
     return field
 
 
-@pytest.mark.slow
-def test_five_link_pendulum_on_a_turntable() -> None:
-    # reduce and simulate (not check: its symbolic checks still need X as expressions, a 5 × 5
-    # LU solve of trigonometric entries, which takes minutes; issue 11 lists it as open)
-    from hybridroute.analysis.simulate import simulate
-
-    n = 5
-    spec = parse_spec(scaling_specs.turntable_pendulum(n), "turntable5.yaml")
-    system = reduce_spec(spec)
-    assert system.mass_matrix_form
-    result = simulate(system)  # its time is measured by bench/bench_scaling.py, not asserted here
-    # the reference: plain scipy on the full Euler–Lagrange equations, from γ* to φ1 = w rising
-    y0 = np.zeros(2 * n)
-    y0[0] = scaling_specs.TURNTABLE_START
-    wall = scaling_specs.TURNTABLE["w"]
+def _first_return(field, y0: np.ndarray, wall: float, t_max: float) -> tuple[float, float, float]:
+    """(t_i, T, |y(T) − y0|) of the reference: the flow from y0 to φ1 = wall rising, the reset
+    φ̇ ↦ −φ̇ (every velocity reversed, the spec's Δ), then on to the first local minimum of
+    |y − y0| that comes within 1e-6 of y0 (the zero of d/dt ½|y − y0|² = (y − y0)·ẏ, rising).
+    This finds the return without assuming the period theorem's T = 2 t_i."""
+    n = len(y0) // 2
 
     def hit(t: float, y: np.ndarray) -> float:
         return y[0] - wall
 
     hit.terminal, hit.direction = True, 1  # type: ignore[attr-defined]
-    ref = solve_ivp(_turntable_reference(n), (0, 20), y0, method="DOP853", rtol=1e-11, atol=1e-12, events=hit)
-    assert ref.t_events[0].size == 1
-    # both integrate with rtol ~1e-10; the crossing time of a transversal crossing inherits it
-    assert math.isclose(result.t_impact, float(ref.t_events[0][0]), rel_tol=1e-7), (result.t_impact, ref.t_events)
+    # rtol 1e-11: the reference must be much more accurate than the 1e-7 the comparison asks for
+    first = solve_ivp(field, (0, t_max), y0, method="DOP853", rtol=1e-11, atol=1e-12, events=hit)
+    assert first.t_events[0].size == 1
+    t_i = float(first.t_events[0][0])
+    after = np.array(first.y_events[0][0], dtype=float)
+    after[n:] = -after[n:]
+
+    def closest(t: float, y: np.ndarray) -> float:
+        return float((y - y0) @ field(t, y))
+
+    closest.direction = 1  # type: ignore[attr-defined]
+    second = solve_ivp(field, (0, t_max), after, method="DOP853", rtol=1e-11, atol=1e-12, events=closest)
+    for t, y in zip(second.t_events[0], second.y_events[0], strict=True):
+        distance = float(np.linalg.norm(y - y0))
+        if distance < 1e-6:
+            return t_i, t_i + float(t), distance
+    raise AssertionError("the reference orbit does not return to gamma*")
+
+
+@pytest.mark.slow
+def test_five_link_pendulum_on_a_turntable() -> None:
+    # reduce, check and simulate (their times are measured by bench/bench_scaling.py, not here);
+    # the period against plain scipy on the full Euler–Lagrange equations of L written in this file
+    from hybridroute.analysis.simulate import simulate
+    from hybridroute.checks import certify
+
+    n = 5
+    spec = parse_spec(scaling_specs.turntable_pendulum(n), "turntable5.yaml")
+    system = reduce_spec(spec)
+    assert system.mass_matrix_form
+    cert = certify(system)
+    statuses = {c.id: c for c in cert.checks}
+    assert cert.ok, [(c.id, c.status, c.detail) for c in cert.checks if c.status not in ("pass", "warn")]
+    # F = id on a Lagrangian quadratic in the velocities: reversible, proved from M and f
+    reversible = statuses["vector_field_reversible"]
+    assert reversible.status == "pass" and reversible.method == "symbolic+numeric", reversible.detail
+    assert "mass-matrix form" in reversible.detail and reversible.points
+    result = simulate(system)
+    y0 = np.zeros(2 * n)
+    y0[0] = scaling_specs.TURNTABLE_START
+    t_i, period, distance = _first_return(_turntable_reference(n), y0, scaling_specs.TURNTABLE["w"], 20.0)
+    # both integrate with rtol ~1e-10; the crossing time of a transversal crossing inherits it,
+    # and the return time (a transversal minimum of the distance) likewise
+    assert math.isclose(result.t_impact, t_i, rel_tol=1e-7), (result.t_impact, t_i)
+    assert result.period is not None and math.isclose(result.period, period, rel_tol=1e-7), (result.period, period)
+    assert distance < 1e-6

@@ -94,6 +94,23 @@ class FieldEvaluator:
             return list(point[n:self.dim]) + [a[i] for i in range(n)]
 
 
+def defined_at(system: ReducedSystem, num: Callable[[sympy.Expr], sympy.Expr],
+               point: dict[sympy.Symbol, sympy.Expr], digits: int) -> bool:
+    """Whether X is defined at the exact ``point``: M and f substituted exactly, evaluated to
+    ``digits`` digits, finite and real, and det M not 0 there (|det M| above 10^(−digits/2) times
+    the scale max(1, max |Mᵢⱼ|)ⁿ, the rounding of a ``digits``-digit evaluation far below it)."""
+    n = system.n
+    M = system.mass_matrix
+    entries = [num(M[i, j]).subs(point) for i in range(n) for j in range(n)]
+    values = [sympy.N(e, digits) for e in entries + [num(e).subs(point) for e in system.forcing]]
+    if not all(v.is_real and v.is_finite for v in values):
+        return False
+    with mpmath.workdps(digits):
+        matrix = mpmath.matrix([[mpmath.mpf(str(values[i * n + j])) for j in range(n)] for i in range(n)])
+        scale = max(mpmath.mpf(1), max(abs(v) for v in matrix))
+        return bool(abs(mpmath.det(matrix)) > mpmath.mpf(10) ** (-(digits // 2)) * scale ** n)
+
+
 def field_evaluator(ctx: Context, variables: Sequence[sympy.Symbol] | None = None) -> FieldEvaluator:
     """The :class:`FieldEvaluator` of ``ctx``'s system over ``variables`` (default: the state),
     compiled once per check context and shared by the checks."""

@@ -9,7 +9,6 @@ fails only when X is not reversible either; otherwise it warns.
 
 from __future__ import annotations
 
-import mpmath
 import sympy
 
 from hybridroute.vocab import CheckStatus, Evidence
@@ -112,8 +111,7 @@ def fixed_point_valid(ctx: Context) -> CheckResult:
     if ctx.system is not None:
         system = ctx.system
         if system.mass_matrix_form:  # X(γ*) by solving M ẍ = f there: no X as expressions
-            evaluator = massmatrix.field_evaluator(ctx)
-            if evaluator(tuple(mpmath.mpmathify(star[s]) for s in system.state)) is None:
+            if not massmatrix.defined_at(system, ctx.num, star, ctx.digits):
                 return CheckResult("fixed_point_valid", CheckStatus.failed, Evidence.numeric,
                                    "the vector field is not defined at gamma* (M or f is not finite there, "
                                    "or M x_ddot = f has no unique solution)", Counterexample(names, float("inf"), "x_ddot"))
