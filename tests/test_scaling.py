@@ -111,7 +111,7 @@ def test_mass_matrix_jacobian_is_the_derivative_of_the_field() -> None:
 def test_generated_mass_matrix_code_passes_the_allow_list() -> None:
     model = compile_model(reduce_spec(parse_spec(scaling_specs.rotor_chain(3), "rotor.yaml")))
     assert "import numpy" not in model.source and "linalg" not in model.source
-    assert set(model.functions) >= {"mf", "mf_jac", "h", "reset"}
+    assert set(model.functions) >= {"mf", "mf_jac", "mf_acc", "mf_var_ode", "h", "reset"}
     again = type(model).from_data(model.to_data())
     assert again.form == "mass-matrix" and again.source == model.source
 
@@ -171,6 +171,77 @@ def _turntable_reference(n: int):
         return np.concatenate((xd, qdd[:n]))
 
     return field
+
+
+def test_turntable_accelerations_equal_euler_lagrange() -> None:
+    # a full trigonometric 3 × 3 M_R, solved in the generated code (LDLᵀ, M positive definite: a
+    # kinetic metric), and the fused variational field: against the Euler–Lagrange equations of L
+    # written in this file (numpy's LU on the 4 × 4 full system)
+    n = 3
+    compiled = compile_system(reduce_spec(parse_spec(scaling_specs.turntable_pendulum(n), "tt.yaml")))
+    reference = _turntable_reference(n)
+    mu = scaling_specs.TURNTABLE_MU
+    rng = np.random.default_rng(11)
+    for _ in range(5):
+        y = rng.uniform(-0.8, 0.8, 2 * n)
+        # 1e-10: both are double-precision solves of a system with cond(M) < 1e3 here
+        np.testing.assert_allclose(compiled.f(y, mu), reference(0.0, y), rtol=1e-10, atol=1e-10)
+        W = rng.normal(size=(2 * n, 2 * n - 1))
+        fused = np.array(compiled.variational_rhs(mu, 2 * n - 1)(0.0, np.concatenate((y, W.ravel()))))
+        np.testing.assert_allclose(fused[2 * n:], (compiled.jac(y, mu) @ W).ravel(), rtol=1e-10, atol=1e-10)
+
+
+def test_mass_matrix_code_with_and_without_cse_agrees() -> None:
+    # the generated LDLᵀ reads temporaries that cse splits into those before the solve and those
+    # that depend on ẍ (after it): without cse there are none, so both orders must give one field
+    system = reduce_spec(parse_spec(scaling_specs.turntable_pendulum(2), "tt2.yaml"))
+    a, b = compile_system(system, cse=True), compile_system(system, cse=False)
+    assert a.model.form == "mass-matrix"
+    rng = np.random.default_rng(4)
+    for _ in range(4):
+        y = rng.uniform(-0.8, 0.8, 4)
+        W = rng.normal(size=(4, 3)).ravel()
+        # the same expressions evaluated in another order: agreement to rounding
+        np.testing.assert_allclose(a.f(y, 0.9), b.f(y, 0.9), rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(a.jac(y, 0.9), b.jac(y, 0.9), rtol=1e-12, atol=1e-12)
+        za = a.variational_rhs(0.9, 3)(0.0, np.concatenate((y, W)))
+        zb = b.variational_rhs(0.9, 3)(0.0, np.concatenate((y, W)))
+        np.testing.assert_allclose(za, zb, rtol=1e-12, atol=1e-12)
+
+
+INDEFINITE = """\
+hybridroute: 1
+name: indefinite_mass_matrix
+coordinates: [x1, x2, x3, theta]
+cyclic: theta
+lagrangian: (x1_dot**2 - x2_dot**2 + x3_dot**2)/2 + x1*x2*x3_dot*x1_dot + theta_dot**2/2 - (x1**2 + x2**2 + x3**2)/2
+momentum: 0.5
+guard: {h: x1 - 5, direction: rising}
+reset: {x1_dot: -x1_dot}
+involution: {x1: x1, x2: x2, x3: x3}
+fixed_point: {x1: 0, x2: 0, x3: 0}
+"""
+
+
+def test_an_indefinite_mass_matrix_is_solved_by_the_pivoting_fallback() -> None:
+    # by hand: L_x3dot = x3dot + x1 x2 x1dot and L_x1dot = x1dot + x1 x2 x3dot, so M_R =
+    # [[1, 0, c], [0, -1, 0], [c, 0, 1]] with c = x1 x2: indefinite (the -1), so the generated LDLᵀ
+    # has a negative pivot and the numpy LU solves instead. The Euler-Lagrange equations, by hand:
+    # M a = f with f = ∂L/∂x − (∂²L/∂ẋ∂x) ẋ, ∂L/∂x1 = x2 x3dot x1dot − x1, ∂L/∂x2 = x1 x3dot x1dot − x2,
+    # ∂L/∂x3 = −x3, and d/dt of the x1x2 terms: (x1dot x2 + x1 x2dot) x3dot for row 1, likewise row 3
+    compiled = compile_system(reduce_spec(parse_spec(INDEFINITE, "indefinite.yaml")))
+    assert compiled.model.form == "mass-matrix"
+    rng = np.random.default_rng(2)
+    for _ in range(3):
+        x1, x2, x3, v1, v2, v3 = rng.uniform(-0.9, 0.9, 6)
+        c, cdot = x1 * x2, v1 * x2 + x1 * v2
+        M = np.array([[1, 0, c], [0, -1, 0], [c, 0, 1]])
+        f = np.array([x2 * v3 * v1 - x1 - cdot * v3, x1 * v3 * v1 - x2, -x3 - cdot * v1])
+        s = np.array([x1, x2, x3, v1, v2, v3])
+        pivot = compiled.model.functions["mf_acc"](s.tolist(), 0.5, compiled.p)[-1]
+        assert pivot < 0  # the generated solve declines: M is not positive definite
+        # 1e-12: a 3 × 3 solve of O(1) entries with cond(M) < 10 in double precision
+        np.testing.assert_allclose(compiled.f(s, 0.5)[3:], np.linalg.solve(M, f), rtol=1e-12, atol=1e-12)
 
 
 def _first_return(field, y0: np.ndarray, wall: float, t_max: float) -> tuple[float, float, float]:

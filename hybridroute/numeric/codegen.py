@@ -40,6 +40,28 @@ class Function:
     args: tuple[Argument, ...]
     exprs: tuple[sympy.Expr, ...]
     shape: str = "list"
+    solve: SymmetricSolve | None = None
+
+
+@dataclass(frozen=True)
+class SymmetricSolve:
+    """A generated function that solves M a = f for a symmetric n × n M itself, by an unrolled
+    LDLᵀ factorisation without pivoting (:func:`ldl_lines`), instead of returning M and f.
+
+    The function's ``exprs`` are then M on and above the diagonal (row by row), f, and, when
+    ``unknowns`` is not empty, G, n × ``columns`` row-major, in terms of the symbols ``unknowns``
+    (which stand for a): it solves M A = G with the same factors. It returns ``state[n:]``
+    (ẋ) and a, then, with ``columns``, the fused variational field (W's last n rows, then A·W
+    for W = ``tangent``, dim × (dim − 1) row-major), and last the smallest pivot of D. All
+    pivots are positive exactly when M is positive definite, and then the factorisation is
+    backward stable (as Cholesky's); the caller falls back to a pivoting solve otherwise.
+    """
+
+    n: int
+    state: tuple[sympy.Dummy, ...]
+    unknowns: tuple[sympy.Dummy, ...] = ()
+    columns: int = 0
+    tangent: tuple[sympy.Dummy, ...] = ()
 
 
 class _Printer(PythonCodePrinter):
@@ -73,6 +95,74 @@ def generate(functions: Sequence[Function], cse: bool = True, header: str = "") 
     return "\n".join(lines + [""] + bodies) + "\n"
 
 
+def ldl_lines(n: int, M: dict[tuple[int, int], str], rhs: list[list[str]], out: list[list[str]]) -> list[str]:
+    """Straight-line Python that solves M xₖ = bₖ for each column k of ``rhs`` (names of bₖ's
+    entries), assigning xₖ's entries to the names ``out[k]``; M is symmetric, given by the names of
+    its entries on and above the diagonal, ``M[(i, j)]`` with i ≤ j.
+
+    LDLᵀ without pivoting: eⱼᵢ = Mᵢⱼ − Σₖ<ᵢ eⱼₖ lᵢₖ, lⱼᵢ = eⱼᵢ / dᵢ (i < j), dⱼ = Mⱼⱼ − Σₖ<ⱼ eⱼₖ lⱼₖ;
+    then L z = b, y = D⁻¹z, Lᵀx = y. The pivots are ``ldl_d0`` ... ``ldl_d{n-1}``.
+    """
+    lines = []
+    for j in range(n):
+        for i in range(j):
+            terms = "".join(f" - ldl_e{j}_{k}*ldl_l{i}_{k}" for k in range(i))
+            lines.append(f"    ldl_e{j}_{i} = {M[(i, j)]}{terms}")
+            lines.append(f"    ldl_l{j}_{i} = ldl_e{j}_{i}*ldl_r{i}")
+        terms = "".join(f" - ldl_e{j}_{k}*ldl_l{j}_{k}" for k in range(j))
+        lines.append(f"    ldl_d{j} = {M[(j, j)]}{terms}")
+        lines.append(f"    ldl_r{j} = 1.0/ldl_d{j} if ldl_d{j} != 0 else 0.0")
+    for column, names in zip(rhs, out, strict=True):
+        z = [f"ldl_z{i}" for i in range(n)]
+        for i in range(n):
+            terms = "".join(f" - ldl_l{i}_{k}*{z[k]}" for k in range(i))
+            lines.append(f"    {z[i]} = {column[i]}{terms}")
+        for i in reversed(range(n)):
+            terms = "".join(f" - ldl_l{k}_{i}*{names[k]}" for k in range(i + 1, n))
+            lines.append(f"    {names[i]} = {z[i]}*ldl_r{i}{terms}")
+    return lines
+
+
+def _solve_body(printer: _Printer, fn: Function, temps: list[tuple[sympy.Symbol, sympy.Expr]],
+                exprs: list[sympy.Expr]) -> list[str]:
+    """The body of a :class:`SymmetricSolve` function after the unpacking of its arguments."""
+    solve = fn.solve
+    assert solve is not None
+    n, k = solve.n, solve.n * (solve.n + 1) // 2
+    unknowns = set(solve.unknowns)
+    # temporaries that (through others) depend on the unknowns are computed after the solve for a
+    later: set[sympy.Symbol] = set()
+    before, after = [], []
+    for lhs, rhs in temps:
+        if rhs.free_symbols & (unknowns | later):
+            later.add(lhs)
+            after.append((lhs, rhs))
+        else:
+            before.append((lhs, rhs))
+    body = [f"    {printer.doprint(lhs)} = {printer.doprint(rhs)}" for lhs, rhs in before]
+    printed = [printer.doprint(e) for e in exprs]
+    upper = [(i, j) for i in range(n) for j in range(i, n)]
+    body += [f"    ldl_m{i}_{j} = {printed[q]}" for q, (i, j) in enumerate(upper)]
+    body += [f"    ldl_f{i} = {printed[k + i]}" for i in range(n)]
+    M = {(i, j): f"ldl_m{i}_{j}" for i, j in upper}
+    a = [str(u.name) for u in solve.unknowns] or [f"ldl_a{i}" for i in range(n)]
+    body += ldl_lines(n, M, [[f"ldl_f{i}" for i in range(n)]], [a])
+    xdot = [str(v.name) for v in solve.state[n:]]
+    pivot = f"min({', '.join(f'ldl_d{i}' for i in range(n))})" if n > 1 else "ldl_d0"
+    if not solve.columns:
+        return body + [f"    return [{', '.join(xdot + a)}, {pivot}]"]
+    body += [f"    {printer.doprint(lhs)} = {printer.doprint(rhs)}" for lhs, rhs in after]
+    dim, cols = 2 * n, solve.columns
+    G = printed[k + n:]
+    body += [f"    ldl_g{i}_{c} = {G[i * dim + c]}" for i in range(n) for c in range(dim)]
+    body += ldl_lines(n, M, [[f"ldl_g{i}_{c}" for i in range(n)] for c in range(dim)],
+                      [[f"ldl_A{i}_{c}" for i in range(n)] for c in range(dim)])
+    w = [str(v.name) for v in solve.tangent]
+    rows = [w[r * cols + c] for r in range(n, dim) for c in range(cols)]
+    rows += [" + ".join(f"ldl_A{i}_{q}*{w[q * cols + c]}" for q in range(dim)) for i in range(n) for c in range(cols)]
+    return body + [f"    return [{', '.join(xdot + a + rows)}, {pivot}]"]
+
+
 def _function(printer: _Printer, fn: Function, cse: bool) -> str:
     params: list[str] = []
     unpack: list[str] = []
@@ -88,6 +178,9 @@ def _function(printer: _Printer, fn: Function, cse: bool) -> str:
     temps: list[tuple[sympy.Symbol, sympy.Expr]] = []
     if cse and exprs:
         temps, exprs = sympy.cse(exprs, symbols=sympy.numbered_symbols("x", cls=sympy.Dummy))
+    if fn.solve is not None:
+        body = unpack + _solve_body(printer, fn, list(temps), exprs)
+        return f"def {fn.name}({', '.join(params)}):\n" + "\n".join(body) + "\n"
     body = unpack + [f"    {printer.doprint(lhs)} = {printer.doprint(rhs)}" for lhs, rhs in temps]
     printed = [printer.doprint(e) for e in exprs]
     if fn.shape == "scalar":

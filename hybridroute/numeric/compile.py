@@ -23,7 +23,7 @@ from hybridroute.symbolic.routh import ReducedSystem
 from hybridroute.symbolic.tools import as_sympy
 from hybridroute.vocab import Direction
 
-from .codegen import Function, generate
+from .codegen import Function, SymmetricSolve, generate
 from .model import CompiledSystem, NumericModel
 
 #: how many times :func:`compile_model` has generated code in this process (a test reads it)
@@ -122,7 +122,7 @@ def _compile_model(system: ReducedSystem, cse: bool = True) -> NumericModel:
             Function("h_lie", std, (h, lie), "tuple"),
         ]
     else:
-        functions = _mass_matrix_functions(pre, std)
+        functions = _mass_matrix_functions(pre, std, t, w)
     functions += [
         Function("h", std, (h,), "scalar"),
         Function("grad_h", std, tuple(grad)),
@@ -151,13 +151,18 @@ def _compile_model(system: ReducedSystem, cse: bool = True) -> NumericModel:
     )
 
 
-def _mass_matrix_functions(pre: Prepared, std: tuple[tuple[str, Any], ...]) -> list[Function]:
+def _mass_matrix_functions(pre: Prepared, std: tuple[tuple[str, Any], ...], t: sympy.Dummy,
+                           w: tuple[sympy.Dummy, ...]) -> list[Function]:
     """The generated functions of the mass-matrix form M(s) ẍ = f(s) (docs/architecture.md):
 
     ``mf(s, mu, p)``: the n(n+1)/2 entries of M on and above the diagonal, row by row, then f;
     ``mf_jac(s, a, mu, p)``: ∂f/∂s − (∂M/∂s)·a, n × 2n row-major, with a = ẍ at s (the
-    derivative of M ẍ = f: M ∂ẍ/∂s = ∂f/∂s − (∂M/∂s) ẍ). :class:`~hybridroute.numeric.model.
-    CompiledSystem` solves both linear systems numerically; nothing is inverted symbolically.
+    derivative of M ẍ = f: M ∂ẍ/∂s = ∂f/∂s − (∂M/∂s) ẍ); and the same solved in the generated
+    code by an unrolled LDLᵀ (:class:`~hybridroute.numeric.codegen.SymmetricSolve`):
+    ``mf_acc(s, mu, p)``: X(s) and the smallest pivot; ``mf_var_ode(mu, p, t, y)``: the fused
+    variational field (X, DX·W) and the smallest pivot. :class:`~hybridroute.numeric.model.
+    CompiledSystem` uses the last two when the pivots are positive (M positive definite) and
+    otherwise solves with numpy's pivoting LU; nothing is inverted symbolically.
     """
     s = pre.state
     n = len(s) // 2
@@ -168,10 +173,13 @@ def _mass_matrix_functions(pre: Prepared, std: tuple[tuple[str, Any], ...]) -> l
     upper = tuple(M[i, j] for i in range(n) for j in range(i, n))
     Ma = M * sympy.Matrix(a)
     G = f.jacobian(sympy.Matrix(s)) - Ma.jacobian(sympy.Matrix(s))
+    flat_G = tuple(G[i, k] for i in range(n) for k in range(2 * n))
     return [
         Function("mf", std, upper + tuple(f)),
-        Function("mf_jac", (("s", s), ("a", a), ("mu", pre.mu), ("p", pre.parameters)),
-                 tuple(G[i, k] for i in range(n) for k in range(2 * n))),
+        Function("mf_jac", (("s", s), ("a", a), ("mu", pre.mu), ("p", pre.parameters)), flat_G),
+        Function("mf_acc", std, upper + tuple(f), solve=SymmetricSolve(n, s)),
+        Function("mf_var_ode", (("mu", pre.mu), ("p", pre.parameters), ("t", t), ("y", s + w)),
+                 upper + tuple(f) + flat_G, solve=SymmetricSolve(n, s, a, 2 * n - 1, w)),
     ]
 
 

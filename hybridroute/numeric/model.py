@@ -27,11 +27,18 @@ A model of the mass-matrix form (``form == "mass-matrix"``, n > 2 shape coordina
 
     mf(s, mu, p)           the entries of M(s) on and above the diagonal, row by row, then f(s)
     mf_jac(s, a, mu, p)    ∂f/∂s − (∂M/∂s)·a, n × 2n, flat (a = ẍ at s)
+    mf_acc(s, mu, p)       X(s), then the smallest pivot of M = LDLᵀ
+    mf_var_ode(mu, p, t, y)  (X, DX·W) as var_ode, then the smallest pivot
 
-and :class:`CompiledSystem` solves M ẍ = f and M ∂ẍ/∂s = ∂f/∂s − (∂M/∂s) ẍ with
-``numpy.linalg.solve`` (LU with partial pivoting) behind the same five signatures, so the rest of
-the numeric code sees one interface. The generated source stays inside the allow-list: the
-linear algebra is in this module, not in generated code.
+and :class:`CompiledSystem` offers the same five signatures as the explicit form, so the rest of
+the numeric code sees one interface. ``mf_acc`` and ``mf_var_ode`` solve M ẍ = f and
+M ∂ẍ/∂s = ∂f/∂s − (∂M/∂s) ẍ in the generated code, by an unrolled LDLᵀ without pivoting
+(:func:`hybridroute.numeric.codegen.ldl_lines`: arithmetic only, so the source stays inside the
+allow-list): a function call of Python floats, no numpy (the rotor chain's right-hand side took
+17 µs through numpy, mostly its per-call overhead). Their result is used when every pivot is
+positive, that is when M is positive definite, where LDLᵀ is as stable as Cholesky; otherwise
+(an indefinite or singular M) ``mf`` and ``mf_jac`` are solved with ``numpy.linalg.solve`` (LU
+with partial pivoting), as before.
 """
 
 from __future__ import annotations
@@ -54,14 +61,14 @@ from .system import Array, RightHandSide, State, kernel_basis
 
 #: Bumped whenever the generated functions or their signatures change (a cached model of another
 #: format is a miss).
-FORMAT = 2  # 2: the mass-matrix form (``form``, ``mf``, ``mf_jac``)
+FORMAT = 3  # 2: the mass-matrix form (``form``, ``mf``, ``mf_jac``); 3: ``mf_acc``, ``mf_var_ode``
 
 #: The generated functions every model has, and those it has only for full-space resets.
 REQUIRED = ("f", "f_ode", "var_ode", "jac", "h", "grad_h", "h_lie", "reset", "reset_jac", "phi", "phi_jac",
             "theta_dot")
 #: what a model of the mass-matrix form generates instead of X, DX, the fused ODEs and h_lie
-MASS_MATRIX = ("mf", "mf_jac")
-REQUIRED_MASS_MATRIX = ("mf", "mf_jac", "h", "grad_h", "reset", "reset_jac", "phi", "phi_jac", "theta_dot")
+MASS_MATRIX = ("mf", "mf_jac", "mf_acc", "mf_var_ode")
+REQUIRED_MASS_MATRIX = (*MASS_MATRIX, "h", "grad_h", "reset", "reset_jac", "phi", "phi_jac", "theta_dot")
 OPTIONAL = ("mu_plus", "theta_plus")
 
 #: The names generated code may use from ``math`` (what sympy's Python printer emits for the
@@ -243,10 +250,12 @@ def _form(value: object) -> str:
     return str(value)
 
 
-def mass_matrix_functions(n: int, mf: Any, mf_jac: Any, grad_h: Any, h: Any) -> dict[str, Any]:
+def mass_matrix_functions(n: int, fns: Mapping[str, Any]) -> dict[str, Any]:
     """``f``, ``jac``, ``f_ode``, ``var_ode`` and ``h_lie`` (the signatures of the explicit form)
-    from a mass-matrix model's generated ``mf`` and ``mf_jac``, solving the linear systems with
-    numpy (module docstring)."""
+    from a mass-matrix model's generated ``mf_acc`` and ``mf_var_ode``, or, where a pivot is not
+    positive, ``mf`` and ``mf_jac`` solved with numpy (module docstring)."""
+    mf, mf_jac, grad_h, h = fns["mf"], fns["mf_jac"], fns["grad_h"], fns["h"]
+    mf_acc, mf_var_ode = fns["mf_acc"], fns["mf_var_ode"]
     dim = 2 * n
     upper = np.triu_indices(n)
     k = n * (n + 1) // 2
@@ -259,6 +268,9 @@ def mass_matrix_functions(n: int, mf: Any, mf_jac: Any, grad_h: Any, h: Any) -> 
         return M, np.linalg.solve(M, values[k:])
 
     def f(s: Sequence[float], mu: float, p: tuple[float, ...]) -> list[float]:
+        out = mf_acc(s, mu, p)
+        if out[dim] > 0.0:  # every pivot positive: M is positive definite and LDLᵀ stable
+            return out[:dim]  # type: ignore[no-any-return]
         _, a = system(s, mu, p)
         return list(s[n:]) + a.tolist()
 
@@ -278,7 +290,12 @@ def mass_matrix_functions(n: int, mf: Any, mf_jac: Any, grad_h: Any, h: Any) -> 
     def f_ode(mu: float, p: tuple[float, ...], t: float, y: Sequence[float]) -> list[float]:
         return f(y, mu, p)
 
+    size = dim * dim
+
     def var_ode(mu: float, p: tuple[float, ...], t: float, y: Sequence[float]) -> list[float]:
+        out = mf_var_ode(mu, p, t, y)
+        if out[size] > 0.0:  # as in f
+            return out[:size]  # type: ignore[no-any-return]
         s = list(y[:dim])
         a, A = derivative(s, mu, p)
         W = np.array(y[dim:], dtype=float).reshape(dim, dim - 1)
@@ -323,7 +340,7 @@ class CompiledSystem:
         self.full_space_reset = model.full_space_reset
         fns = model.functions
         if model.form == "mass-matrix":
-            fns = {**fns, **mass_matrix_functions(model.n, fns["mf"], fns["mf_jac"], fns["grad_h"], fns["h"])}
+            fns = {**fns, **mass_matrix_functions(model.n, fns)}
         self._f, self._jac, self._f_ode, self._var_ode = fns["f"], fns["jac"], fns["f_ode"], fns["var_ode"]
         self._h, self._grad_h, self._h_lie = fns["h"], fns["grad_h"], fns["h_lie"]
         self._reset, self._reset_jac = fns["reset"], fns["reset_jac"]
