@@ -136,3 +136,22 @@ def test_fixed_point_valid_fails_where_M_is_singular_at_gamma_star() -> None:
     assert system.mass_matrix_form
     out = fixed_point_valid(build_context(spec, system, spec.check))
     assert out.status == "fail" and "not defined at gamma*" in out.detail, out.detail
+
+
+def test_a_timed_out_structure_proof_falls_back_to_labelled_numeric_evidence() -> None:
+    # check.timeout = 1e-4 s of CPU: the simplification of identities (i) and (ii), which involve
+    # exp(log(2 - e^x1)), cannot finish, so the verdict rests on the residuals of X itself at the
+    # sampled points (ẍ solved from M ẍ = f in mpmath), and says so
+    from dataclasses import replace
+
+    from hybridroute.checks.reversal import vector_field_reversible
+
+    spec = parse_spec(NONLINEAR, "nonlinear.yaml")
+    system = reduce_spec(spec)
+    out = vector_field_reversible(build_context(spec, system, replace(spec.check, timeout=1e-4)))
+    assert out.status == "pass" and out.method == "numeric", out.detail
+    assert "symbolic proof ran out of time" in out.detail and "solve M x_ddot = f" in out.detail
+    assert "the proof is" not in out.detail  # nothing was proved
+    # at the default 50 digits a true identity leaves rounding of ~1e-45 on O(1) values; 1e-20
+    # is far above that and far below any real failure
+    assert out.points and out.max_residual is not None and out.max_residual < 1e-20
