@@ -146,6 +146,17 @@ def particle_turntable() -> str:
     return "\n".join(lines)
 
 
+def three_coordinates(name: str, lagrangian: str, guard: str, reset: str, fixed_point: str,
+                      involution: str = "{x1: x1, x2: x2, x3: x3}", parameters: str = "") -> str:
+    """A spec on coordinates (x1, x2, x3, θ) with μ = 0.5 (n = 3: the mass-matrix form), for the
+    small hand-derived systems of the tests; the arguments are YAML flow text."""
+    lines = ["hybridroute: 1", f"name: {name}", "coordinates: [x1, x2, x3, theta]", "cyclic: theta"]
+    lines += [f"parameters: {parameters}"] if parameters else []
+    lines += [f"lagrangian: {lagrangian}", "momentum: 0.5", f"guard: {guard}", f"reset: {reset}",
+              f"involution: {involution}", f"fixed_point: {fixed_point}", ""]
+    return "\n".join(lines)
+
+
 def write_all(folder: Path, rotor: tuple[int, ...] = (1, 2, 3, 4, 5, 6),
               turntable: tuple[int, ...] = (2, 3, 5)) -> dict[str, Path]:
     """Write every scaling spec into ``folder``; returns name → path."""

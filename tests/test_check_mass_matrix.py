@@ -7,47 +7,47 @@ hand in this file.
 * a nonlinear involution, F(x₁) = log(2 − eˣ¹) (y = eˣ¹ − 1 ↦ −y), on an oscillator written in
   x₁: reversible, proved through the identities of hybridroute.checks.massmatrix, whose D²F term
   is necessary (without it the identity is false, shown here by hand);
-* M singular at γ*: ``fixed_point_valid`` must say that X is not defined there.
+(M singular at γ*, where ``fixed_point_valid`` must fail, is in test_scaling.py beside M singular
+in the sampled region.)
 """
 
 from __future__ import annotations
 
 import math
 import random
+import sys
+from pathlib import Path
 
 import sympy
 
 from hybridroute.checks import certify
 from hybridroute.checks.context import build_context
 from hybridroute.checks.massmatrix import structure_pairs
-from hybridroute.checks.reversal import fixed_point_valid
+from hybridroute.checks.result import CheckResult
 from hybridroute.spec import parse_spec
 from hybridroute.symbolic.routh import reduce_spec
 
-MAGNETIC = """\
-hybridroute: 1
-name: magnetic
-coordinates: [x1, x2, x3, theta]
-cyclic: theta
-parameters: {b: 0.7, k: 2.0}
-lagrangian: (x1_dot**2 + x2_dot**2 + x3_dot**2)/2 + b*(x1*x2_dot - x2*x1_dot) + theta_dot**2/2 - k/2*(x1**2 + x2**2 + x3**2)
-momentum: 0.5
-guard: {h: x1 - 1, direction: rising}
-reset: {x1_dot: -x1_dot}
-involution: {x1: x1, x2: x2, x3: x3}
-fixed_point: {x1: 0, x2: 0, x3: 0}
-"""
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from scaling_specs import three_coordinates  # noqa: E402
 
+
+def _checks(text: str) -> dict[str, CheckResult]:
+    """The certification of ``text`` (a mass-matrix reduction), by check id."""
+    system = reduce_spec(parse_spec(text, "spec.yaml"))
+    assert system.mass_matrix_form
+    return {c.id: c for c in certify(system).checks}
+
+MAGNETIC = three_coordinates(
+    "magnetic", "(x1_dot**2 + x2_dot**2 + x3_dot**2)/2 + b*(x1*x2_dot - x2*x1_dot) + theta_dot**2/2"
+    " - k/2*(x1**2 + x2**2 + x3**2)", "{h: x1 - 1, direction: rising}", "{x1_dot: -x1_dot}",
+    "{x1: 0, x2: 0, x3: 0}", parameters="{b: 0.7, k: 2.0}")
 
 def test_a_magnetic_force_is_not_reversed_by_flipping_velocities() -> None:
     # by hand: L_x1dot = x1dot − b x2, so d/dt − L_x1 = x1ddot − 2b x2dot + k x1 = 0, and likewise
     # x2ddot = −2b x1dot − k x2, x3ddot = −k x3 (M = I, n = 3: the mass-matrix form). At Φ(s) =
     # (x, −ẋ) the force 2b(x2dot, −x1dot) changes sign, so X(Φ(s)) + DΦ X(s) has the ẍ block
     # a(x, −ẋ) − a(x, ẋ) = (−4b x2dot, 4b x1dot, 0)
-    spec = parse_spec(MAGNETIC, "magnetic.yaml")
-    system = reduce_spec(spec)
-    assert system.mass_matrix_form
-    checks = {c.id: c for c in certify(system).checks}
+    checks = _checks(MAGNETIC)
     reversible = checks["vector_field_reversible"]
     assert reversible.status == "fail", reversible.detail
     ce = reversible.counterexample
@@ -62,20 +62,11 @@ def test_a_magnetic_force_is_not_reversed_by_flipping_velocities() -> None:
     assert checks["routhian_invariant"].status == "fail"
 
 
-NONLINEAR = """\
-hybridroute: 1
-name: nonlinear_involution
-coordinates: [x1, x2, x3, theta]
-cyclic: theta
-parameters: {k: 1.0}
-lagrangian: exp(2*x1)*x1_dot**2/2 + (x2_dot**2 + x3_dot**2)/2 + theta_dot**2/2 - k/2*((exp(x1) - 1)**2 + x2**2 + x3**2)
-momentum: 0.5
-guard: {h: x2 - 1/2, direction: rising}
-reset: {x2_dot: -x2_dot}
-involution: {x1: log(2 - exp(x1)), x2: x2, x3: x3}
-fixed_point: {x1: 0, x1_dot: 1/2, x2: 0, x3: 0}
-"""
-
+NONLINEAR = three_coordinates(
+    "nonlinear_involution", "exp(2*x1)*x1_dot**2/2 + (x2_dot**2 + x3_dot**2)/2 + theta_dot**2/2"
+    " - k/2*((exp(x1) - 1)**2 + x2**2 + x3**2)", "{h: x2 - 1/2, direction: rising}", "{x2_dot: -x2_dot}",
+    "{x1: 0, x1_dot: 1/2, x2: 0, x3: 0}", involution="{x1: log(2 - exp(x1)), x2: x2, x3: x3}",
+    parameters="{k: 1.0}")
 
 def _hand_field(x: float, v: float, k: float = 1.0) -> tuple[float, float, float]:
     """(M, a, f) of the x1 equation, by hand: y = eˣ − 1 with ÿ = −k y, ÿ = eˣ(ẍ + ẋ²), so
@@ -86,10 +77,7 @@ def _hand_field(x: float, v: float, k: float = 1.0) -> tuple[float, float, float
 
 
 def test_a_nonlinear_involution_is_proved_reversing_from_M_and_f() -> None:
-    spec = parse_spec(NONLINEAR, "nonlinear.yaml")
-    system = reduce_spec(spec)
-    assert system.mass_matrix_form
-    checks = {c.id: c for c in certify(system).checks}
+    checks = _checks(NONLINEAR)
     reversible = checks["vector_field_reversible"]
     assert reversible.status == "pass", reversible.detail
     assert reversible.method == "symbolic+numeric" and "mass-matrix form" in reversible.detail
@@ -110,32 +98,9 @@ def test_a_nonlinear_involution_is_proved_reversing_from_M_and_f() -> None:
         assert math.isclose(dF * f_phi, f + dF * M_phi * d2F * v * v, rel_tol=1e-12, abs_tol=1e-12)  # (ii)
         assert abs(dF * f_phi - f) > 1e-3  # (ii) without D²F would be false: the term is needed
     # and the tool's differences of (i) and (ii) are exactly 0 (this is what it proved)
-    for label, diff in structure_pairs(system, lambda e: e.subs(spec.values)):
+    spec = parse_spec(NONLINEAR, "nonlinear.yaml")
+    for label, diff in structure_pairs(reduce_spec(spec), lambda e: e.subs(spec.values)):
         assert sympy.simplify(sympy.expand(diff)) == 0, label
-
-
-SINGULAR_AT_START = """\
-hybridroute: 1
-name: singular_at_start
-coordinates: [x1, x2, x3, theta]
-cyclic: theta
-lagrangian: ((x1 - 1/10)**2*x1_dot**2 + x2_dot**2 + x3_dot**2)/2 + theta_dot**2/2 - x2**2/2
-momentum: 0.5
-guard: {h: x2 - 5, direction: rising}
-reset: {x2_dot: -x2_dot}
-involution: {x1: x1, x2: x2, x3: x3}
-fixed_point: {x1: 1/10, x2: 0, x3: 0}
-"""
-
-
-def test_fixed_point_valid_fails_where_M_is_singular_at_gamma_star() -> None:
-    # by hand: M = diag((x1 − 1/10)², 1, 1), singular at γ* (x1 = 1/10), so ẍ1 = M⁻¹f is not
-    # defined there (det M ≢ 0, so the reduction accepts the spec)
-    spec = parse_spec(SINGULAR_AT_START, "singular_at_start.yaml")
-    system = reduce_spec(spec)
-    assert system.mass_matrix_form
-    out = fixed_point_valid(build_context(spec, system, spec.check))
-    assert out.status == "fail" and "not defined at gamma*" in out.detail, out.detail
 
 
 def test_a_timed_out_structure_proof_falls_back_to_labelled_numeric_evidence() -> None:

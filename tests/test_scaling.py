@@ -20,6 +20,7 @@ from scipy.integrate import solve_ivp
 
 from hybridroute.checks.context import build_context
 from hybridroute.checks.lagrangian import g_regular, lagrangian_regular
+from hybridroute.checks.reversal import fixed_point_valid
 from hybridroute.numeric.compile import compile_model, compile_system
 from hybridroute.spec import parse_spec
 from hybridroute.symbolic.routh import EXPLICIT_MAX_N, reduce_spec
@@ -116,33 +117,36 @@ def test_generated_mass_matrix_code_passes_the_allow_list() -> None:
     assert again.form == "mass-matrix" and again.source == model.source
 
 
-SINGULAR = """\
-hybridroute: 1
-name: singular_mass_matrix
-coordinates: [x1, x2, x3, theta]
-cyclic: theta
-lagrangian: ((x1 - 1/10)**2*x1_dot**2 + x2_dot**2 + x3_dot**2)/2 + theta_dot**2/2
-momentum: 0.5
-guard: {h: x2 - 5, direction: rising}
-reset: {x2_dot: -x2_dot}
-involution: {x1: x1, x2: x2, x3: x3}
-fixed_point: {x1: 0.4, x2: 0, x3: 0}
-"""
+SINGULAR = scaling_specs.three_coordinates(
+    "singular_mass_matrix", "((x1 - 1/10)**2*x1_dot**2 + x2_dot**2 + x3_dot**2)/2 + theta_dot**2/2",
+    "{h: x2 - 5, direction: rising}", "{x2_dot: -x2_dot}", "{x1: 0.4, x2: 0, x3: 0}")
+
+
+def _mass_matrix_context(text: str):
+    spec = parse_spec(text, "spec.yaml")
+    system = reduce_spec(spec)
+    assert system.mass_matrix_form
+    return build_context(spec, system, spec.check)
 
 
 def test_a_mass_matrix_singular_in_the_sampled_region_is_reported() -> None:
     # by hand: M_R = ∂²L/∂ẋ² = diag((x1 − 1/10)², 1, 1) (no ẋθ̇ coupling), so det M_R = (x1 − 1/10)²
     # vanishes at x1 = 0.1, inside the box x1 ∈ 0.4 ± 0.5 sampled around γ* (at rest, the orbit
     # never reaches the guard, so the checks sample the box)
-    spec = parse_spec(SINGULAR, "singular.yaml")
-    system = reduce_spec(spec)
-    assert system.mass_matrix_form
-    ctx = build_context(spec, system, spec.check)
+    ctx = _mass_matrix_context(SINGULAR)
     lag = lagrangian_regular(ctx)
     assert lag.status in ("warn", "fail"), lag.detail
     assert lag.counterexample is not None
     assert abs(lag.counterexample.point["x1"] - 0.1) < 0.15, lag.counterexample
     assert g_regular(ctx).status == "pass"  # ∂²L/∂θ̇² = 1
+
+
+def test_fixed_point_valid_fails_where_M_is_singular_at_gamma_star() -> None:
+    # the same M with γ* at x1 = 1/10: ẍ1 = M⁻¹f is not defined there (det M ≢ 0, so the
+    # reduction accepts the spec); the mass-matrix form decides it from M and f at γ* exactly
+    ctx = _mass_matrix_context(SINGULAR.replace("{x1: 0.4,", "{x1: 1/10,"))
+    out = fixed_point_valid(ctx)
+    assert out.status == "fail" and "not defined at gamma*" in out.detail, out.detail
 
 
 def _turntable_reference(n: int):
@@ -209,18 +213,10 @@ def test_mass_matrix_code_with_and_without_cse_agrees() -> None:
         np.testing.assert_allclose(za, zb, rtol=1e-12, atol=1e-12)
 
 
-INDEFINITE = """\
-hybridroute: 1
-name: indefinite_mass_matrix
-coordinates: [x1, x2, x3, theta]
-cyclic: theta
-lagrangian: (x1_dot**2 - x2_dot**2 + x3_dot**2)/2 + x1*x2*x3_dot*x1_dot + theta_dot**2/2 - (x1**2 + x2**2 + x3**2)/2
-momentum: 0.5
-guard: {h: x1 - 5, direction: rising}
-reset: {x1_dot: -x1_dot}
-involution: {x1: x1, x2: x2, x3: x3}
-fixed_point: {x1: 0, x2: 0, x3: 0}
-"""
+INDEFINITE = scaling_specs.three_coordinates(
+    "indefinite_mass_matrix",
+    "(x1_dot**2 - x2_dot**2 + x3_dot**2)/2 + x1*x2*x3_dot*x1_dot + theta_dot**2/2 - (x1**2 + x2**2 + x3**2)/2",
+    "{h: x1 - 5, direction: rising}", "{x1_dot: -x1_dot}", "{x1: 0, x2: 0, x3: 0}")
 
 
 def test_an_indefinite_mass_matrix_is_solved_by_the_pivoting_fallback() -> None:
