@@ -8,7 +8,8 @@ seconds of the same processes (user + system, ``os.wait4``'s rusage: on a shared
 time grows with the load, the CPU time much less); peak memory is the largest resident set of any
 of those processes (ru_maxrss). The growth exponent k of the rotor chain is the least-squares
 slope of log(reduce + check + simulate) against log n over n = 2..6 (n = 1 is dominated by the
-start-up of the process), for wall and for CPU time.
+start-up of the process), and over n = 3..6 (the mass-matrix form only: n = 2 is explicit, M = I
+being diagonal), for wall and for CPU time.
 
 Goals: rotor n = 6 reduce + check + simulate <= 30 s; turntable-2 and particle check and
 simulate each <= 3 s; turntable-5 reduce + check + simulate <= 60 s; peak memory <= 500 MB for
@@ -42,7 +43,8 @@ def run_once(command: str, spec: Path, timeout: float) -> tuple[float, float, in
     """(wall seconds, peak MB, exit code, CPU seconds) of one cold ``hybridroute COMMAND SPEC``."""
     env = dict(os.environ, HYBRIDROUTE_NO_CACHE="1")
     start = time.perf_counter()
-    proc = subprocess.Popen([sys.executable, "-m", "hybridroute", command, str(spec)], env=env,
+    # cwd: the spec's folder, not a source tree, whose hybridroute/ `-m` would import before PYTHONPATH's
+    proc = subprocess.Popen([sys.executable, "-m", "hybridroute", command, str(spec)], env=env, cwd=spec.parent,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = start + timeout
     while True:
@@ -97,17 +99,18 @@ def main() -> None:
         cells = [f"{w:6.2f} ({c:4.1f})" for w, c in zip([*times, total], [*cpus, sum(cpus)], strict=True)]
         print(f"{name:22} {n:>2} {' '.join(cells)} {peak:8.0f}  {'/'.join(str(c) for c in codes)}", flush=True)
     for label, series in (("wall", totals), ("CPU", cpu_totals)):
-        k = growth_exponent(series)
-        if k is not None:
-            print(f"rotor chain growth ({label}): total ~ n^{k:.2f} (least squares over n = 2..6)")
+        for low in (2, 3):  # n = 2 is the explicit form (M = I is diagonal), n >= 3 the mass-matrix form
+            k = growth_exponent(series, low)
+            if k is not None:
+                print(f"rotor chain growth ({label}): total ~ n^{k:.2f} (least squares over n = {low}..6)")
     for line in goals:
         print(line)
     print(f"load average at the end {os.getloadavg()[0]:.2f}")
 
 
-def growth_exponent(totals: dict[int, float]) -> float | None:
-    """The least-squares slope of log total against log n over n >= 2, or None with < 2 points."""
-    fit = [(math.log(n), math.log(t)) for n, t in totals.items() if n >= 2 and math.isfinite(t)]
+def growth_exponent(totals: dict[int, float], low: int = 2) -> float | None:
+    """The least-squares slope of log total against log n over n >= low, or None with < 2 points."""
+    fit = [(math.log(n), math.log(t)) for n, t in totals.items() if n >= low and math.isfinite(t)]
     if len(fit) < 2:
         return None
     mx = sum(a for a, _ in fit) / len(fit)
