@@ -12,8 +12,9 @@ solved for ẍ symbolically and simplified (the explicit form, what ``reduce`` p
 reduction keeps the mass-matrix form ``M(s) ẍ = f(s)`` with ``f = ∂R/∂x − (∂²R/∂ẋ∂x) ẋ``: M is
 never inverted symbolically (the inverse of a 3 × 3 pendulum mass matrix has ~10⁵ operations),
 the generated code solves the linear system at run time, and no global ``simplify`` runs (with 12
-state variables one simplify of a 30-operation Routh equation takes seconds); M, ∂R/∂x, ∂R/∂ẋ and
-f get ``cancel`` only, bounded, and kept when it shortens them. There M is
+state variables one simplify of a 30-operation Routh equation takes seconds); M, ∂R/∂x and ∂R/∂ẋ
+get ``cancel`` only (at most :data:`CANCEL_MAX_OPS` operations, bounded in time, kept when it
+shortens them), and f is kept as built from them. There M is
 built from the identity ``∂²R/∂ẋ² = (L_ẋẋ − L_ẋθ̇ L_θ̇ẋ / L_θ̇θ̇)`` at ``θ̇ = Θ`` (differentiate
 ``∂R/∂ẋ = ∂L/∂ẋ`` at ``θ̇ = Θ`` with ``∂Θ/∂ẋ = −L_θ̇ẋ / L_θ̇θ̇``): the same matrix, from smaller
 expressions than the Hessian of R written out; likewise ``∂R/∂x = ∂L/∂x`` at ``θ̇ = Θ``.
