@@ -20,11 +20,13 @@ The stage budgets (see docs/check.md, "Budgets") can be changed with environment
 
 from __future__ import annotations
 
+import gc
 import math
 import os
 import signal
 import threading
 from collections.abc import Callable
+from types import FrameType
 from typing import TypeVar
 
 from .errors import SymbolicTimeout
@@ -62,6 +64,22 @@ def cpu_seconds() -> float:
     return t.user + t.system
 
 
+#: CPU seconds after which a timer that fired inside a garbage-collector callback fires again
+GC_RETRY = 1e-3
+
+
+def _in_gc_callback(frame: FrameType | None) -> bool:
+    """Whether ``frame`` runs inside one of ``gc.callbacks`` (a test harness's, say): Python
+    ignores an exception raised there, so a timeout must not be raised in it."""
+    codes = {getattr(cb, "__code__", None) for cb in gc.callbacks}
+    codes.discard(None)
+    while codes and frame is not None:
+        if frame.f_code in codes:
+            return True
+        frame = frame.f_back
+    return False
+
+
 def timeboxed(fn: Callable[[], T], seconds: float, what: str = "symbolic computation") -> T:
     """Run ``fn()`` for at most ``seconds`` of CPU time (capped at :data:`MAX_BUDGET`).
 
@@ -75,7 +93,10 @@ def timeboxed(fn: Callable[[], T], seconds: float, what: str = "symbolic computa
         return fn()
     assert _TIMER is not None and _SIGNAL is not None
 
-    def _on_timer(signum: int, frame: object) -> None:
+    def _on_timer(signum: int, frame: FrameType | None) -> None:
+        if _in_gc_callback(frame):  # an exception there would be swallowed (printed as unraisable)
+            signal.setitimer(_TIMER, GC_RETRY)  # and the bound lost: try again once it is over
+            return
         raise SymbolicTimeout(f"{what} did not finish within {seconds:g} s of CPU time")
 
     previous_handler = signal.signal(_SIGNAL, _on_timer)

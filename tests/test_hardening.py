@@ -228,6 +228,40 @@ def test_a_budget_counts_cpu_time_not_sleep() -> None:
     assert cpu_seconds() - started < 2.0
 
 
+def test_a_timeout_that_falls_inside_a_gc_callback_is_not_lost() -> None:
+    # a garbage-collector callback (hypothesis installs one) that burns 0.3 s of CPU: the 0.1 s
+    # bound expires inside it, where Python would swallow the exception (an "unraisable" warning,
+    # an error under pytest's strict warnings) and the bound would be lost, so the bounded call
+    # ran to its end. The timer must fire again after the callback and stop the call there.
+    import gc
+
+    burnt = []
+
+    def slow(phase: str, info: dict) -> None:
+        if phase == "start" and not burnt:
+            started = cpu_seconds()
+            while cpu_seconds() - started < 0.3:
+                pass
+            burnt.append(True)
+
+    def work() -> str:
+        started = cpu_seconds()
+        while cpu_seconds() - started < 3.0:  # garbage in cycles, so that gc runs
+            a: list = []
+            a.append(a)
+        return "finished"
+
+    gc.callbacks.append(slow)
+    try:
+        started = cpu_seconds()
+        with pytest.raises(SymbolicTimeout):
+            timeboxed(work, 0.1)
+        assert burnt  # the bound did expire inside the callback
+        assert cpu_seconds() - started < 1.5  # stopped soon after the callback, not at the end of work
+    finally:
+        gc.callbacks.remove(slow)
+
+
 def test_an_infinite_budget_does_not_overflow_the_timer() -> None:
     assert timeboxed(lambda: 7, math.inf) == 7  # setitimer(1e300) raised OverflowError
     assert timeboxed(lambda: 7, 1e300) == 7
