@@ -17,6 +17,8 @@ from hybridroute.poincare.impact import ResetCondition
 from hybridroute.poincare.spectrum import PoincareSpectrum
 from hybridroute.symbolic.theorem import Bounds
 
+from .orbit import closure_error
+
 Array = np.ndarray
 
 
@@ -123,10 +125,7 @@ class SimulationResult:
         """The largest closure error at the periods: at the multiples of ``period_multiple`` when
         the orbit returns (after k > 1 impacts the intermediate gaps are not closure errors),
         else over every 2k·t_i⁻ simulated."""
-        if not self.closure_errors:
-            return None
-        k = self.period_multiple or 1
-        return max(self.closure_errors[k - 1::k])
+        return closure_error(self.closure_errors, self.period_multiple)
 
     @property
     def certified_note(self) -> str:

@@ -31,18 +31,17 @@ from hybridroute.numeric.system import Array, HybridSystem
 from hybridroute.options import SimulationOptions
 from hybridroute.poincare.impact import reset_condition, reset_rank
 from hybridroute.poincare.spectrum import poincare_spectrum
-from hybridroute.symbolic.theorem import OrbitFacts, bounds_for
 from hybridroute.vocab import Direction, Verdict
 
 from .notes import REVERSIBILITY_POINTS
+from .orbit import MU_TOL, judge_orbit, read_run
 from .result import SimulationResult
-from .verdict import first_return, fixed_point_tolerance, not_periodic
+from .verdict import fixed_point_tolerance
 
 if TYPE_CHECKING:
     from hybridroute.symbolic.routh import ReducedSystem
 
 FIX_RANK_RTOL = 1e-8  #: singular values of I + DΦ(γ*) below this (relative to max(1, σ_max)) count as 0 in r
-MU_TOL = 1e-12  #: a reset changes μ when |μ⁺ − μ| > MU_TOL·(1 + |μ|) (μ⁺ is evaluated from exact formulas)
 FIX_TOL = 1e-9  #: γ* is in Fix(Φ) when |Φ(γ*) − γ*| <= FIX_TOL·(1 + |γ*|) (Φ is evaluated exactly up to rounding)
 
 
@@ -95,11 +94,8 @@ def simulate(system: ReducedSystem | NumericModel, periods: int | None = None, t
     timings["integration"] = time.perf_counter() - clock
 
     first = run.segments[0] if run.segments else None
-    mu_changes = any(abs(i.mu_after - i.mu_before) > MU_TOL * (1 + abs(i.mu_before)) for i in run.impacts)
     warnings: list[str] = []
     t_i = s_minus = rc = beta = None
-    closure: list[float] = []
-    theta_adv = None
     if first is not None:
         t_i = first.t1
         s_minus = run.impacts[0].s_minus if run.impacts else np.array(first.solution(t_i)[: hs.dim])
@@ -117,24 +113,20 @@ def simulate(system: ReducedSystem | NumericModel, periods: int | None = None, t
                      f"only crossings in the '{hs.direction}' direction are impacts; a post-reset state on S "
                      "moving away is not")
             warnings.append(f"The reset lands on the guard (Delta(S) is in S, docs/math.md §2): {which}.")
-        for k in range(1, options.periods + 1):
-            seg = run.segment_at(2 * k * t_i)
-            if seg is None:
-                break
-            # the whole reduced state returns, μ included (a reset may change p_θ: docs/math.md §8)
-            gap = np.append(seg.solution(2 * k * t_i)[: hs.dim] - start, seg.mu - mu0)
-            closure.append(float(np.linalg.norm(gap)))
-        if mu_changes:
-            warnings.append("The reset changes the momentum (mu+ != mu): the flow after each impact uses R^{mu+}, "
-                            "and the orbit is periodic only when (x, x_dot, mu) returns; the Poincare spectrum is "
-                            "withheld (see spectrum_withheld).")
 
-    multiple = first_return(options, start, closure)
-    t_period = None if t_i is None else 2 * (multiple or 1) * t_i
-    if t_period is not None:
-        seg = run.segment_at(t_period)
-        if seg is not None:
-            theta_adv = float(seg.solution(t_period)[hs.dim])
+    def state_at(t: float) -> tuple[Array, float, float] | None:
+        seg = run.segment_at(t)
+        if seg is None:
+            return None
+        y = seg.solution(t)
+        return y[: hs.dim], float(y[hs.dim]), seg.mu
+
+    reading = read_run(options, start, mu0, run.impacts, t_i, state_at)
+    mu_changes, multiple, t_period = reading.mu_changes, reading.multiple, reading.period_time
+    if t_i is not None and mu_changes:
+        warnings.append("The reset changes the momentum (mu+ != mu): the flow after each impact uses R^{mu+}, "
+                        "and the orbit is periodic only when (x, x_dot, mu) returns; the Poincare spectrum is "
+                        "withheld (see spectrum_withheld).")
     if multiple is not None and multiple > 1:
         warnings.append(f"The orbit closes only after {multiple} impacts (at {multiple} x 2 t_i = {t_period:.10g}), "
                         "not at 2 t_i: its period is that time.")
@@ -161,27 +153,25 @@ def simulate(system: ReducedSystem | NumericModel, periods: int | None = None, t
         warnings.append(f"gamma crosses S against the '{hs.direction}' direction at t = {early:.10g}, before the "
                         "impact: its mirror image under Phi is an impact of the flow from Delta(s-), which therefore "
                         "does not return to gamma* as the period theorem needs (docs/math.md §4).")
-    # the one rule that check uses too: which of the theorem's bounds apply to this orbit, and why not
-    bounds = bounds_for(OrbitFacts(n=hs.n, r=fix_dim, beta=beta,
-                                   reset_holds_near_impact=None if rc is None else rc.holds_near_impact,
-                                   impact=s_minus is not None, crosses_before_impact=early is not None,
-                                   momentum_conserved=not mu_changes))
-    why = not_periodic(options, start, early, None if spectrum is None else spectrum.return_residual, s_minus,
-                       closure, multiple)
-    if why and spectrum is not None:
+    # the one rule that check and every family engine use too (analysis/orbit.py)
+    judged = judge_orbit(options, start, reading, n=hs.n, fix_dim=fix_dim, s_minus=s_minus, beta=beta,
+                         reset_holds_near_impact=None if rc is None else rc.holds_near_impact, early=early,
+                         return_residual=None if spectrum is None else spectrum.return_residual,
+                         failed=outcome is not None)
+    if judged.not_periodic and spectrum is not None:
         spectrum = replace(spectrum, verdict=Verdict.not_periodic)
     return SimulationResult(
         spec=model.name, file=model.file, periods=options.periods, options=options,
         state_names=hs.state_names, outcome=outcome, zeno=run.zeno, t_impact=t_i, impact_state=s_minus,
-        period=None if why or outcome is not None or multiple is None else t_period,
+        period=judged.period,
         predicted_period=None if t_i is None else 2 * t_i, period_multiple=multiple, spectrum_withheld=withheld,
         return_time=None if returned is None else returned[0],
-        return_distance=None if returned is None else returned[1], closure_errors=tuple(closure),
-        reset=rc, reversibility_residual=_reversibility(hs, run), theta_advance=theta_adv,
+        return_distance=None if returned is None else returned[1], closure_errors=reading.closure,
+        reset=rc, reversibility_residual=_reversibility(hs, run), theta_advance=reading.theta_advance,
         mu_sequence=tuple(seg.mu for seg in run.segments), impacts=tuple(run.impacts), spectrum=spectrum,
-        fix_dim=fix_dim, beta=beta, bounds=bounds, warnings=tuple(warnings),
+        fix_dim=fix_dim, beta=beta, bounds=judged.bounds, warnings=tuple(warnings),
         trajectory=sample_trajectory(hs, run, model.cyclic), timings=timings, crossing_before_impact=early,
-        not_periodic=tuple(why), start=tuple(float(v) for v in start), mu=mu0,
+        not_periodic=judged.not_periodic, start=tuple(float(v) for v in start), mu=mu0,
         parameters=(hs.parameters if isinstance(hs, CompiledSystem) else {}),
     )
 
