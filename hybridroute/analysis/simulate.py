@@ -34,7 +34,7 @@ from hybridroute.poincare.spectrum import poincare_spectrum
 from hybridroute.vocab import Direction, Verdict
 
 from .notes import REVERSIBILITY_POINTS
-from .orbit import MU_TOL, judge_orbit, read_run
+from .orbit import judge_orbit, read_run
 from .result import SimulationResult
 from .verdict import fixed_point_tolerance
 
@@ -233,8 +233,15 @@ def fix_dimension(system: HybridSystem, start: Array) -> int:
     Fix(Φ), is the range of I + DΦ. DΦ is evaluated from its exact derivative, so a structural
     zero singular value is at rounding level, far below :data:`FIX_RANK_RTOL`.
     """
-    sv = np.linalg.svd(np.eye(system.dim) + system.phi_jac(start), compute_uv=False)
-    return int(np.sum(sv > FIX_RANK_RTOL * max(1.0, float(sv[0]))))
+    return fix_dimensions(system, [start])[0]
+
+
+def fix_dimensions(system: HybridSystem, starts: Sequence[Array]) -> list[int]:
+    """:func:`fix_dimension` at each γ* of ``starts`` (one stacked SVD: the same LAPACK call per matrix)."""
+    if not len(starts):
+        return []
+    sv = np.linalg.svd(np.stack([np.eye(system.dim) + system.phi_jac(s) for s in starts]), compute_uv=False)
+    return [int(np.sum(row > FIX_RANK_RTOL * max(1.0, float(row[0])))) for row in sv]
 
 
 def _return_time(system: HybridSystem, run: HybridRun, star: Array, mu: float) -> tuple[float, float] | None:

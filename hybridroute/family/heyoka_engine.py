@@ -69,26 +69,27 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from hybridroute.analysis.simulate import MU_TOL, fix_dimension, start_state
-from hybridroute.analysis.verdict import first_return, not_periodic, stability
+from hybridroute.analysis.orbit import RunReading, judge_orbit, read_run
+from hybridroute.analysis.simulate import fix_dimensions, start_state
+from hybridroute.analysis.verdict import stability
 from hybridroute.errors import HybridRouteError
-from hybridroute.flow.hybrid import HybridRun, apply_impact, flow_failed
+from hybridroute.flow.hybrid import HybridRun, ImpactEvent, apply_impact, flow_failed
 from hybridroute.flow.integrate import GRAZING_TOL, MAX_STEPS
 from hybridroute.flow.outcomes import FlowFailure, FlowFailureKind
 from hybridroute.numeric.model import CompiledSystem, NumericModel, finite_value
 from hybridroute.options import SimulationOptions
-from hybridroute.poincare.chart import align, flow_projection, onto_guard
-from hybridroute.poincare.impact import ResetCondition, momentum_after, reset_rank, saltation_matrix
+from hybridroute.poincare.chart import align, flow_projection
+from hybridroute.poincare.impact import ResetCondition, momentum_after, reset_ranks, saltation_matrix
 from hybridroute.poincare.spectrum import TAU_FACTOR, TAU_MAX, TAU_MIN, _sorted, default_fd_step, eigen_distance
-from hybridroute.symbolic.theorem import OrbitFacts, bounds_for
 from hybridroute.vocab import Direction, Verdict
 
-from .member import MemberResult, split_point
+from .member import MemberResult, outcome_name, split_point
 
 if TYPE_CHECKING:
     from hybridroute.symbolic.routh import ReducedSystem
 
 Array = np.ndarray
+LOCAL_BATCH = 64  #: members per :meth:`_Worker.members` call in this process (a member does not depend on it)
 INSTALL_HINT = "pip install 'hybridroute[fast]' (heyoka >= 7)"
 
 
@@ -252,6 +253,7 @@ class _Worker:
         self._guard_cf: Any = None
         self._phi_cf: Any = None
         self._gap_cf: Any = None
+        self._reset_cf: Any = None
         self._normals: dict[int, Array] = {}
         self.jit_seconds = 0.0
         self.fallbacks = 0  #: flows redone by the scipy flow after heyoka missed a root (see _flow)
@@ -411,21 +413,27 @@ class _Worker:
             return c.kind.name, None, None, start, c.message
         return "impact", c.t, c.state, start, ""
 
-    def _cfuncs(self) -> tuple[Any, Any]:
-        """Compiled functions over a batch of states: (h, L_X h, ∇h, X) and Φ (built on first use)."""
+    def _cfuncs(self) -> tuple[Any, Any, Any]:
+        """Compiled functions over a batch of states: (h, L_X h, ∇h, X), Φ and Δ (built on first use).
+
+        Batch size 1 (no SIMD lanes): heyoka's vectorised sin/cos and its scalar ones may differ in
+        the last bit, so with lanes a row's result would depend on its position in the call, and a
+        member on the members beside it."""
         if self._guard_cf is None:
             hy, bp = self._hy, self.bp
             clock = time.perf_counter()
             X = [e for _, e in bp.flow[: self.dim]]
             # the last output, par[m] = μ, makes every parameter an argument (heyoka counts them up
-            # to the highest index used), so both take the same (m + 1) × N parameter array
+            # to the highest index used), so all take the same (m + 1) × N parameter array
             mu = hy.par[bp.parameters]
-            self._guard_cf = hy.cfunc([bp.guard, bp.lie, *bp.grad, *X, mu], list(bp.state_vars))
-            self._phi_cf = hy.cfunc([*bp.phi, mu], list(bp.state_vars))
-            self._gap_cf = hy.cfunc([*(a - b for a, b in zip(bp.reset, bp.phi, strict=True)), mu],
-                                    list(bp.state_vars))
+            svars = list(bp.state_vars)
+            self._guard_cf = hy.cfunc([bp.guard, bp.lie, *bp.grad, *X, mu], svars, batch_size=1)
+            self._phi_cf = hy.cfunc([*bp.phi, mu], svars, batch_size=1)
+            self._gap_cf = hy.cfunc([*(a - b for a, b in zip(bp.reset, bp.phi, strict=True)), mu], svars,
+                                    batch_size=1)
+            self._reset_cf = hy.cfunc([*bp.reset, mu], svars, batch_size=1)
             self.jit_seconds += time.perf_counter() - clock
-        return self._guard_cf, self._phi_cf
+        return self._guard_cf, self._phi_cf, self._reset_cf
 
     def _starts(self, model: NumericModel, hs: CompiledSystem, names: tuple[str, ...], values: Array) -> Array:
         """γ* for each row of ``values`` (the components ``names`` given), completed in Fix(Φ) as
@@ -441,7 +449,7 @@ class _Worker:
         base = np.array(model.fixed_point, dtype=float)
         S = np.tile(base, (len(values), 1))
         S[:, given] = values
-        _, phi_cf = self._cfuncs()
+        phi_cf = self._cfuncs()[1]
         pars = np.tile(np.append(hs.p, 0.0)[:, None], (1, len(S)))
         if free:
             J = (hs.phi_jac(base) - np.eye(self.dim))[:, free]
@@ -456,18 +464,19 @@ class _Worker:
                 S[i] = np.nan
         return S
 
-    def _batch_flows(self, hs: CompiledSystem, S: Array, mus: Array, options: SimulationOptions
+    def _batch_flows(self, S: Array, pars: Array, options: SimulationOptions
                      ) -> tuple[list[float | None], list[Array | None]]:
         """The flows of the main integrator from the rows of ``S`` (θ₀ = 0, t₀ = 0) to their impacts,
         with the per-flow work of :meth:`_flow` done for all rows at once: h, L_X h, ∇h (the
         rounding band, the start-on-S rule) at the starts and L_X h, ∇h, X (the grazing test) at the
-        ends by one compiled call each. Returns (t_i, s⁻) per row; (None, None) for a row whose
+        ends by one compiled call each. ``pars``: each row's parameters and μ, as columns
+        ((m + 1) × rows). Returns (t_i, s⁻) per row; (None, None) for a row whose
         flow needs :meth:`_flow` (anything but a clean, transversal impact: t_max, a touch, a missed
         root, a non-finite value), which the caller redoes there."""
-        guard_cf, _ = self._cfuncs()
+        guard_cf = self._cfuncs()[0]
         d, w, ta, n = self.dim, self._watch, self._ta, len(S)
         outcome = self._hy.taylor_outcome
-        pars = np.vstack([np.tile(np.asarray(hs.p, dtype=float)[:, None], (1, n)), np.asarray(mus)[None, :]])
+        pars = np.ascontiguousarray(pars, dtype=float)
         G = guard_cf(np.ascontiguousarray(np.nan_to_num(S).T), pars=pars)
         h0, lie0, grad = G[0], G[1], G[2: 2 + d]
         # rounding_band's formula, for every row
@@ -478,27 +487,24 @@ class _Worker:
         ends = np.zeros((n, d))
         tp = ta.pars
         used = len(tp)  # the parameters the integrator uses (see build)
-        w.system = hs
         t_end = options.t_max
         state = ta.state
         # plain Python floats in the loop: indexing numpy arrays per flow costs more than the flow
         usable = (np.isfinite(S).all(axis=1) & np.isfinite(eps)).tolist()
-        rows, eps_l, mus_l = S.tolist(), eps.tolist(), np.asarray(mus, dtype=float).tolist()
+        rows, eps_l, par_l = S.tolist(), eps.tolist(), pars.T.tolist()
         band_l, side_l, start_l = in_band.tolist(), side.tolist(), np.sign(lie0).tolist()
-        full_l = [*map(float, hs.p), 0.0, 0.0]
         never = -math.inf
         times: list[float | None] = [None] * n
         stops = (outcome.time_limit, outcome.step_limit, outcome.err_nf_state)
         for j in range(n):
             if not usable[j]:
                 continue
-            w.mu, w.eps_h, w.in_band = mus_l[j], eps_l[j], band_l[j]
+            w.mu, w.eps_h, w.in_band = par_l[j][-1], eps_l[j], band_l[j]
             w.start_side = start_l[j] if band_l[j] else 0.0
             w.side = side_l[j]
             w.seen, w.touch, w.error, w.missed, w.entered_at, w.crossed_at = False, None, False, False, None, never
             w.against = []
-            full_l[-2], full_l[-1] = mus_l[j], eps_l[j]
-            tp[:] = full_l[:used]
+            tp[:] = [*par_l[j], eps_l[j]][:used]
             state[:d] = rows[j]
             state[d] = 0.0
             ta.time = 0.0
@@ -554,7 +560,8 @@ class _Worker:
             values = np.array([parsed[i][1] for i in idx], dtype=float).reshape(len(idx), len(names))
             mus = np.array([parsed[i][0] for i in idx])
             S = self._starts(model, hs, names, values) if names else np.tile(model.fixed_point, (len(idx), 1))
-            for j, (t, end) in enumerate(zip(*self._batch_flows(hs, S, mus, options), strict=True)):
+            pars = np.vstack([np.tile(np.asarray(hs.p, dtype=float)[:, None], (1, len(idx))), mus[None, :]])
+            for j, (t, end) in enumerate(zip(*self._batch_flows(S, pars, options), strict=True)):
                 if t is None:
                     redo.append(idx[j])
                 else:
@@ -566,60 +573,157 @@ class _Worker:
     def member(self, model: NumericModel, point: Mapping[str, float], options: SimulationOptions,
                tolerance: float | None = None) -> MemberResult:
         """The member at ``point``, with the meaning of :func:`hybridroute.family.member.evaluate_member`."""
+        return self.members(model, [point], options, tolerance)[0]
+
+    def members(self, model: NumericModel, points: Sequence[Mapping[str, float]], options: SimulationOptions,
+                tolerance: float | None = None) -> list[MemberResult]:
+        """The members at ``points``, in order, each with the meaning of
+        :func:`hybridroute.family.member.evaluate_member`.
+
+        Every member is computed from its own point: the integration runs member by member, and what
+        is batched across the members is the small linear algebra (stacked SVDs and eigenvalue
+        problems: numpy calls LAPACK once per matrix of a stack, as for one matrix) and the compiled
+        evaluations of h, ∇h, X, Δ − Φ (heyoka cfuncs of batch size 1, so a row's bits do not depend
+        on the rows beside it). So a member does not depend on which others share its call.
+        """
         self.build(min(options.rtol, options.atol))
-        try:
-            start_d, mu, params = split_point(model, point)
-            hs = model.bind(params or None)
-            mu0 = model.mu0 if mu is None else finite_value(mu, "mu")
-            start = start_state(hs, model, start_d or None)
-            fix_dim = fix_dimension(hs, start)
-        except HybridRouteError as exc:
-            return MemberResult(point=dict(point), error=str(exc))
-        return self._member(point, hs, start, mu0, fix_dim, options, tolerance)
+        out: list[MemberResult | None] = [None] * len(points)
+        jobs: list[_Job] = []
+        systems: dict[tuple[tuple[str, float], ...], CompiledSystem] = {}
+        for i, p in enumerate(points):
+            try:
+                start_d, mu, params = split_point(model, p)
+                key = tuple(sorted(params.items()))
+                hs = systems.get(key)
+                if hs is None:
+                    hs = systems[key] = model.bind(params or None)
+                mu0 = model.mu0 if mu is None else finite_value(mu, "mu")
+                start = start_state(hs, model, start_d or None)
+            except HybridRouteError as exc:
+                out[i] = MemberResult(point=dict(p), error=str(exc))
+                continue
+            jobs.append(_Job(i, p, hs, start, mu0))
+        for hs in systems.values():
+            group = [j for j in jobs if j.hs is hs]
+            for j, r in zip(group, fix_dimensions(hs, [j.start for j in group]), strict=True):
+                j.fix_dim = r
+        for j in jobs:
+            run, segments, samples, j.early = self._run(j.hs, j.start, j.mu0, options)
+            j.impacts, j.outcome = run.impacts, run.outcome
+            t_i = segments[0][1] if segments else None
+            j.s_minus = run.impacts[0].s_minus if segments and run.impacts else None
+            j.reading = read_run(options, j.start, j.mu0, run.impacts, t_i, samples.get)
+        self._impact_geometry([j for j in jobs if j.s_minus is not None], options)
+        self._spectra([j for j in jobs if j.outcome is None and j.s_minus is not None and j.reading is not None
+                       and not j.reading.mu_changes], options, tolerance)
+        for j in jobs:
+            out[j.index] = _member_result(j, options)
+        return [m for m in out if m is not None]
+
+    def _impact_geometry(self, jobs: list[_Job], options: SimulationOptions) -> None:
+        """The chart U of S at each s⁻, the reset condition near s⁻ (:meth:`_reset_conditions`) and
+        β = rank(DΔ|TS) (:func:`hybridroute.poincare.impact.reset_ranks`); a member whose reset or
+        chart cannot be evaluated there keeps neither, as ``simulate`` does."""
+        ready: list[_Job] = []
+        for j in jobs:
+            assert j.s_minus is not None
+            try:
+                U = j.hs.section_basis(j.s_minus, j.mu0)
+                j.restricted = j.hs.reset_jac(j.s_minus, j.mu0) @ U
+            except (ArithmeticError, ValueError):
+                continue
+            j.U0 = U
+            ready.append(j)
+        for j, rc in zip(ready, self._reset_conditions(ready, options), strict=True):
+            if rc is not None:
+                j.rc = rc
+        by_shape: dict[tuple[int, ...], list[_Job]] = {}
+        for j in ready:
+            if j.rc is not None:
+                by_shape.setdefault(j.restricted.shape, []).append(j)
+        for group in by_shape.values():
+            for j, beta in zip(group, reset_ranks(np.stack([j.restricted for j in group])), strict=True):
+                j.beta = beta
 
     def _reset_condition(self, hs: CompiledSystem, s_minus: Array, mu: float, options: SimulationOptions
                          ) -> ResetCondition:
-        """:func:`hybridroute.poincare.impact.reset_condition` (seed 0) with its NEAR_POINTS points at
-        once: the same random directions (drawn once per chart dimension from the same generator),
-        the same Newton projection onto S along ∇h(s⁻) (:func:`~hybridroute.poincare.chart.onto_guard`,
-        for all points together) and |Δ(p) − Φ(p)| by one compiled call."""
+        """:func:`hybridroute.poincare.impact.reset_condition` (seed 0) at one s⁻ (:meth:`_reset_conditions`)."""
+        job = _Job(0, {}, hs, s_minus, mu)
+        job.s_minus, job.U0 = np.asarray(s_minus, dtype=float), hs.section_basis(s_minus, mu)
+        rc = self._reset_conditions([job], options)[0]
+        if rc is None:
+            raise ValueError("the reset cannot be evaluated at s-")
+        return rc
+
+    def _reset_conditions(self, jobs: list[_Job], options: SimulationOptions) -> list[ResetCondition | None]:
+        """:func:`hybridroute.poincare.impact.reset_condition` (seed 0) at each member's s⁻, with its
+        NEAR_POINTS points for all members at once: the same random directions (drawn once per chart
+        dimension from the same generator), the same Newton projection onto S along ∇h(s⁻)
+        (:meth:`_onto_guard`) and |Δ(p) − Φ(p)| by one compiled call. None where Δ or Φ cannot be
+        evaluated at s⁻."""
         from hybridroute.poincare.impact import NEAR_POINTS, NEAR_RADIUS
 
-        guard_cf, _ = self._cfuncs()
+        self._cfuncs()
         d = self.dim
-        size = 1.0 + float(np.linalg.norm(s_minus))
-        tol = 1e3 * (options.rtol * size + options.atol)
-        residual = float(np.linalg.norm(hs.reset(s_minus, mu) - hs.phi(s_minus)))
-        g = hs.grad_h(s_minus, mu)
-        U = hs.section_basis(s_minus, mu)
-        k = U.shape[1]
-        Z = self._normals.get(k)
-        if Z is None:
-            rng = np.random.default_rng(0)
-            Z = self._normals[k] = np.array([rng.standard_normal(k) for _ in range(NEAR_POINTS)]).reshape(NEAR_POINTS, k)
-        radius = NEAR_RADIUS * size
-        V = Z @ U.T
-        P = s_minus + radius * V / np.linalg.norm(V, axis=1)[:, None]
-        pars = np.tile(np.append(np.asarray(hs.p, dtype=float), mu)[:, None], (1, NEAR_POINTS))
-        c = np.zeros(NEAR_POINTS)
-        active = np.ones(NEAR_POINTS, dtype=bool)
-        for _ in range(50):  # onto_guard's Newton on c, tol 1e-14, for the points not yet converged
-            Q = P + c[:, None] * g
-            G = guard_cf(np.ascontiguousarray(Q.T), pars=pars)
-            h, slope = G[0], g @ G[2: 2 + d]
-            stop = active & ((slope == 0.0) | ~np.isfinite(slope) | ~np.isfinite(h))
-            active &= ~stop
-            step = np.where(active, h / np.where(slope == 0.0, 1.0, slope), 0.0)
-            c -= step
-            active &= ~(np.abs(step) <= 1e-14 * (1.0 + np.abs(c)))
-            if not active.any():
-                break
-        Q = P + c[:, None] * g
+        out: list[ResetCondition | None] = [None] * len(jobs)
+        rows, dirs, cols, kept = [], [], [], []
+        for i, j in enumerate(jobs):
+            assert j.s_minus is not None and j.U0 is not None
+            s_minus, hs, mu = j.s_minus, j.hs, j.mu0
+            try:
+                residual = float(np.linalg.norm(hs.reset(s_minus, mu) - hs.phi(s_minus)))
+                g = hs.grad_h(s_minus, mu)
+            except (ArithmeticError, ValueError):
+                continue
+            size = 1.0 + float(np.linalg.norm(s_minus))
+            k = j.U0.shape[1]
+            Z = self._normals.get(k)
+            if Z is None:
+                rng = np.random.default_rng(0)
+                Z = self._normals[k] = np.array([rng.standard_normal(k) for _ in range(NEAR_POINTS)]).reshape(
+                    NEAR_POINTS, k)
+            V = Z @ j.U0.T
+            rows.append(s_minus + NEAR_RADIUS * size * V / np.linalg.norm(V, axis=1)[:, None])
+            dirs.append(np.tile(g, (NEAR_POINTS, 1)))
+            cols.append(np.tile(np.append(np.asarray(hs.p, dtype=float), mu)[:, None], (1, NEAR_POINTS)))
+            kept.append((i, residual, size))
+        if not kept:
+            return out
+        pars = np.ascontiguousarray(np.hstack(cols))
+        Q = self._onto_guard(np.vstack(rows), np.vstack(dirs), pars)
         gaps = self._gap_cf(np.ascontiguousarray(Q.T), pars=pars)[:d]
         near = np.linalg.norm(gaps, axis=0)
-        worst = float(np.max(np.where(np.isfinite(near), near, np.inf)))
-        return ResetCondition(residual, residual <= tol, worst, residual <= tol and worst <= tol, tol, NEAR_POINTS,
-                              radius)
+        near = np.where(np.isfinite(near), near, np.inf).reshape(len(kept), NEAR_POINTS).max(axis=1).tolist()
+        for (i, residual, size), worst in zip(kept, near, strict=True):
+            tol = 1e3 * (options.rtol * size + options.atol)
+            out[i] = ResetCondition(residual, residual <= tol, worst, residual <= tol and worst <= tol, tol,
+                                    NEAR_POINTS, NEAR_RADIUS * size)
+        return out
+
+    def _onto_guard(self, P: Array, D: Array, pars: Array, tol: float = 1e-14) -> Array:
+        """:func:`hybridroute.poincare.chart.onto_guard` for every row: the point of S on the line
+        P[i] + c·D[i] nearest P[i] by Newton on c, each row stopping as onto_guard stops (converged,
+        or a tangent line or a non-finite value: the last point kept); ``pars`` the rows' parameters
+        and μ (columns)."""
+        guard_cf = self._cfuncs()[0]
+        d = self.dim
+        c = np.zeros(len(P))
+        active = np.ones(len(P), dtype=bool)
+        with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+            for _ in range(50):
+                G = guard_cf(np.ascontiguousarray((P + c[:, None] * D).T), pars=pars)
+                h = G[0]
+                slope = D[:, 0] * G[2]
+                for k in range(1, d):  # ∇h·D row by row, in a fixed order (no BLAS reduction across rows)
+                    slope = slope + D[:, k] * G[2 + k]
+                stop = active & ((slope == 0.0) | ~np.isfinite(slope) | ~np.isfinite(h))
+                active &= ~stop
+                step = np.where(active, h / np.where(slope == 0.0, 1.0, slope), 0.0)
+                c -= step
+                active &= ~(np.abs(step) <= tol * (1.0 + np.abs(c)))
+                if not active.any():
+                    break
+        return P + c[:, None] * D
 
     def _run(self, hs: CompiledSystem, start: Array, mu0: float, options: SimulationOptions
              ) -> tuple[HybridRun, list[tuple[float, float, float]], dict[float, tuple[Array, float, float]],
@@ -653,113 +757,88 @@ class _Worker:
             s, mu, theta = after
             t = c.t
 
-    def _member(self, point: Mapping[str, float], hs: CompiledSystem, start: Array, mu0: float, fix_dim: int,
-                options: SimulationOptions, tolerance: float | None) -> MemberResult:
-        run, segments, samples, early = self._run(hs, start, mu0, options)
-        mu_changes = any(abs(i.mu_after - i.mu_before) > MU_TOL * (1 + abs(i.mu_before)) for i in run.impacts)
-        t_i = s_minus = rc = beta = None
-        closure: list[float] = []
-        if segments:
-            t_i = segments[0][1]
-            s_minus = run.impacts[0].s_minus if run.impacts else None
-            if s_minus is not None:
-                try:
-                    rc = self._reset_condition(hs, s_minus, mu0, options)
-                    beta = reset_rank(hs, s_minus, mu0)
-                except (ArithmeticError, ValueError):
-                    pass
-            for k in range(1, options.periods + 1):
-                got = samples.get(2 * k * t_i)
-                if got is None:
-                    break
-                closure.append(float(np.linalg.norm(np.append(got[0] - start, got[2] - mu0))))
-        multiple = first_return(options, start, closure)
-        theta_adv = None
-        if t_i is not None:
-            got = samples.get(2 * (multiple or 1) * t_i)
-            theta_adv = None if got is None else got[1]
-        outcome = run.outcome
-        sp: _Spectrum | None = None
-        if outcome is None and s_minus is not None and not mu_changes:
-            res = self._spectrum(hs, s_minus, mu0, options, tolerance)
-            if isinstance(res, FlowFailure):
-                outcome = res
-            else:
-                sp = res
-        # simulate's rule (the one check uses too): which bounds apply to this orbit, and why not
-        bounds = bounds_for(OrbitFacts(n=hs.n, r=fix_dim, beta=beta,
-                                       reset_holds_near_impact=None if rc is None else rc.holds_near_impact,
-                                       impact=s_minus is not None, crosses_before_impact=early is not None,
-                                       momentum_conserved=not mu_changes))
-        why = not_periodic(options, start, early, None if sp is None else sp.return_residual, s_minus, closure,
-                           multiple)
-        verdict = None if sp is None else (Verdict.not_periodic if why else sp.verdict)
-        t_period = None if t_i is None else 2 * (multiple or 1) * t_i
-        if outcome is not None:
-            name = outcome.kind.name
-        elif why or multiple is None:
-            name = "not-periodic"
-        else:
-            name = "periodic"
-        return MemberResult(
-            point=dict(point), outcome=name, t_impact=t_i,
-            period=None if why or outcome is not None or multiple is None else t_period,
-            closure_error=_closure_error(closure, multiple), theta_advance=theta_adv,
-            eigenvalues=() if sp is None else tuple((float(v.real), float(v.imag)) for v in sp.eigenvalues),
-            Lambda0=None if sp is None else sp.Lambda0, Lambda1=None if sp is None else sp.Lambda1,
-            tolerance=None if sp is None else sp.tolerance, verdict=None if verdict is None else str(verdict),
-            bounds=bounds.to_dict(), residual=None if rc is None else rc.residual,
-            error="" if outcome is None else outcome.message,
-        )
-
     # -- the spectrum -----------------------------------------------------------------------------
 
-    def _spectrum(self, hs: CompiledSystem, s_minus: Array, mu: float, options: SimulationOptions,
-                  tolerance: float | None) -> _Spectrum | FlowFailure:
-        """poincare_spectrum's DP, DP_fd, eigenvalues, τ and counts, with heyoka's flows."""
+    def _spectra(self, jobs: list[_Job], options: SimulationOptions, tolerance: float | None) -> None:
+        """poincare_spectrum's DP, DP_fd, eigenvalues, τ and counts at each member's s⁻, with heyoka's
+        flows: the variational flow member by member, the 2k flows of the central differences of all
+        members by :meth:`_batch_flows` (one that is not a clean impact is redone by :meth:`_flow`),
+        the eigenvalues by stacked calls. Sets each member's spectrum, or its outcome when a flow fails."""
         d = self.dim
-        mu_next = momentum_after(hs, s_minus, mu)
-        Xi = saltation_matrix(hs, s_minus, mu)
-        U0 = hs.section_basis(s_minus, mu)
-        k = U0.shape[1]
-        f_minus = hs.f(s_minus, mu)
-        var, _ = self._flow(self._tv, hs, hs.reset(s_minus, mu), mu_next, 0.0, options,
-                            extra=np.eye(d).ravel())
-        if isinstance(var, FlowFailure):
-            return var
-        Y = np.array(self._tv.state[d:]).reshape(d, d)
-        W = Y @ (Xi @ U0)
-        s_end = var.state
-        f_end = hs.f(s_end, mu_next)
-        U1 = align(hs.section_basis(s_end, mu_next), U0)
-        chart_out = U1.T @ flow_projection(f_end, hs.grad_h(s_end, mu_next))
-        DP = chart_out @ W
-        delta = options.fd_step if options.fd_step is not None else default_fd_step(options, s_minus)
-        # the 2k flows of the central differences at once; one that is not a clean impact is redone by _flow
-        starts = []
-        for j in range(k):
-            for sign in (1.0, -1.0):
-                starts.append(hs.reset(onto_guard(hs, s_minus + sign * delta * U0[:, j], f_minus, mu), mu))
-        S = np.array(starts).reshape(2 * k, d)
-        _, ends = self._batch_flows(hs, S, np.full(2 * k, mu_next), options)
-        images = []
-        for j, end in enumerate(ends):
-            if end is None:
-                out, _ = self._flow(self._ta, hs, S[j], mu_next, 0.0, options)
-                if isinstance(out, FlowFailure):
-                    return out
-                end = out.state
-            images.append(chart_out @ (end - s_end))
-        cols = [(images[2 * j] - images[2 * j + 1]) / (2 * delta) for j in range(k)]
-        DP_fd = np.column_stack(cols) if cols else np.zeros((0, 0))
-        eig = _sorted(np.linalg.eigvals(DP)) if DP.size else np.zeros(0, dtype=complex)
-        eig_fd = np.linalg.eigvals(DP_fd) if DP_fd.size else np.zeros(0, dtype=complex)
-        eig_dis = eigen_distance(eig, eig_fd)
-        user_tau = tolerance if tolerance is not None else options.tolerance
-        tau = float(user_tau) if user_tau is not None else float(min(max(TAU_FACTOR * eig_dis, TAU_MIN), TAU_MAX))
-        l0, l1, verdict = stability(eig, tau)
-        return _Spectrum(DP, DP_fd, eig, tau, l0, l1, verdict, float(np.linalg.norm(s_end - s_minus)), var.t)
-
+        reset_cf = self._cfuncs()[2]
+        ready: list[tuple[_Job, Array, Array, Array, float, float, int, int]] = []
+        rows, dirs, cols, mus = [], [], [], []
+        for j in jobs:
+            hs, s_minus, mu = j.hs, j.s_minus, j.mu0
+            assert s_minus is not None
+            mu_next = momentum_after(hs, s_minus, mu)
+            Xi = saltation_matrix(hs, s_minus, mu)
+            U0 = j.U0 if j.U0 is not None else hs.section_basis(s_minus, mu)
+            k = U0.shape[1]
+            var, _ = self._flow(self._tv, hs, hs.reset(s_minus, mu), mu_next, 0.0, options, extra=np.eye(d).ravel())
+            if isinstance(var, FlowFailure):
+                j.outcome = var
+                continue
+            Y = np.array(self._tv.state[d:]).reshape(d, d)
+            s_end = var.state
+            f_end = hs.f(s_end, mu_next)
+            U1 = align(hs.section_basis(s_end, mu_next), U0)
+            chart_out = U1.T @ flow_projection(f_end, hs.grad_h(s_end, mu_next))
+            DP = chart_out @ (Y @ (Xi @ U0))
+            delta = options.fd_step if options.fd_step is not None else default_fd_step(options, s_minus)
+            f_minus = hs.f(s_minus, mu)
+            for jj in range(k):
+                for sign in (1.0, -1.0):
+                    rows.append(s_minus + sign * delta * U0[:, jj])
+            dirs.append(np.tile(f_minus, (2 * k, 1)))
+            # μ⁺ frozen at its value at s⁻ for the flows, as in the variational flow (poincare_spectrum)
+            cols.append(np.tile(np.append(np.asarray(hs.p, dtype=float), mu)[:, None], (1, 2 * k)))
+            mus.append(np.full(2 * k, mu_next))
+            ready.append((j, DP, chart_out, s_end, delta, var.t, len(rows) - 2 * k, k))
+        if not ready:
+            return
+        pars = np.ascontiguousarray(np.hstack(cols))
+        starts = self._onto_guard(np.array(rows).reshape(len(rows), d), np.vstack(dirs), pars)
+        S = np.ascontiguousarray(reset_cf(np.ascontiguousarray(starts.T), pars=pars)[:d].T)
+        flow_pars = pars.copy()
+        flow_pars[-1] = np.concatenate(mus)
+        _, ends = self._batch_flows(S, flow_pars, options)
+        done: list[tuple[_Job, Array, Array, Array, float, float]] = []
+        for j, DP, chart_out, s_end, delta, period, first, k in ready:
+            images = []
+            for r in range(first, first + 2 * k):
+                end = ends[r]
+                if end is None:
+                    out, _ = self._flow(self._ta, j.hs, S[r], float(flow_pars[-1, r]), 0.0, options)
+                    if isinstance(out, FlowFailure):
+                        j.outcome = out
+                        break
+                    end = out.state
+                images.append(chart_out @ (end - s_end))
+            if j.outcome is not None:
+                continue
+            DP_fd = np.column_stack([(images[2 * c] - images[2 * c + 1]) / (2 * delta) for c in range(k)]) if k \
+                else np.zeros((0, 0))
+            done.append((j, DP, DP_fd, s_end, period, delta))
+        by_k: dict[int, list[tuple[_Job, Array, Array, Array, float, float]]] = {}
+        for item in done:
+            by_k.setdefault(item[1].shape[0], []).append(item)
+        for k, group in by_k.items():
+            if k:
+                eigs = np.linalg.eigvals(np.stack([g[1] for g in group]))
+                eigs_fd = np.linalg.eigvals(np.stack([g[2] for g in group]))
+            else:
+                eigs = eigs_fd = np.zeros((len(group), 0), dtype=complex)
+            for (j, DP, DP_fd, s_end, period, _), e, e_fd in zip(group, eigs, eigs_fd, strict=True):
+                eig = _sorted(e)
+                eig_dis = eigen_distance(eig, e_fd)
+                user_tau = tolerance if tolerance is not None else options.tolerance
+                tau = float(user_tau) if user_tau is not None else float(
+                    min(max(TAU_FACTOR * eig_dis, TAU_MIN), TAU_MAX))
+                l0, l1, verdict = stability(eig, tau)
+                assert j.s_minus is not None
+                j.spectrum = _Spectrum(DP, DP_fd, eig, tau, l0, l1, verdict, float(np.linalg.norm(s_end - j.s_minus)),
+                                       period)
 
 
 _WORKERS: dict[str, _Worker] = {}  #: per process: the integrators of each blueprint (one JIT each)
@@ -782,7 +861,7 @@ def evaluate_chunk(bp: Blueprint, data: Mapping[str, Any], points: Sequence[Mapp
     if model is None:
         model = _MODELS[key] = NumericModel.from_data(data)
     w = _worker(bp)
-    return [w.member(model, p, options, tolerance) for p in points]
+    return w.members(model, points, options, tolerance)
 
 
 _MODELS: dict[str, NumericModel] = {}  #: per worker process: models rebuilt from plain data, by content
@@ -833,13 +912,13 @@ class HeyokaEngine:
                  on_result: Callable[[int, MemberResult], None] | None = None) -> list[MemberResult]:
         """The members at ``points``, in that order (``options.periods`` periods each)."""
         if self.jobs == 1 or len(points) <= 1:
-            out = []
+            out: list[MemberResult] = []
             w = self.local
-            for i, p in enumerate(points):
-                m = w.member(model, p, options, tolerance)
-                out.append(m)
-                if on_result is not None:
-                    on_result(i, m)
+            for i in range(0, len(points), LOCAL_BATCH):  # batches, so that on_result reports progress
+                for m in w.members(model, points[i: i + LOCAL_BATCH], options, tolerance):
+                    if on_result is not None:
+                        on_result(len(out), m)
+                    out.append(m)
             return out
         from concurrent.futures import Future, ProcessPoolExecutor
 
@@ -882,6 +961,47 @@ class HeyokaEngine:
         return None
 
 
+@dataclass(slots=True)
+class _Job:
+    """One member on its way through :meth:`_Worker.members`."""
+
+    index: int
+    point: Mapping[str, float]
+    hs: CompiledSystem
+    start: Array
+    mu0: float
+    fix_dim: int = 0
+    early: float | None = None
+    impacts: list[ImpactEvent] = field(default_factory=list)
+    outcome: FlowFailure | None = None
+    s_minus: Array | None = None
+    reading: RunReading | None = None
+    U0: Array | None = None
+    restricted: Array = field(default_factory=lambda: np.zeros((0, 0)))
+    rc: ResetCondition | None = None
+    beta: int | None = None
+    spectrum: _Spectrum | None = None
+
+
+def _member_result(j: _Job, options: SimulationOptions) -> MemberResult:
+    """The member record of a finished job: :func:`hybridroute.analysis.orbit.judge_orbit`, as ``simulate``."""
+    sp, rc, reading = j.spectrum, j.rc, j.reading
+    assert reading is not None
+    judged = judge_orbit(options, j.start, reading, n=j.hs.n, fix_dim=j.fix_dim, s_minus=j.s_minus, beta=j.beta,
+                         reset_holds_near_impact=None if rc is None else rc.holds_near_impact, early=j.early,
+                         return_residual=None if sp is None else sp.return_residual, failed=j.outcome is not None)
+    verdict = None if sp is None else (Verdict.not_periodic if judged.not_periodic else sp.verdict)
+    return MemberResult(
+        point=dict(j.point), outcome=outcome_name(j.outcome, judged.period), t_impact=reading.t_impact,
+        period=judged.period, closure_error=reading.closure_error, theta_advance=reading.theta_advance,
+        eigenvalues=() if sp is None else tuple((float(v.real), float(v.imag)) for v in sp.eigenvalues),
+        Lambda0=None if sp is None else sp.Lambda0, Lambda1=None if sp is None else sp.Lambda1,
+        tolerance=None if sp is None else sp.tolerance, verdict=None if verdict is None else str(verdict),
+        bounds=judged.bounds.to_dict(), residual=None if rc is None else rc.residual,
+        error="" if j.outcome is None else j.outcome.message,
+    )
+
+
 @dataclass(frozen=True)
 class _Spectrum:
     DP: Array
@@ -900,15 +1020,6 @@ def rounding_band(grad0: list[float], s0: list[float], atol: float) -> float:
     once per flow, and numpy's norms of 4-vectors cost more than the flow's integration)."""
     g2 = math.fsum(g * g for g in grad0)
     return 10 * atol * math.fsum(abs(g) for g in grad0) + 1e-12 * math.sqrt(g2) * (1.0 + _norm(s0))
-
-
-def _closure_error(closure: list[float], multiple: int | None) -> float | None:
-    """:attr:`hybridroute.analysis.result.SimulationResult.closure_error` of these closure errors:
-    the largest at the multiples of the period multiple (every 2k·t_i when the orbit does not return)."""
-    if not closure:
-        return None
-    k = multiple or 1
-    return max(closure[k - 1::k])
 
 
 def _norm(v: list[float]) -> float:

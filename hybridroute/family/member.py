@@ -17,6 +17,7 @@ from typing import Any
 from hybridroute.analysis.result import SimulationResult
 from hybridroute.analysis.simulate import simulate
 from hybridroute.errors import HybridRouteError
+from hybridroute.flow.outcomes import FlowFailure
 from hybridroute.numeric.model import NumericModel
 from hybridroute.options import SimulationOptions
 
@@ -112,14 +113,8 @@ def from_simulation(point: Mapping[str, float], r: SimulationResult,
                     solved: Mapping[str, float] | None = None, residual: float | None = None) -> MemberResult:
     """The member record of a simulation result."""
     sp = r.spectrum
-    if r.outcome is not None:
-        outcome = r.outcome.kind.name
-    elif r.not_periodic or r.period is None:
-        outcome = "not-periodic"
-    else:
-        outcome = "periodic"
     return MemberResult(
-        point=dict(point), solved=dict(solved or {}), outcome=outcome, t_impact=r.t_impact, period=r.period,
+        point=dict(point), solved=dict(solved or {}), outcome=outcome_name(r.outcome, r.period), t_impact=r.t_impact, period=r.period,
         closure_error=r.closure_error, theta_advance=r.theta_advance,
         eigenvalues=() if sp is None else tuple((float(v.real), float(v.imag)) for v in sp.eigenvalues),
         Lambda0=None if sp is None else sp.Lambda0, Lambda1=None if sp is None else sp.Lambda1,
@@ -128,6 +123,14 @@ def from_simulation(point: Mapping[str, float], r: SimulationResult,
         residual=residual if residual is not None else (None if r.reset is None else r.reset.residual),
         error="" if r.outcome is None else r.outcome.message,
     )
+
+
+def outcome_name(failure: FlowFailure | None, period: float | None) -> str:
+    """A member's ``outcome``: the failure's kind, else 'periodic' when the run gave a period
+    (``simulate``'s ``period``: None when the orbit is measured not periodic), else 'not-periodic'."""
+    if failure is not None:
+        return failure.kind.name
+    return "periodic" if period is not None else "not-periodic"
 
 
 def evaluate_member(model: NumericModel, point: Mapping[str, float], options: SimulationOptions,

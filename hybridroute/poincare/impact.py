@@ -43,10 +43,16 @@ def reset_rank(system: HybridSystem, s_minus: Array, mu: float) -> int:
     """
     s_minus = np.asarray(s_minus, dtype=float)
     U = system.section_basis(s_minus, mu)
-    sv = np.linalg.svd(system.reset_jac(s_minus, mu) @ U, compute_uv=False)
-    if sv.size == 0:
-        return 0
-    return int(np.sum(sv > RANK_RTOL * max(1.0, float(sv[0]))))
+    return reset_ranks((system.reset_jac(s_minus, mu) @ U)[None])[0]
+
+
+def reset_ranks(restricted: Array) -> list[int]:
+    """β of each DΔ(s⁻)·U in the stack ``restricted`` (m × dim × k), as :func:`reset_rank` counts it
+    (one stacked SVD: the same LAPACK call per matrix)."""
+    if restricted.shape[-1] == 0 or restricted.shape[-2] == 0:
+        return [0] * len(restricted)
+    sv = np.linalg.svd(restricted, compute_uv=False)
+    return [int(np.sum(row > RANK_RTOL * max(1.0, float(row[0])))) for row in sv]
 
 
 @dataclass(frozen=True)
