@@ -120,17 +120,16 @@ class _Watch:
     against: list[float] = field(default_factory=list)  # crossings against the guard direction
     touch: float | None = None  # a tangential touch within the rounding band: when
     touch_state: Array | None = None
-    entered_at: float | None = None  # when the flow entered the rounding band (None: not inside, or since crossed)
-    crossed_at: float = -math.inf  # the last crossing of S
+    t0: float = 0.0  # the start of the flow, and h there
+    h0: float = 0.0
     error: bool = False  # a callback could not evaluate h (a domain error)
     missed: bool = False  # a reported crossing or the end of the flow contradicts the side: heyoka missed a root
 
-    def crossed(self, d_sgn: int, t: float) -> None:
-        """A crossing in direction ``d_sgn`` at ``t``: the flow must have been on the side −d_sgn before it."""
+    def crossed(self, d_sgn: int) -> None:
+        """A crossing in direction ``d_sgn``: the flow must have been on the side −d_sgn before it."""
         if self.side == d_sgn:
             self.missed = True
         self.side = float(d_sgn)
-        self.crossed_at = t
 
     def spurious(self, d_sgn: int) -> bool:
         """Whether a root in direction ``d_sgn`` is the start's rounding-level root (not a crossing)."""
@@ -221,26 +220,32 @@ class _Worker:
             if watch.spurious(d_sgn):
                 return True  # continue: the start's rounding-level root is not a crossing
             t = float(ta.time)
-            watch.crossed(d_sgn, t)
+            watch.crossed(d_sgn)
             if d_sgn in impact:
                 return False  # stop here: the impact
             watch.against.append(t)
             return True
 
-        def band_cb(ta: Any, t: float, d_sgn: int) -> None:
-            if d_sgn < 0:  # entering the band |h| <= ε
-                watch.entered_at = float(t)
+        def extremum_cb(ta: Any, t: float, d_sgn: int) -> None:
+            # L_X h = 0: an extremum of h; d_sgn = +1 a minimum, −1 a maximum. It turns back towards S
+            # when sign(h)·d_sgn > 0, and within the rounding band that is a tangential touch
+            if watch.touch is not None or watch.system is None:
                 return
-            start = watch.entered_at  # leaving it: a touch when S was not crossed since it came in
-            if start is not None and watch.crossed_at < start and watch.touch is None:
-                watch.touch = 0.5 * (start + float(t))
-            watch.entered_at = None
-
-        eps = hy.par[m + 1]
-        band = bp.guard * bp.guard - eps * eps
+            t = float(t)
+            if t == watch.t0:
+                h, state = watch.h0, None  # at the start (e.g. γ* with ξ̇ = 0): h is known
+            else:
+                state = np.array(ta.update_d_output(t)[:d])
+                try:
+                    h = watch.system.h(state, watch.mu)
+                except (ArithmeticError, ValueError):
+                    watch.error = True
+                    return
+            if h * d_sgn > 0 and abs(h) <= watch.eps_h:
+                watch.touch, watch.touch_state = t, state
 
         def make_events() -> tuple[list[Any], list[Any]]:
-            return [hy.t_event(bp.guard, callback=crossing_cb)], [hy.nt_event(band, band_cb)]
+            return [hy.t_event(bp.guard, callback=crossing_cb)], [hy.nt_event(bp.lie, extremum_cb)]
 
         self._tol: float | None = None
         self._events = make_events
@@ -249,7 +254,8 @@ class _Worker:
         self._hy = hy
         self._ta: Any = None
         self._tv: Any = None
-        self._pars = np.zeros(m + 2)  # the parameters, μ, the rounding band ε of the flow
+        self._tp: Any = None
+        self._pars = np.zeros(m + 1)  # the parameters and μ of the flow
         self._guard_cf: Any = None
         self._phi_cf: Any = None
         self._gap_cf: Any = None
@@ -272,6 +278,9 @@ class _Worker:
         self._ta = hy.taylor_adaptive(self._flow_sys, [0.0] * (d + 1), tol=tol, t_events=te, nt_events=nte)
         te, nte = self._events()
         self._tv = hy.taylor_adaptive(self._var_sys, [0.0] * d, tol=tol, t_events=te, nt_events=nte)
+        te, nte = self._events()
+        # the flow of s alone (no θ): first impacts and the flows of P, which need no θ
+        self._tp = hy.taylor_adaptive(self._flow_sys[:d], [0.0] * d, tol=tol, t_events=te, nt_events=nte)
         self._tol = tol
         self.jit_seconds += time.perf_counter() - clock
 
@@ -308,16 +317,15 @@ class _Worker:
         w.start_side = math.copysign(1.0, lie0) if w.in_band else 0.0
         w.side = w.start_side if w.in_band else (math.copysign(1.0, h0) if h0 != 0 else 0.0)
         w.seen, w.against, w.touch, w.touch_state, w.error, w.missed = False, [], None, None, False, False
-        w.entered_at, w.crossed_at = None, -math.inf
+        w.t0, w.h0 = t0, h0
         state = ta.state
         state[:d] = s0
-        if extra is None:
-            state[d] = theta0
-        else:
+        if extra is not None:
             state[d:] = extra
+        elif len(state) > d:
+            state[d] = theta0
         self._pars[: self._mu_index] = hs.p
         self._pars[self._mu_index] = mu
-        self._pars[self._mu_index + 1] = eps_h
         pars = ta.pars
         pars[:] = self._pars[: len(pars)]
         ta.time = t0
@@ -334,7 +342,7 @@ class _Worker:
             if res[0] != outcome.time_limit:
                 break
             if ts != t_end:
-                taken[ts] = (np.array(state[:d]), float(state[d]))
+                taken[ts] = (np.array(state[:d]), float(state[d]) if len(state) > d else math.nan)
         code = res[0]
         t_now = float(ta.time)
         if w.missed:
@@ -363,7 +371,8 @@ class _Worker:
         if abs(lie) <= GRAZING_TOL * scale:
             return fail(FlowFailureKind.grazing, f"(at t = {t_now:.12g}: L_X h = {lie:.3g}, "
                         f"|grad h| |X| = {scale:.3g})", t_now, s_star), taken
-        return _Impact(t_now, s_star, float(state[d]) if extra is None else math.nan, float(lie)), taken
+        return _Impact(t_now, s_star, float(state[d]) if extra is None and len(state) > d else math.nan,
+                       float(lie)), taken
 
     def _fallback(self, hs: CompiledSystem, s0: Array, mu: float, t0: float, options: SimulationOptions,
                   extra: Array | None, samples: Sequence[float], theta0: float, theta: bool
@@ -408,7 +417,7 @@ class _Worker:
             start = start_state(hs, model, start_d or None)
         except HybridRouteError as exc:
             return "error", None, None, None, str(exc)
-        c, _ = self._flow(self._ta, hs, start, mu0, 0.0, options)
+        c, _ = self._flow(self._tp, hs, start, mu0, 0.0, options)
         if isinstance(c, FlowFailure):
             return c.kind.name, None, None, start, c.message
         return "impact", c.t, c.state, start, ""
@@ -464,17 +473,17 @@ class _Worker:
                 S[i] = np.nan
         return S
 
-    def _batch_flows(self, S: Array, pars: Array, options: SimulationOptions
+    def _batch_flows(self, S: Array, pars: Array, systems: Sequence[CompiledSystem], options: SimulationOptions
                      ) -> tuple[list[float | None], list[Array | None]]:
         """The flows of the main integrator from the rows of ``S`` (θ₀ = 0, t₀ = 0) to their impacts,
         with the per-flow work of :meth:`_flow` done for all rows at once: h, L_X h, ∇h (the
         rounding band, the start-on-S rule) at the starts and L_X h, ∇h, X (the grazing test) at the
         ends by one compiled call each. ``pars``: each row's parameters and μ, as columns
-        ((m + 1) × rows). Returns (t_i, s⁻) per row; (None, None) for a row whose
+        ((m + 1) × rows); ``systems``: each row's system (for h at an extremum, see extremum_cb). Returns (t_i, s⁻) per row; (None, None) for a row whose
         flow needs :meth:`_flow` (anything but a clean, transversal impact: t_max, a touch, a missed
         root, a non-finite value), which the caller redoes there."""
         guard_cf = self._cfuncs()[0]
-        d, w, ta, n = self.dim, self._watch, self._ta, len(S)
+        d, w, ta, n = self.dim, self._watch, self._tp, len(S)
         outcome = self._hy.taylor_outcome
         pars = np.ascontiguousarray(pars, dtype=float)
         G = guard_cf(np.ascontiguousarray(np.nan_to_num(S).T), pars=pars)
@@ -492,21 +501,19 @@ class _Worker:
         # plain Python floats in the loop: indexing numpy arrays per flow costs more than the flow
         usable = (np.isfinite(S).all(axis=1) & np.isfinite(eps)).tolist()
         rows, eps_l, par_l = S.tolist(), eps.tolist(), pars.T.tolist()
-        band_l, side_l, start_l = in_band.tolist(), side.tolist(), np.sign(lie0).tolist()
-        never = -math.inf
+        band_l, side_l, start_l, h0_l = in_band.tolist(), side.tolist(), np.sign(lie0).tolist(), h0.tolist()
         times: list[float | None] = [None] * n
         stops = (outcome.time_limit, outcome.step_limit, outcome.err_nf_state)
         for j in range(n):
             if not usable[j]:
                 continue
-            w.mu, w.eps_h, w.in_band = par_l[j][-1], eps_l[j], band_l[j]
+            w.system, w.mu, w.eps_h, w.in_band = systems[j], par_l[j][-1], eps_l[j], band_l[j]
             w.start_side = start_l[j] if band_l[j] else 0.0
             w.side = side_l[j]
-            w.seen, w.touch, w.error, w.missed, w.entered_at, w.crossed_at = False, None, False, False, None, never
+            w.seen, w.touch, w.error, w.missed, w.t0, w.h0 = False, None, False, False, 0.0, h0_l[j]
             w.against = []
-            tp[:] = [*par_l[j], eps_l[j]][:used]
-            state[:d] = rows[j]
-            state[d] = 0.0
+            tp[:] = par_l[j][:used]
+            state[:] = rows[j]
             ta.time = 0.0
             ta.reset_cooldowns()
             code = ta.propagate_until(t_end, max_steps=MAX_STEPS)[0]
@@ -561,7 +568,7 @@ class _Worker:
             mus = np.array([parsed[i][0] for i in idx])
             S = self._starts(model, hs, names, values) if names else np.tile(model.fixed_point, (len(idx), 1))
             pars = np.vstack([np.tile(np.asarray(hs.p, dtype=float)[:, None], (1, len(idx))), mus[None, :]])
-            for j, (t, end) in enumerate(zip(*self._batch_flows(S, pars, options), strict=True)):
+            for j, (t, end) in enumerate(zip(*self._batch_flows(S, pars, [hs] * len(idx), options), strict=True)):
                 if t is None:
                     redo.append(idx[j])
                 else:
@@ -802,14 +809,14 @@ class _Worker:
         S = np.ascontiguousarray(reset_cf(np.ascontiguousarray(starts.T), pars=pars)[:d].T)
         flow_pars = pars.copy()
         flow_pars[-1] = np.concatenate(mus)
-        _, ends = self._batch_flows(S, flow_pars, options)
+        _, ends = self._batch_flows(S, flow_pars, [r[0].hs for r in ready for _ in range(2 * r[-1])], options)
         done: list[tuple[_Job, Array, Array, Array, float, float]] = []
         for j, DP, chart_out, s_end, delta, period, first, k in ready:
             images = []
             for r in range(first, first + 2 * k):
                 end = ends[r]
                 if end is None:
-                    out, _ = self._flow(self._ta, j.hs, S[r], float(flow_pars[-1, r]), 0.0, options)
+                    out, _ = self._flow(self._tp, j.hs, S[r], float(flow_pars[-1, r]), 0.0, options)
                     if isinstance(out, FlowFailure):
                         j.outcome = out
                         break
