@@ -110,7 +110,6 @@ def require_heyoka() -> Any:
 class _Watch:
     """The state of one flow that the event callbacks read and write (one flow at a time)."""
 
-    system: CompiledSystem | None = None
     mu: float = 0.0
     eps_h: float = 0.0
     in_band: bool = False  # the flow started on S (|h| within the rounding band) moving off it
@@ -120,8 +119,8 @@ class _Watch:
     against: list[float] = field(default_factory=list)  # crossings against the guard direction
     touch: float | None = None  # a tangential touch within the rounding band: when
     touch_state: Array | None = None
-    t0: float = 0.0  # the start of the flow, and h there
-    h0: float = 0.0
+    entered_at: float | None = None  # when the flow entered the band |h| <= ε (None: not inside, or crossed S since)
+    entered_side: float = 0.0  # through which edge: −1 the lower (h = −ε), +1 the upper (h = ε)
     error: bool = False  # a callback could not evaluate h (a domain error)
     missed: bool = False  # a reported crossing or the end of the flow contradicts the side: heyoka missed a root
 
@@ -221,31 +220,32 @@ class _Worker:
                 return True  # continue: the start's rounding-level root is not a crossing
             t = float(ta.time)
             watch.crossed(d_sgn)
+            watch.entered_at = None  # a crossing inside the band: not a touch
             if d_sgn in impact:
                 return False  # stop here: the impact
             watch.against.append(t)
             return True
 
-        def extremum_cb(ta: Any, t: float, d_sgn: int) -> None:
-            # L_X h = 0: an extremum of h; d_sgn = +1 a minimum, −1 a maximum. It turns back towards S
-            # when sign(h)·d_sgn > 0, and within the rounding band that is a tangential touch
-            if watch.touch is not None or watch.system is None:
-                return
-            t = float(t)
-            if t == watch.t0:
-                h, state = watch.h0, None  # at the start (e.g. γ* with ξ̇ = 0): h is known
-            else:
-                state = np.array(ta.update_d_output(t)[:d])
-                try:
-                    h = watch.system.h(state, watch.mu)
-                except (ArithmeticError, ValueError):
-                    watch.error = True
+        def edge(side: float) -> Callable[[Any, float, int], None]:
+            """The callback of the band's edge h = side·ε (side −1 the lower edge, +1 the upper)."""
+
+            def cb(ta: Any, t: float, d_sgn: int) -> None:
+                if d_sgn == -side:  # the lower edge rising, or the upper falling: entering the band
+                    watch.entered_at, watch.entered_side = float(t), side
                     return
-            if h * d_sgn > 0 and abs(h) <= watch.eps_h:
-                watch.touch, watch.touch_state = t, state
+                # leaving it: on the side it came in from, with no crossing of S since, is a touch
+                if watch.entered_at is not None and watch.entered_side == side and watch.touch is None:
+                    watch.touch = 0.5 * (watch.entered_at + float(t))
+                watch.entered_at = None
+
+            return cb
+
+        eps = hy.par[m + 1]
+        lower, upper = edge(-1.0), edge(1.0)
 
         def make_events() -> tuple[list[Any], list[Any]]:
-            return [hy.t_event(bp.guard, callback=crossing_cb)], [hy.nt_event(bp.lie, extremum_cb)]
+            return [hy.t_event(bp.guard, callback=crossing_cb)], [hy.nt_event(bp.guard + eps, lower),
+                                                                  hy.nt_event(bp.guard - eps, upper)]
 
         self._tol: float | None = None
         self._events = make_events
@@ -255,7 +255,7 @@ class _Worker:
         self._ta: Any = None
         self._tv: Any = None
         self._tp: Any = None
-        self._pars = np.zeros(m + 1)  # the parameters and μ of the flow
+        self._pars = np.zeros(m + 2)  # the parameters, μ, the rounding band ε of the flow
         self._guard_cf: Any = None
         self._phi_cf: Any = None
         self._gap_cf: Any = None
@@ -312,12 +312,12 @@ class _Worker:
         except (ArithmeticError, ValueError):
             return fail(FlowFailureKind.non_finite, f"(X, h or L_X h cannot be evaluated at the start, t = {t0:g})",
                         t0, s0), taken
-        w.system, w.mu, w.eps_h = hs, mu, eps_h
+        w.mu, w.eps_h = mu, eps_h
         w.in_band = abs(h0) <= eps_h and lie0 != 0
         w.start_side = math.copysign(1.0, lie0) if w.in_band else 0.0
         w.side = w.start_side if w.in_band else (math.copysign(1.0, h0) if h0 != 0 else 0.0)
         w.seen, w.against, w.touch, w.touch_state, w.error, w.missed = False, [], None, None, False, False
-        w.t0, w.h0 = t0, h0
+        w.entered_at = None
         state = ta.state
         state[:d] = s0
         if extra is not None:
@@ -326,6 +326,7 @@ class _Worker:
             state[d] = theta0
         self._pars[: self._mu_index] = hs.p
         self._pars[self._mu_index] = mu
+        self._pars[self._mu_index + 1] = eps_h
         pars = ta.pars
         pars[:] = self._pars[: len(pars)]
         ta.time = t0
@@ -473,13 +474,13 @@ class _Worker:
                 S[i] = np.nan
         return S
 
-    def _batch_flows(self, S: Array, pars: Array, systems: Sequence[CompiledSystem], options: SimulationOptions
+    def _batch_flows(self, S: Array, pars: Array, options: SimulationOptions
                      ) -> tuple[list[float | None], list[Array | None]]:
         """The flows of the main integrator from the rows of ``S`` (θ₀ = 0, t₀ = 0) to their impacts,
         with the per-flow work of :meth:`_flow` done for all rows at once: h, L_X h, ∇h (the
         rounding band, the start-on-S rule) at the starts and L_X h, ∇h, X (the grazing test) at the
         ends by one compiled call each. ``pars``: each row's parameters and μ, as columns
-        ((m + 1) × rows); ``systems``: each row's system (for h at an extremum, see extremum_cb). Returns (t_i, s⁻) per row; (None, None) for a row whose
+        ((m + 1) × rows). Returns (t_i, s⁻) per row; (None, None) for a row whose
         flow needs :meth:`_flow` (anything but a clean, transversal impact: t_max, a touch, a missed
         root, a non-finite value), which the caller redoes there."""
         guard_cf = self._cfuncs()[0]
@@ -501,18 +502,18 @@ class _Worker:
         # plain Python floats in the loop: indexing numpy arrays per flow costs more than the flow
         usable = (np.isfinite(S).all(axis=1) & np.isfinite(eps)).tolist()
         rows, eps_l, par_l = S.tolist(), eps.tolist(), pars.T.tolist()
-        band_l, side_l, start_l, h0_l = in_band.tolist(), side.tolist(), np.sign(lie0).tolist(), h0.tolist()
+        band_l, side_l, start_l = in_band.tolist(), side.tolist(), np.sign(lie0).tolist()
         times: list[float | None] = [None] * n
         stops = (outcome.time_limit, outcome.step_limit, outcome.err_nf_state)
         for j in range(n):
             if not usable[j]:
                 continue
-            w.system, w.mu, w.eps_h, w.in_band = systems[j], par_l[j][-1], eps_l[j], band_l[j]
+            w.mu, w.eps_h, w.in_band = par_l[j][-1], eps_l[j], band_l[j]
             w.start_side = start_l[j] if band_l[j] else 0.0
             w.side = side_l[j]
-            w.seen, w.touch, w.error, w.missed, w.t0, w.h0 = False, None, False, False, 0.0, h0_l[j]
+            w.seen, w.touch, w.error, w.missed, w.entered_at = False, None, False, False, None
             w.against = []
-            tp[:] = par_l[j][:used]
+            tp[:] = [*par_l[j], eps_l[j]][:used]
             state[:] = rows[j]
             ta.time = 0.0
             ta.reset_cooldowns()
@@ -568,7 +569,7 @@ class _Worker:
             mus = np.array([parsed[i][0] for i in idx])
             S = self._starts(model, hs, names, values) if names else np.tile(model.fixed_point, (len(idx), 1))
             pars = np.vstack([np.tile(np.asarray(hs.p, dtype=float)[:, None], (1, len(idx))), mus[None, :]])
-            for j, (t, end) in enumerate(zip(*self._batch_flows(S, pars, [hs] * len(idx), options), strict=True)):
+            for j, (t, end) in enumerate(zip(*self._batch_flows(S, pars, options), strict=True)):
                 if t is None:
                     redo.append(idx[j])
                 else:
@@ -809,7 +810,7 @@ class _Worker:
         S = np.ascontiguousarray(reset_cf(np.ascontiguousarray(starts.T), pars=pars)[:d].T)
         flow_pars = pars.copy()
         flow_pars[-1] = np.concatenate(mus)
-        _, ends = self._batch_flows(S, flow_pars, [r[0].hs for r in ready for _ in range(2 * r[-1])], options)
+        _, ends = self._batch_flows(S, flow_pars, options)
         done: list[tuple[_Job, Array, Array, Array, float, float]] = []
         for j, DP, chart_out, s_end, delta, period, first, k in ready:
             images = []
