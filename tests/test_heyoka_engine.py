@@ -14,6 +14,7 @@ from __future__ import annotations
 import dataclasses
 import importlib.util
 import math
+import re
 import sys
 
 import numpy as np
@@ -252,3 +253,59 @@ def test_worker_processes_give_the_same_members_bit_for_bit(slip) -> None:
     # cooldowns reset per flow), so chunking across processes cannot change a bit
     assert [m.to_dict() for m in pooled] == [m.to_dict() for m in local]
     assert [m.outcome for m in local] == ["periodic", "periodic", "guard_not_reached", "periodic"]
+
+
+# A free particle x(t) = t from γ* = (0, 1) (as in tests/test_flow.py): the guard h = ±((x − 50)² + δ)
+# touches S tangentially at t = 50 without crossing it, from below (−) and from above (+). With δ = 0,
+# heyoka reports the double root of h as a crossing from the wrong side, and the engine's side check
+# redoes the flow by the reference; with 0 < δ = 1e-12 < eps (the rounding band, 1.2e-9 here) h has no
+# root, and the band's lower and upper edges find the touch. A wall at the oscillator's largest radius: r² = A + B cos 2wt with A + |B| = 1 = r_w
+# (tests/test_flow.py, spring_impact_time), touched at 2wt = π, t = π/4, where ṙ = 0.
+TOUCHING = [("""
+hybridroute: 1
+coordinates: [x, theta]
+cyclic: theta
+parameters: {{delta: {delta}}}
+lagrangian: x_dot**2/2 + theta_dot**2/2
+momentum: 1
+guard: {{h: "{sign}((x - 50)**2 + delta)", direction: either}}
+reset: {{x_dot: -x_dot}}
+involution: {{x: -x}}
+fixed_point: {{x: 0, x_dot: 1}}
+simulation: {{t_max: 100}}
+""", {"sign": s, "delta": d}, {"x_dot": 1.0}, 50.0) for s in ("-", "+") for d in ("0.0", "1e-12")] + [("""
+hybridroute: 1
+coordinates: [r, theta]
+cyclic: theta
+parameters: {{m: 1.0, k: 4.0, r_w: 1.0}}
+lagrangian: m/2*(r_dot**2 + r**2*theta_dot**2) - k/2*r**2
+momentum: 1.0
+guard: {{h: r - r_w, direction: rising}}
+reset: {{r_dot: -r_dot}}
+involution: {{r: r}}
+fixed_point: {{r: 0.5}}
+""", {}, {"r": 0.5}, math.pi / 4)]
+
+
+@needs_heyoka
+@pytest.mark.parametrize(("text", "fmt", "point", "t_touch"), TOUCHING)
+def test_a_tangential_touch_is_grazing_as_in_the_reference(text: str, fmt: dict[str, str], point: dict[str, float],
+                                                           t_touch: float) -> None:
+    from hybridroute.family import engines
+    from hybridroute.family.heyoka_engine import HeyokaEngine
+    from hybridroute.spec import parse_spec
+
+    system = reduce_spec(parse_spec(text.format(**fmt)))
+    model = compiled_model(system)
+    engine = HeyokaEngine(system)
+    before = engine.fallbacks  # per process and blueprint (the two δ share one)
+    ref = engines.first_impact(model, point, model.options)
+    fast = engine.impacts(model, [point], model.options)[0]
+    assert ref.outcome == fast.outcome == "grazing", (ref.error, fast.error)
+    assert (engine.fallbacks > before) == (fmt.get("delta") == "0.0")  # see TOUCHING
+    # the touch time: the middle of the stay in the band |h| <= eps (eps ~ 1e-9 here): h = ±(t − 50)² stays
+    # there for ±sqrt(eps) ~ 3e-5; r_w − r ≈ 2 (t − π/4)² for ~2e-5, or heyoka reports the double root of h
+    # as a crossing whose L_X h ~ 1e-7 is grazing; 1e-4 relative covers both and the reference's dip
+    assert_allclose(float(re.search(r"t = ([-+0-9.e]+)", fast.error)[1]), t_touch, rtol=1e-4)
+    member, reference = engine.evaluate(model, [point], model.options)[0], evaluate_member(model, point, model.options)
+    assert member.outcome == reference.outcome == "grazing"
