@@ -242,17 +242,27 @@ def test_impacts_match_the_reference_first_impact(slip) -> None:
 @needs_heyoka
 @pytest.mark.slow
 def test_worker_processes_give_the_same_members_bit_for_bit(slip) -> None:
-    from hybridroute.family.heyoka_engine import HeyokaEngine
+    from concurrent.futures import ProcessPoolExecutor
+
+    from hybridroute.family.heyoka_engine import PRELOAD, HeyokaEngine, evaluate_chunk
+    from hybridroute.processes import context
 
     model, engine, options = slip
-    points = [{"xi": float(x), "phi_dot": float(p)} for x, p in [(0.86, 0.9), (0.9, 1.0), (0.93, 0.0), (0.94, 1.3)]]
+    odd = [(0.86, 0.9), (0.9, 1.0), (0.93, 0.0), (0.94, 1.3)]
+    points = [{"xi": float(x), "phi_dot": float(p)} for x, p in odd + [(0.85 + 0.004 * k, 1.0) for k in range(20)]]
     options = dataclasses.replace(options, t_max=5.0)  # the guard-not-reached member gives up sooner
     local = engine.evaluate(model, points, options)
-    pooled = HeyokaEngine(reduce_spec(hr.load_spec("specs/slip.yaml")), jobs=2).evaluate(model, points, options)
+    # 3 chunks of 8: this process and one worker share them
+    pooled = HeyokaEngine(reduce_spec(hr.load_spec("specs/slip.yaml")), jobs=2, pool_from=1).evaluate(
+        model, points, options)
+    with ProcessPoolExecutor(max_workers=1, mp_context=context(PRELOAD)) as pool:  # all of them in a worker
+        worker = pool.submit(evaluate_chunk, engine.blueprint, model.to_data(), points[::-1], options, None).result()
     # each member is computed from its point alone (the integrators' state is overwritten and their
-    # cooldowns reset per flow), so chunking across processes cannot change a bit
+    # cooldowns reset per flow; the batched linear algebra and compiled calls are row by row), so
+    # neither another process nor other members in the same call can change a bit
     assert [m.to_dict() for m in pooled] == [m.to_dict() for m in local]
-    assert [m.outcome for m in local] == ["periodic", "periodic", "guard_not_reached", "periodic"]
+    assert [m.to_dict() for m in worker[::-1]] == [m.to_dict() for m in local]
+    assert [m.outcome for m in local[:4]] == ["periodic", "periodic", "guard_not_reached", "periodic"]
 
 
 # A free particle x(t) = t from γ* = (0, 1) (as in tests/test_flow.py): the guard h = ±((x − 50)² + δ)

@@ -89,6 +89,11 @@ if TYPE_CHECKING:
     from hybridroute.symbolic.routh import ReducedSystem
 
 Array = np.ndarray
+#: what the forkserver of the worker processes imports once, so that each worker it forks has it loaded
+PRELOAD = ("heyoka", "hybridroute.family.heyoka_engine", "hybridroute.analysis.simulate")
+#: fewer members than this run in this process alone: a worker process needs about a second to start
+#: (importing heyoka and numpy, JIT from heyoka's disk cache), which is about 2000 members' work
+POOL_FROM = 2000
 LOCAL_BATCH = 64  #: members per :meth:`_Worker.members` call in this process (a member does not depend on it)
 INSTALL_HINT = "pip install 'hybridroute[fast]' (heyoka >= 7)"
 
@@ -882,7 +887,8 @@ class HeyokaEngine:
     Args:
         system: the reduced system: its expressions become heyoka's (:func:`blueprint`, needs
             sympy, here only); each process JIT-compiles them once.
-        jobs: worker processes for :meth:`evaluate` (1: in this process).
+        jobs: processes for :meth:`evaluate`: this one and ``jobs`` − 1 workers (1: this process alone).
+        pool_from: fewer members than this are evaluated in this process alone (:data:`POOL_FROM`).
         direction: override the guard direction (as the model's, when the caller overrides it).
 
     Raises:
@@ -892,8 +898,10 @@ class HeyokaEngine:
 
     name = "heyoka"
 
-    def __init__(self, system: ReducedSystem, jobs: int = 1, direction: Direction | str | None = None):
+    def __init__(self, system: ReducedSystem, jobs: int = 1, direction: Direction | str | None = None,
+                 pool_from: int = POOL_FROM):
         clock = time.perf_counter()
+        self.pool_from = max(1, int(pool_from))
         self.blueprint = blueprint(system, direction)
         self.prepare_seconds = time.perf_counter() - clock
         self.jobs = max(1, int(jobs))
@@ -919,7 +927,7 @@ class HeyokaEngine:
                  tolerance: float | None = None,
                  on_result: Callable[[int, MemberResult], None] | None = None) -> list[MemberResult]:
         """The members at ``points``, in that order (``options.periods`` periods each)."""
-        if self.jobs == 1 or len(points) <= 1:
+        if self.jobs == 1 or len(points) < self.pool_from:
             out: list[MemberResult] = []
             w = self.local
             for i in range(0, len(points), LOCAL_BATCH):  # batches, so that on_result reports progress
@@ -930,19 +938,36 @@ class HeyokaEngine:
             return out
         from concurrent.futures import Future, ProcessPoolExecutor
 
-        from hybridroute.report.runner import _context, _exit_with
+        from hybridroute.processes import context
+        from hybridroute.report.runner import _exit_with
 
         from .engines import collect
 
         data = model.to_data()
-        size = max(1, math.ceil(len(points) / (4 * self.jobs)))
+        size = max(8, min(256, math.ceil(len(points) / (16 * self.jobs))))
         ranges = [range(i, min(len(points), i + size)) for i in range(0, len(points), size)]
         results: list[MemberResult | None] = [None] * len(points)
-        with ProcessPoolExecutor(max_workers=self.jobs, mp_context=_context(), initializer=_exit_with,
-                                 initargs=(os.getpid(),)) as pool:
+        pool = ProcessPoolExecutor(max_workers=self.jobs - 1, mp_context=context(PRELOAD), initializer=_exit_with,
+                                   initargs=(os.getpid(),))
+        with pool:
             pending: dict[Future[list[MemberResult]], range] = {
                 pool.submit(evaluate_chunk, self.blueprint, data, [dict(points[i]) for i in r], options,
                             tolerance): r for r in ranges}
+            # this process is the jobs-th worker: from the end of the queue, it takes every chunk that no
+            # worker has started (while they start up, that is all of them), so their start-up is not waited for
+            try:
+                w = self.local
+                for fut in reversed(list(pending)):
+                    if not fut.cancel():
+                        break  # the workers have reached this chunk, so every chunk before it too
+                    r = pending.pop(fut)
+                    for i, m in zip(r, w.members(model, [points[i] for i in r], options, tolerance), strict=True):
+                        results[i] = m
+                        if on_result is not None:
+                            on_result(i, m)
+            except BaseException:
+                pool.shutdown(wait=False, cancel_futures=True)
+                raise
             collect(pool, pending, results, on_result)
         return [m for m in results if m is not None]
 
