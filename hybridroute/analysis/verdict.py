@@ -7,6 +7,8 @@ reversing X numerically.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from hybridroute.options import SimulationOptions
@@ -36,16 +38,19 @@ def stability(eigenvalues: Array, tau: float) -> tuple[int, int, Verdict]:
     Λ₀ = #{|λ| ≤ τ}, Λ₁ = #{||λ| − 1| ≤ τ}; unstable if some |λ| > 1 + τ, asymptotically stable
     if all |λ| < 1 − τ, else neutrally stable.
     """
+    return stabilities(np.asarray(eigenvalues).reshape(1, -1), [tau])[0]
+
+
+def stabilities(eigenvalues: Array, taus: Sequence[float]) -> list[tuple[int, int, Verdict]]:
+    """:func:`stability` of each row of ``eigenvalues`` (m × k) with its τ, at once."""
     mod = np.abs(eigenvalues)
-    l0 = int(np.sum(mod <= tau))
-    l1 = int(np.sum(np.abs(mod - 1.0) <= tau))
-    if np.any(mod > 1.0 + tau):
-        verdict = Verdict.unstable
-    elif np.all(mod < 1.0 - tau):
-        verdict = Verdict.asymptotically_stable
-    else:
-        verdict = Verdict.neutrally_stable
-    return l0, l1, verdict
+    tau = np.asarray(taus, dtype=float)[:, None]
+    l0 = np.sum(mod <= tau, axis=1).tolist()
+    l1 = np.sum(np.abs(mod - 1.0) <= tau, axis=1).tolist()
+    unstable = np.any(mod > 1.0 + tau, axis=1).tolist()
+    inside = np.all(mod < 1.0 - tau, axis=1).tolist()
+    return [(a, b, Verdict.unstable if u else Verdict.asymptotically_stable if i else Verdict.neutrally_stable)
+            for a, b, u, i in zip(l0, l1, unstable, inside, strict=True)]
 
 
 def fixed_point_tolerance(options: SimulationOptions, s: Array) -> float:

@@ -71,16 +71,16 @@ import numpy as np
 
 from hybridroute.analysis.orbit import RunReading, judge_orbit, read_run
 from hybridroute.analysis.simulate import fix_dimensions, start_state
-from hybridroute.analysis.verdict import stability
+from hybridroute.analysis.verdict import stabilities
 from hybridroute.errors import HybridRouteError
 from hybridroute.flow.hybrid import HybridRun, ImpactEvent, apply_impact, flow_failed
 from hybridroute.flow.integrate import GRAZING_TOL, MAX_STEPS
 from hybridroute.flow.outcomes import FlowFailure, FlowFailureKind
 from hybridroute.numeric.model import CompiledSystem, NumericModel, finite_value
 from hybridroute.options import SimulationOptions
-from hybridroute.poincare.chart import align, flow_projection
+from hybridroute.poincare.chart import align, aligned_bases, flow_projection
 from hybridroute.poincare.impact import ResetCondition, momentum_after, reset_ranks, saltation_matrix
-from hybridroute.poincare.spectrum import TAU_FACTOR, TAU_MAX, TAU_MIN, _sorted, default_fd_step, eigen_distance
+from hybridroute.poincare.spectrum import choose_tau, default_fd_step, eigen_distance, sorted_eigenvalues
 from hybridroute.vocab import Direction, Verdict
 
 from .member import MemberResult, outcome_name, split_point
@@ -781,21 +781,33 @@ class _Worker:
         reset_cf = self._cfuncs()[2]
         ready: list[tuple[_Job, Array, Array, Array, float, float, int, int]] = []
         rows, dirs, cols, mus = [], [], [], []
+        flowed: list[tuple[_Job, float, Array, Array, Array, _Impact]] = []
         for j in jobs:
             hs, s_minus, mu = j.hs, j.s_minus, j.mu0
             assert s_minus is not None
             mu_next = momentum_after(hs, s_minus, mu)
             Xi = saltation_matrix(hs, s_minus, mu)
             U0 = j.U0 if j.U0 is not None else hs.section_basis(s_minus, mu)
-            k = U0.shape[1]
             var, _ = self._flow(self._tv, hs, hs.reset(s_minus, mu), mu_next, 0.0, options, extra=np.eye(d).ravel())
             if isinstance(var, FlowFailure):
                 j.outcome = var
                 continue
             Y = np.array(self._tv.state[d:]).reshape(d, d)
+            flowed.append((j, mu_next, Xi, U0, Y, var))
+        # the chart at each P(s⁻), aligned to U0 (poincare_spectrum's align(section_basis(s_end), U0)): stacked
+        # when every chart is ker ∇hᵀ (CompiledSystem's), else member by member
+        if flowed and all(type(f[0].hs).section_basis is CompiledSystem.section_basis and f[3].shape == (d, d - 1)
+                          for f in flowed):
+            grads = np.array([f[0].hs.grad_h(f[5].state, f[1]) for f in flowed]).reshape(len(flowed), d)
+            charts = list(aligned_bases(grads, np.stack([f[3] for f in flowed])))
+        else:
+            charts = [align(f[0].hs.section_basis(f[5].state, f[1]), f[3]) for f in flowed]
+        for (j, mu_next, Xi, U0, Y, var), U1 in zip(flowed, charts, strict=True):
+            hs, s_minus, mu = j.hs, j.s_minus, j.mu0
+            assert s_minus is not None
+            k = U0.shape[1]
             s_end = var.state
             f_end = hs.f(s_end, mu_next)
-            U1 = align(hs.section_basis(s_end, mu_next), U0)
             chart_out = U1.T @ flow_projection(f_end, hs.grad_h(s_end, mu_next))
             DP = chart_out @ (Y @ (Xi @ U0))
             delta = options.fd_step if options.fd_step is not None else default_fd_step(options, s_minus)
@@ -836,19 +848,16 @@ class _Worker:
         by_k: dict[int, list[tuple[_Job, Array, Array, Array, float, float]]] = {}
         for item in done:
             by_k.setdefault(item[1].shape[0], []).append(item)
+        user_tau = tolerance if tolerance is not None else options.tolerance
         for k, group in by_k.items():
             if k:
-                eigs = np.linalg.eigvals(np.stack([g[1] for g in group]))
+                eigs = sorted_eigenvalues(np.linalg.eigvals(np.stack([g[1] for g in group])))
                 eigs_fd = np.linalg.eigvals(np.stack([g[2] for g in group]))
             else:
                 eigs = eigs_fd = np.zeros((len(group), 0), dtype=complex)
-            for (j, DP, DP_fd, s_end, period, _), e, e_fd in zip(group, eigs, eigs_fd, strict=True):
-                eig = _sorted(e)
-                eig_dis = eigen_distance(eig, e_fd)
-                user_tau = tolerance if tolerance is not None else options.tolerance
-                tau = float(user_tau) if user_tau is not None else float(
-                    min(max(TAU_FACTOR * eig_dis, TAU_MIN), TAU_MAX))
-                l0, l1, verdict = stability(eig, tau)
+            taus = [choose_tau(eigen_distance(e, e_fd), user_tau)[0] for e, e_fd in zip(eigs, eigs_fd, strict=True)]
+            for (j, DP, DP_fd, s_end, period, _), eig, tau, (l0, l1, verdict) in zip(
+                    group, eigs, taus, stabilities(eigs, taus), strict=True):
                 assert j.s_minus is not None
                 j.spectrum = _Spectrum(DP, DP_fd, eig, tau, l0, l1, verdict, float(np.linalg.norm(s_end - j.s_minus)),
                                        period)

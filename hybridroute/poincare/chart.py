@@ -33,6 +33,15 @@ def aligned_basis(grad_h: Array, reference: Array) -> Array:
     return align(tangent_basis(grad_h), reference)
 
 
+def aligned_bases(grads: Array, references: Array) -> Array:
+    """:func:`aligned_basis` for a stack: the bases of ker ∇hᵀ for each row of ``grads`` (m × 2n), each
+    nearest its ``references[i]`` (m × 2n × (2n − 1)), by stacked SVDs (the same LAPACK call per matrix)."""
+    _, _, vt = np.linalg.svd(np.asarray(grads, dtype=float)[:, None, :])
+    U = np.swapaxes(vt[:, 1:, :], 1, 2)
+    left, _, right = np.linalg.svd(np.swapaxes(U, 1, 2) @ references)
+    return U @ (left @ right)
+
+
 def flow_projection(f: Array, grad_h: Array) -> Array:
     """π = I − f ∇hᵀ / (∇hᵀ f): the projection onto TS along the flow direction f."""
     return np.eye(len(f)) - np.outer(f, grad_h) / float(grad_h @ f)

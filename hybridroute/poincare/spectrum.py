@@ -76,8 +76,19 @@ class PoincareSpectrum:
     period: float
 
 
-def _sorted(values: Array) -> Array:
-    return values[np.lexsort((-values.imag, -values.real, -np.round(np.abs(values), 12)))]
+def sorted_eigenvalues(values: Array) -> Array:
+    """``values`` by decreasing modulus (to 12 decimals), then real part, then imaginary part; along
+    the last axis, so a stack of spectra is sorted row by row."""
+    order = np.lexsort((-values.imag, -values.real, -np.round(np.abs(values), 12)), axis=-1)
+    return np.take_along_axis(values, order, axis=-1)
+
+
+def choose_tau(eigen_disagreement: float, user: float | None) -> tuple[float, str]:
+    """τ and its source: the user's, else TAU_FACTOR × the eigenvalue disagreement of DP and DP_fd
+    clipped to [TAU_MIN, TAU_MAX] ('automatic')."""
+    if user is not None:
+        return float(user), "user"
+    return float(min(max(TAU_FACTOR * eigen_disagreement, TAU_MIN), TAU_MAX)), "automatic"
 
 
 def count_eigenvalues(eigenvalues: Array, tau: float) -> tuple[int, int, Verdict]:
@@ -165,17 +176,13 @@ def poincare_spectrum(system: HybridSystem, s_minus: Array, mu: float, options: 
         cols.append((images[0] - images[1]) / (2 * delta))
     DP_fd = np.column_stack(cols) if cols else np.zeros((0, 0))
 
-    eig = _sorted(np.linalg.eigvals(DP)) if DP.size else np.zeros(0, dtype=complex)
+    eig = sorted_eigenvalues(np.linalg.eigvals(DP)) if DP.size else np.zeros(0, dtype=complex)
     eig_fd = np.linalg.eigvals(DP_fd) if DP_fd.size else np.zeros(0, dtype=complex)
-    mono = _sorted(np.linalg.eigvals(M)) if M is not None else np.zeros(0, dtype=complex)
+    mono = sorted_eigenvalues(np.linalg.eigvals(M)) if M is not None else np.zeros(0, dtype=complex)
     scale = max(1.0, float(np.max(np.abs(DP)))) if DP.size else 1.0
     fd_dis = float(np.max(np.abs(DP - DP_fd))) / scale if DP.size else 0.0
     eig_dis = eigen_distance(eig, eig_fd)
-    user_tau = tolerance if tolerance is not None else options.tolerance
-    if user_tau is not None:
-        tau, source = float(user_tau), "user"
-    else:
-        tau, source = float(min(max(TAU_FACTOR * eig_dis, TAU_MIN), TAU_MAX)), "automatic"
+    tau, source = choose_tau(eig_dis, tolerance if tolerance is not None else options.tolerance)
     l0, l1, verdict = stability(eig, tau)
     return PoincareSpectrum(
         DP=DP, DP_fd=DP_fd, eigenvalues=eig, monodromy=mono, monodromy_matrix=M, saltation=Xi,
