@@ -309,11 +309,12 @@ class _Worker:
         def fail(kind: FlowFailureKind, detail: str, t: float, state: Array | None) -> FlowFailure:
             return FlowFailure(kind, f"{kind.value} {detail}".strip(), t, None if state is None else np.array(state[:d]))
 
-        if not np.all(np.isfinite(s0)):
+        s0_l = s0.tolist()
+        if not all(map(math.isfinite, s0_l)):
             return fail(FlowFailureKind.non_finite, "(the initial state is not finite)", t0, s0), taken
         try:
-            h0, lie0 = hs.h_lie(s0, mu)
-            eps_h = rounding_band(hs.grad_h(s0, mu).tolist(), s0.tolist(), options.atol)
+            h0, lie0 = hs.h_lie(s0_l, mu)
+            eps_h = rounding_band(hs.grad_h(s0_l, mu).tolist(), s0_l, options.atol)
         except (ArithmeticError, ValueError):
             return fail(FlowFailureKind.non_finite, f"(X, h or L_X h cannot be evaluated at the start, t = {t0:g})",
                         t0, s0), taken
@@ -324,7 +325,7 @@ class _Worker:
         w.seen, w.against, w.touch, w.touch_state, w.error, w.missed = False, [], None, None, False, False
         w.entered_at = None
         state = ta.state
-        state[:d] = s0
+        state[:d] = s0_l
         if extra is not None:
             state[d:] = extra
         elif len(state) > d:
@@ -1060,10 +1061,9 @@ class _Spectrum:
 def rounding_band(grad0: list[float], s0: list[float], atol: float) -> float:
     """:func:`hybridroute.flow.events.rounding_band` (the same formula, on plain floats: this runs
     once per flow, and numpy's norms of 4-vectors cost more than the flow's integration)."""
-    g2 = math.fsum(g * g for g in grad0)
-    return 10 * atol * math.fsum(abs(g) for g in grad0) + 1e-12 * math.sqrt(g2) * (1.0 + _norm(s0))
+    return 10 * atol * sum(map(abs, grad0)) + 1e-12 * _norm(grad0) * (1.0 + _norm(s0))
 
 
 def _norm(v: list[float]) -> float:
-    return math.sqrt(math.fsum(x * x for x in v))
+    return math.hypot(*v)
 
