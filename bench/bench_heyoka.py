@@ -7,8 +7,10 @@
     counted in either; reported separately, cold (an empty heyoka disk cache) and cached.
 (b) A 100 x 100 SLIP family (ξ* in [0.85, 0.95], φ̇* in [0.8, 1.4]) with the full spectrum of every
     member (one period, DP by the variational equations, its finite-difference cross-check, τ,
-    the verdict): wall time with ``jobs`` worker processes, against a loop over
-    ``hybridroute.simulate`` on a sample of the same members (timed and extrapolated).
+    the verdict): wall time with ``jobs`` processes (this one and jobs − 1 workers), against a loop
+    over ``hybridroute.simulate`` on a sample of the same members (timed and extrapolated, half
+    before and half after the family); and CPU time per member, one process each, the steadier
+    ratio on a shared machine.
 
 Run:  python bench/bench_heyoka.py [--jobs 2] [--sample 100] [--grid 100]
 Prints the figures and the ratios. The machine's load average is printed too: the ratios are
@@ -62,7 +64,7 @@ def cold_jit() -> tuple[float, float]:
             "import heyoka as hy\n"
             "hy.llvm_state.set_diskcache_path(CACHE)\n"
             "e = HeyokaEngine(reduce_spec(hr.load_spec('specs/slip.yaml')))\n"
-            "w = e.local; w.build(1e-12); print(e.prepare_seconds + w.jit_seconds)\n")
+            "w = e.local; w.build(1e-12); print(e.prepare_seconds + w.jit_seconds)\n")  # integrators and cfuncs
     times = []
     with tempfile.TemporaryDirectory() as cache:
         for _ in range(2):
@@ -78,6 +80,7 @@ def main() -> None:
     ap.add_argument("--sample", type=int, default=100, help="members of the simulate loop timed")
     ap.add_argument("--grid", type=int, default=100, help="the family is grid x grid")
     ap.add_argument("--impacts", type=int, default=10_000, help="members of part (a)")
+    ap.add_argument("--repeats", type=int, default=5, help="interleaved runs of part (a)")
     args = ap.parse_args()
 
     import hybridroute as hr
@@ -88,7 +91,7 @@ def main() -> None:
 
     print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
     cold, cached = cold_jit()
-    print(f"JIT of the engine (both integrators, events, variational system): cold {cold:.2f} s, "
+    print(f"JIT of the engine (three integrators with their events, the variational system, the cfuncs): cold {cold:.2f} s, "
           f"disk-cached {cached:.2f} s")
 
     system = reduce_spec(hr.load_spec(str(ROOT / "specs/slip.yaml")))
@@ -103,26 +106,44 @@ def main() -> None:
     xis, phids = rng.uniform(0.85, 0.95, args.impacts), rng.uniform(0.8, 1.4, args.impacts)
     points = [{"xi": float(x), "phi_dot": float(p)} for x, p in zip(xis, phids, strict=True)]
     starts = np.column_stack([xis, np.zeros_like(xis), np.zeros_like(xis), phids])
-    best_e = best_p = np.inf
-    for _ in range(3):  # interleaved, best of 3, CPU time of this process
+    cpu_e, cpu_p, ratios = [], [], []
+    for _ in range(args.repeats):  # interleaved, CPU time of this process; medians
         cpu = time.process_time()
         t_engine = engine.impact_times(model, points, options)
-        best_e = min(best_e, time.process_time() - cpu)
+        cpu_e.append(time.process_time() - cpu)
         cpu = time.process_time()
         t_plain, _, plain_jit = plain_heyoka_loop(starts, tol)
-        best_p = min(best_p, time.process_time() - cpu)
+        cpu_p.append(time.process_time() - cpu)
+        ratios.append(cpu_e[-1] / cpu_p[-1])
+    med_e, med_p = float(np.median(cpu_e)), float(np.median(cpu_p))
     agree = float(np.max(np.abs(np.array(t_engine, dtype=float) - t_plain) / t_plain))
-    print(f"(a) impact times, {args.impacts} members, one core (CPU time): engine {args.impacts / best_e:,.0f} members/s, "
-          f"plain heyoka loop {args.impacts / best_p:,.0f} members/s; engine/plain time ratio "
-          f"{best_e / best_p:.2f} (JIT of the plain loop {plain_jit:.2f} s); max relative difference of t_i "
-          f"{agree:.1e}")
+    print(f"(a) impact times, {args.impacts} members, one core (CPU time, medians of {args.repeats} interleaved runs): "
+          f"engine {args.impacts / med_e:,.0f} members/s, plain heyoka loop {args.impacts / med_p:,.0f} members/s; "
+          f"engine/plain time ratio {float(np.median(ratios)):.2f} (runs: {', '.join(f'{r:.2f}' for r in ratios)}; "
+          f"JIT of the plain loop {plain_jit:.2f} s); max relative difference of t_i {agree:.1e}")
 
     # (b) the 100 x 100 family with the full spectrum
     grid = [{"xi": float(x), "phi_dot": float(p)} for x in np.linspace(0.85, 0.95, args.grid)
             for p in np.linspace(0.8, 1.4, args.grid)]
+    sample = [grid[i] for i in np.linspace(0, len(grid) - 1, args.sample).astype(int)]
+
+    def simulate_loop(part: list[dict[str, float]]) -> tuple[float, float]:
+        clock, cpu = time.perf_counter(), time.process_time()
+        for p in part:
+            simulate(model, periods=1, fixed_point=p)
+        return time.perf_counter() - clock, time.process_time() - cpu
+
+    # the simulate sample is timed half before and half after the family, so that a change of the
+    # machine's load during the run weighs on both sides alike
+    w1, c1 = simulate_loop(sample[::2])
+    load0 = os.getloadavg()[0]
     clock = time.perf_counter()
     members = engine.evaluate(model, grid, options)
     wall = time.perf_counter() - clock
+    load1 = os.getloadavg()[0]
+    w2, c2 = simulate_loop(sample[1::2])
+    loop = (w1 + w2) / len(sample) * len(grid)
+    loop_cpu = (c1 + c2) / len(sample)
     outcomes: dict[str, int] = {}
     for m in members:
         outcomes[m.outcome] = outcomes.get(m.outcome, 0) + 1
@@ -131,19 +152,16 @@ def main() -> None:
     cpu = time.process_time()
     HeyokaEngine(system).evaluate(model, subset, options)
     engine_cpu = (time.process_time() - cpu) / len(subset)
-    sample = [grid[i] for i in np.linspace(0, len(grid) - 1, args.sample).astype(int)]
-    clock, cpu = time.perf_counter(), time.process_time()
-    for p in sample:
-        simulate(model, periods=1, fixed_point=p)
-    loop = (time.perf_counter() - clock) / len(sample) * len(grid)
-    loop_cpu = (time.process_time() - cpu) / len(sample)
-    print(f"(b) {len(grid)} members with the full spectrum, jobs={args.jobs}: {wall:.2f} s wall (workers started "
-          f"and JIT-compiled from the disk cache inside it); outcomes {outcomes}")
+    print(f"(b) {len(grid)} members with the full spectrum, jobs={args.jobs} (this process and {args.jobs - 1} "
+          f"worker(s)): {wall:.2f} s wall, {len(grid) / wall:,.0f} members/s (workers started and JIT-compiled from "
+          f"the disk cache inside it; load average {load0:.2f} before, {load1:.2f} after); outcomes {outcomes}")
     print(f"    simulate loop: {loop / len(grid) * 1e3:.1f} ms wall per member over {len(sample)} members, "
           f"{loop:.0f} s extrapolated to {len(grid)}; wall ratio {loop / wall:.0f}x")
-    print(f"    CPU per member: engine {engine_cpu * 1e3:.2f} ms (over {len(subset)} members, one process), "
+    print(f"    CPU per member: engine {engine_cpu * 1e3:.3f} ms (over {len(subset)} members, one process), "
           f"simulate {loop_cpu * 1e3:.1f} ms; CPU ratio {loop_cpu / engine_cpu:.0f}x; the family's CPU time "
           f"{engine_cpu * len(grid):.1f} s, i.e. {engine_cpu * len(grid) / args.jobs:.1f} s on {args.jobs} idle cores")
+    print(f"load average at the end {os.getloadavg()[0]:.2f}")
+
 
 if __name__ == "__main__":
     main()

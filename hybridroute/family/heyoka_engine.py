@@ -3,10 +3,20 @@
 One JIT per model: the reduced system's expressions (:func:`hybridroute.numeric.compile.prepare`,
 in generated symbols) become heyoka expressions with the parameters and μ as runtime parameters
 ``par[0..m-1]`` and ``par[m]``, so one compiled integrator serves every member of a family (γ*, μ
-and the parameters change per member; nothing is compiled again). Two integrators are built: the
-flow of (s, θ) with ṡ = X(s; μ), θ̇ = Θ(s; μ), and the first-order variational system of ṡ = X
-(heyoka's ``var_ode_sys``: Ẏ = DX Y, Y(0) = I). :attr:`HeyokaEngine.jit_seconds` is what building
-them cost.
+and the parameters change per member; nothing is compiled again). Three integrators are built:
+the flow of (s, θ) with ṡ = X(s; μ), θ̇ = Θ(s; μ) for the run, the flow of s alone for first
+impacts and the flows of P (no θ, no variational equations: the impact-times path), and the
+first-order variational system of ṡ = X (heyoka's ``var_ode_sys``: Ẏ = DX Y, Y(0) = I); and
+compiled functions (cfuncs) of h, L_X h, ∇h, X, Φ, Δ and Δ − Φ over many states at once.
+:attr:`HeyokaEngine.jit_seconds` is what building them cost.
+
+Members are evaluated in batches (:meth:`_Worker.members`): the integration runs member by member,
+the small linear algebra (the rank of I + DΦ and of DΔ|TS, the charts, the eigenvalues) by
+stacked numpy calls, the projections onto S and the evaluations at the reset-condition points and
+the finite-difference starts by one compiled call for the whole batch. Each member is still
+computed from its own point alone: numpy runs LAPACK once per matrix of a stack, and the cfuncs
+have batch size 1 (no SIMD lanes), so a member's bits do not depend on which members share its
+batch or its process (a test).
 
 A member means exactly what :func:`hybridroute.family.member.evaluate_member` (``simulate``) means:
 the same run (segment by segment until the impact at or after 2K·t_i, Zeno and ``max_impacts``
@@ -45,9 +55,13 @@ How the crossing rule of :mod:`hybridroute.flow.events` maps onto heyoka's event
 * **Grazing.** At an impact, |L_X h| ≤ GRAZING_TOL·|∇h||X| (:data:`hybridroute.flow.integrate.
   GRAZING_TOL`) is the ``grazing`` outcome. A tangential touch without a sign change (the
   flow's scan: |h| within the rounding band ε at a dip that does not cross S) is ``grazing``
-  too: a non-terminal event on h² − ε² (ε a runtime parameter set per flow) sees the flow enter
-  the band (direction −) and leave it (+); leaving with no crossing of S since it came in is
-  the touch (at the midpoint of the two times, where a quadratic dip has its minimum).
+  too: two non-terminal events on the band's edges h + ε and h − ε (ε a runtime parameter set
+  per flow; simple roots, where one event on h² − ε² had a near-double root at every crossing
+  and doubled the cost of a flow) see the flow enter the band through an edge and leave it;
+  leaving through the edge it came in by, with no crossing of S since, is the touch (at the
+  midpoint of the two times, where a quadratic dip has its minimum). A touch exactly at h = 0
+  is a double root of h, which heyoka may report as a crossing from the wrong side: the side
+  check below sends that flow to the scipy flow (a test covers both).
 * **Guard not reached**: heyoka's ``time_limit`` at t₀ + t_max (or its ``step_limit`` at
   :data:`hybridroute.flow.integrate.MAX_STEPS`) is redone by the scipy flow, whose
   ``guard_not_reached`` outcome and message (the closest approach to S, the work bound) are then
@@ -206,8 +220,9 @@ def blueprint(system: ReducedSystem, direction: Direction | str | None = None) -
 
 
 class _Worker:
-    """The two integrators of a :class:`Blueprint` (JIT-compiled here, once per tolerance), their
-    event callbacks, and the evaluation of members on them."""
+    """The three integrators of a :class:`Blueprint` (JIT-compiled here, once per tolerance: the flow of
+    (s, θ) for the run, of s alone for first impacts and the flows of P, and the variational system),
+    their event callbacks, and the evaluation of members on them."""
 
     def __init__(self, bp: Blueprint):
         hy = require_heyoka()
@@ -271,7 +286,8 @@ class _Worker:
         hy.set_logger_level_error()  # its "root finding failed" warnings: the fallback handles them
 
     def build(self, tol: float) -> None:
-        """JIT-compile the two integrators at heyoka tolerance ``tol`` (once per tolerance)."""
+        """JIT-compile the three integrators at heyoka tolerance ``tol`` (once per tolerance) and the
+        compiled functions (once)."""
         if self._tol == tol:
             return
         hy = self._hy
@@ -288,6 +304,7 @@ class _Worker:
         self._tp = hy.taylor_adaptive(self._flow_sys[:d], [0.0] * d, tol=tol, t_events=te, nt_events=nte)
         self._tol = tol
         self.jit_seconds += time.perf_counter() - clock
+        self._cfuncs()
 
     # -- one flow ---------------------------------------------------------------------------------
 
