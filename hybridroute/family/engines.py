@@ -273,18 +273,33 @@ class DaskEngine:
 
 
 def collect(pool: ProcessPoolExecutor, pending: dict[Future[list[MemberResult]], range],
-            out: list[MemberResult | None], on_result: OnMember | None) -> None:
+            out: list[MemberResult | None], on_result: OnMember | None,
+            local: Callable[[range], list[MemberResult]] | None = None) -> None:
     """Gather the chunks of ``pending`` (future → the indices of its points) into ``out`` as they
-    finish, reporting each member; on any interruption cancel what has not started."""
+    finish, reporting each member; on any interruption cancel what has not started.
+
+    With ``local`` (the members of a chunk's indices, evaluated in this process), this process works
+    too: from the end of the queue it takes every chunk that no worker has started (while the
+    workers start up, that is all of them), so their start-up is not waited for; then it gathers
+    the workers' chunks."""
+
+    def take(r: range, members: list[MemberResult]) -> None:
+        for i, m in zip(r, members, strict=True):
+            out[i] = m
+            if on_result is not None:
+                on_result(i, m)
+
     try:
+        if local is not None:
+            for fut in reversed(list(pending)):
+                if not fut.cancel():
+                    break  # the workers have reached this chunk, so every chunk before it too
+                r = pending.pop(fut)
+                take(r, local(r))
         while pending:
             finished, _ = wait(pending, return_when=FIRST_COMPLETED)
             for fut in finished:
-                r = pending.pop(fut)
-                for i, m in zip(r, fut.result(), strict=True):
-                    out[i] = m
-                    if on_result is not None:
-                        on_result(i, m)
+                take(pending.pop(fut), fut.result())
     except BaseException:
         pool.shutdown(wait=False, cancel_futures=True)
         raise

@@ -974,28 +974,15 @@ class HeyokaEngine:
         size = max(8, min(256, math.ceil(len(points) / (16 * self.jobs))))
         ranges = [range(i, min(len(points), i + size)) for i in range(0, len(points), size)]
         results: list[MemberResult | None] = [None] * len(points)
-        pool = ProcessPoolExecutor(max_workers=self.jobs - 1, mp_context=context(PRELOAD), initializer=_exit_with,
-                                   initargs=(os.getpid(),))
-        with pool:
+        with ProcessPoolExecutor(max_workers=self.jobs - 1, mp_context=context(PRELOAD), initializer=_exit_with,
+                                 initargs=(os.getpid(),)) as pool:
             pending: dict[Future[list[MemberResult]], range] = {
                 pool.submit(evaluate_chunk, self.blueprint, data, [dict(points[i]) for i in r], options,
                             tolerance): r for r in ranges}
-            # this process is the jobs-th worker: from the end of the queue, it takes every chunk that no
-            # worker has started (while they start up, that is all of them), so their start-up is not waited for
-            try:
-                w = self.local
-                for fut in reversed(list(pending)):
-                    if not fut.cancel():
-                        break  # the workers have reached this chunk, so every chunk before it too
-                    r = pending.pop(fut)
-                    for i, m in zip(r, w.members(model, [points[i] for i in r], options, tolerance), strict=True):
-                        results[i] = m
-                        if on_result is not None:
-                            on_result(i, m)
-            except BaseException:
-                pool.shutdown(wait=False, cancel_futures=True)
-                raise
-            collect(pool, pending, results, on_result)
+            # this process is the jobs-th worker (collect's local)
+            w = self.local
+            collect(pool, pending, results, on_result,
+                    local=lambda r: w.members(model, [points[i] for i in r], options, tolerance))
         return [m for m in results if m is not None]
 
     def impact_times(self, model: NumericModel, points: Sequence[Mapping[str, float]],
