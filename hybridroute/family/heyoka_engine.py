@@ -271,10 +271,16 @@ class _Worker:
         self._events = make_events
         self._flow_sys = list(bp.flow)
         self._var_sys = hy.var_ode_sys(list(bp.flow[:d]), hy.var_args.vars, order=1)
+        # the run's flow after its first impact: (s, θ) and their variations with respect to s (Y and
+        # ∂θ/∂s), so that this segment, the flow of P from Δ(s⁻), gives DP's Y without a flow of its own
+        self._run_var_sys = hy.var_ode_sys(list(bp.flow), list(bp.state_vars), order=1)
+        self._w0 = np.concatenate([np.eye(d), np.zeros((1, d))]).ravel()
         self._hy = hy
         self._ta: Any = None
         self._tv: Any = None
         self._tp: Any = None
+        self._tw: Any = None
+        self._redone = False  # the last flow was redone by the scipy flow (see _fallback)
         self._pars = np.zeros(m + 2)  # the parameters, μ, the rounding band ε of the flow
         self._guard_cf: Any = None
         self._phi_cf: Any = None
@@ -302,6 +308,8 @@ class _Worker:
         te, nte = self._events()
         # the flow of s alone (no θ): first impacts and the flows of P, which need no θ
         self._tp = hy.taylor_adaptive(self._flow_sys[:d], [0.0] * d, tol=tol, t_events=te, nt_events=nte)
+        te, nte = self._events()
+        self._tw = hy.taylor_adaptive(self._run_var_sys, [0.0] * (d + 1), tol=tol, t_events=te, nt_events=nte)
         self._tol = tol
         self.jit_seconds += time.perf_counter() - clock
         self._cfuncs()
@@ -341,9 +349,13 @@ class _Worker:
         w.side = w.start_side if w.in_band else (math.copysign(1.0, h0) if h0 != 0 else 0.0)
         w.seen, w.against, w.touch, w.touch_state, w.error, w.missed = False, [], None, None, False, False
         w.entered_at = None
+        self._redone = False
         state = ta.state
         state[:d] = s0_l
-        if extra is not None:
+        if extra is not None and theta:  # (s, θ) and their variations
+            state[d] = theta0
+            state[d + 1:] = extra
+        elif extra is not None:
             state[d:] = extra
         elif len(state) > d:
             state[d] = theta0
@@ -395,7 +407,7 @@ class _Worker:
         if abs(lie) <= GRAZING_TOL * scale:
             return fail(FlowFailureKind.grazing, f"(at t = {t_now:.12g}: L_X h = {lie:.3g}, "
                         f"|grad h| |X| = {scale:.3g})", t_now, s_star), taken
-        return _Impact(t_now, s_star, float(state[d]) if extra is None and len(state) > d else math.nan,
+        return _Impact(t_now, s_star, float(state[d]) if (extra is None or theta) and len(state) > d else math.nan,
                        float(lie)), taken
 
     def _fallback(self, hs: CompiledSystem, s0: Array, mu: float, t0: float, options: SimulationOptions,
@@ -410,9 +422,10 @@ class _Worker:
         from hybridroute.flow.search import crossing_against_direction
 
         d = self.dim
-        if extra is not None:
+        self._redone = True
+        if extra is not None and not theta:
             ext: Extra | None = Extra(np.asarray(extra, dtype=float), None)
-        else:
+        else:  # a segment of the run (its variations, if any, are not redone: the spectrum flows again)
             ext = _theta_extra(hs, theta0) if theta else None
         c = flow_to_guard(hs, s0, mu, options, extra=ext, t0=t0, keep_trajectory=True)
         if isinstance(c, FlowFailure):
@@ -422,9 +435,9 @@ class _Worker:
                  if t0 < ts <= c.t and ext is not None}
         search = crossing_against_direction(hs, c.trajectory, t0, c.t, mu, atol=options.atol)
         self._watch.against = [] if search.t is None else [search.t]
-        if extra is not None:
+        if extra is not None and not theta:
             self._tv.state[d:] = c.extra
-        return _Impact(c.t, c.state, float(c.extra[0]) if extra is None and theta else math.nan,
+        return _Impact(c.t, c.state, float(c.extra[0]) if theta else math.nan,
                        c.lie_derivative), taken
 
     # -- one member -------------------------------------------------------------------------------
@@ -639,7 +652,7 @@ class _Worker:
             for j, r in zip(group, fix_dimensions(hs, [j.start for j in group]), strict=True):
                 j.fix_dim = r
         for j in jobs:
-            run, segments, samples, j.early = self._run(j.hs, j.start, j.mu0, options)
+            run, segments, samples, j.early, j.variations = self._run(j.hs, j.start, j.mu0, options)
             j.impacts, j.outcome = run.impacts, run.outcome
             t_i = segments[0][1] if segments else None
             j.s_minus = run.impacts[0].s_minus if segments and run.impacts else None
@@ -758,33 +771,43 @@ class _Worker:
 
     def _run(self, hs: CompiledSystem, start: Array, mu0: float, options: SimulationOptions
              ) -> tuple[HybridRun, list[tuple[float, float, float]], dict[float, tuple[Array, float, float]],
-                        float | None]:
+                        float | None, _Variations | None]:
         """run_hybrid's loop on heyoka: segments (t0, t1, μ), the impacts, the samples at 2k t_i
-        (s, θ, μ of the segment) and the first crossing against the guard direction before the first impact."""
+        (s, θ, μ of the segment), the first crossing against the guard direction before the first
+        impact, and the variations along the second segment (the flow of P from Δ(s⁻), integrated
+        with them; None when that segment was not reached or was redone by the scipy flow)."""
         run = HybridRun()
         segments: list[tuple[float, float, float]] = []
         samples: dict[float, tuple[Array, float, float]] = {}
         early: float | None = None
+        var: _Variations | None = None
         s, mu, theta, t = start, mu0, 0.0, 0.0
         times: list[float] = []
+        d = self.dim
         while True:
-            c, taken = self._flow(self._ta, hs, s, mu, t, options, samples=times, theta0=theta, theta=True)
+            second = len(segments) == 1
+            ta = self._tw if second else self._ta
+            c, taken = self._flow(ta, hs, s, mu, t, options, extra=self._w0 if second else None, samples=times,
+                                  theta0=theta, theta=True)
             if not segments and isinstance(c, _Impact):
                 inside = [a for a in self._watch.against if 0.0 < a < c.t]
                 early = inside[0] if inside else None
             if isinstance(c, FlowFailure):
                 flow_failed(run, c)
-                return run, segments, samples, early
+                return run, segments, samples, early, var
+            if second and not self._redone:
+                Y = np.array(ta.state[d + 1:]).reshape(d + 1, d)[:d]
+                var = _Variations(Y, c.state, c.t - t, mu)
             segments.append((t, c.t, mu))
             samples.update({k: (v[0], v[1], mu) for k, v in taken.items()})
             if run.t_end is None:
                 run.t_end = 2 * options.periods * c.t
                 times = [2 * k * c.t for k in range(1, options.periods + 1)]
             if c.t >= run.t_end:
-                return run, segments, samples, early
+                return run, segments, samples, early, var
             after = apply_impact(hs, run, c.t, c.state, c.lie, c.theta, mu, options)
             if after is None:
-                return run, segments, samples, early
+                return run, segments, samples, early, var
             s, mu, theta = after
             t = c.t
 
@@ -806,11 +829,16 @@ class _Worker:
             mu_next = momentum_after(hs, s_minus, mu)
             Xi = saltation_matrix(hs, s_minus, mu)
             U0 = j.U0 if j.U0 is not None else hs.section_basis(s_minus, mu)
-            var, _ = self._flow(self._tv, hs, hs.reset(s_minus, mu), mu_next, 0.0, options, extra=np.eye(d).ravel())
-            if isinstance(var, FlowFailure):
-                j.outcome = var
-                continue
-            Y = np.array(self._tv.state[d:]).reshape(d, d)
+            got = j.variations
+            if got is not None and got.mu == mu_next:  # the run's flow of P from Δ(s⁻), with its variations
+                Y, var = got.Y, _Impact(got.period, got.s_end, math.nan, math.nan)
+            else:
+                flow, _ = self._flow(self._tv, hs, hs.reset(s_minus, mu), mu_next, 0.0, options,
+                                     extra=np.eye(d).ravel())
+                if isinstance(flow, FlowFailure):
+                    j.outcome = flow
+                    continue
+                Y, var = np.array(self._tv.state[d:]).reshape(d, d), flow
             flowed.append((j, mu_next, Xi, U0, Y, var))
         # the chart at each P(s⁻), aligned to U0 (poincare_spectrum's align(section_basis(s_end), U0)): stacked
         # when every chart is ker ∇hᵀ (CompiledSystem's), else member by member
@@ -1028,6 +1056,17 @@ class _Job:
     rc: ResetCondition | None = None
     beta: int | None = None
     spectrum: _Spectrum | None = None
+    variations: _Variations | None = None
+
+
+@dataclass(frozen=True)
+class _Variations:
+    """Y(T) along the flow of P from Δ(s⁻) (the run's second segment), its end P(s⁻), T, and its μ."""
+
+    Y: Array
+    s_end: Array
+    period: float
+    mu: float
 
 
 def _member_result(j: _Job, options: SimulationOptions) -> MemberResult:
