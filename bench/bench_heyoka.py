@@ -91,7 +91,7 @@ def main() -> None:
 
     print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
     cold, cached = cold_jit()
-    print(f"JIT of the engine (three integrators with their events, the variational system, the cfuncs): cold {cold:.2f} s, "
+    print(f"JIT of the engine (four integrators with their events, two of them variational, and the cfuncs): cold {cold:.2f} s, "
           f"disk-cached {cached:.2f} s")
 
     system = reduce_spec(hr.load_spec(str(ROOT / "specs/slip.yaml")))
