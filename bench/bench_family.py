@@ -11,8 +11,8 @@ Prints, for an N x N grid of (xi*, phi_dot*) (one period per member):
   what a ``--solve`` Newton step asks for).
 
 The scipy engine is the reference (``simulate`` per member): it is expected to match the loop,
-not to beat it; the pool divides by the cores. The 100 x 100 target of the issue needs the fast
-engine (another branch).
+not to beat it; the pool divides by the cores. The 100 x 100 target of the issue is measured on the fast
+engine by bench/bench_heyoka.py.
 
 Run:  python bench/bench_family.py [N] [--jobs J] [--sample K]
 """

@@ -3,10 +3,13 @@
 One JIT per model: the reduced system's expressions (:func:`hybridroute.numeric.compile.prepare`,
 in generated symbols) become heyoka expressions with the parameters and μ as runtime parameters
 ``par[0..m-1]`` and ``par[m]``, so one compiled integrator serves every member of a family (γ*, μ
-and the parameters change per member; nothing is compiled again). Three integrators are built:
-the flow of (s, θ) with ṡ = X(s; μ), θ̇ = Θ(s; μ) for the run, the flow of s alone for first
+and the parameters change per member; nothing is compiled again). Four integrators are built:
+the flow of (s, θ) with ṡ = X(s; μ), θ̇ = Θ(s; μ) for the run's first segment and those after the
+second, the same with its first-order variations with respect to s for the run's second segment
+(the flow of P from Δ(s⁻), whose Y(T) = ∂s(T)/∂s(0) DP needs), the flow of s alone for first
 impacts and the flows of P (no θ, no variational equations: the impact-times path), and the
-first-order variational system of ṡ = X (heyoka's ``var_ode_sys``: Ẏ = DX Y, Y(0) = I); and
+first-order variational system of ṡ = X (heyoka's ``var_ode_sys``: Ẏ = DX Y, Y(0) = I) for a
+spectrum whose flow of P the run did not give; and
 compiled functions (cfuncs) of h, L_X h, ∇h, X, Φ, Δ and Δ − Φ over many states at once.
 :attr:`HeyokaEngine.jit_seconds` is what building them cost.
 
@@ -220,8 +223,9 @@ def blueprint(system: ReducedSystem, direction: Direction | str | None = None) -
 
 
 class _Worker:
-    """The three integrators of a :class:`Blueprint` (JIT-compiled here, once per tolerance: the flow of
-    (s, θ) for the run, of s alone for first impacts and the flows of P, and the variational system),
+    """The four integrators of a :class:`Blueprint` (JIT-compiled here, once per tolerance: the flow of
+    (s, θ) for the run, with its variations for the run's second segment, of s alone for first
+    impacts and the flows of P, and the variational system),
     their event callbacks, and the evaluation of members on them."""
 
     def __init__(self, bp: Blueprint):
@@ -292,7 +296,7 @@ class _Worker:
         hy.set_logger_level_error()  # its "root finding failed" warnings: the fallback handles them
 
     def build(self, tol: float) -> None:
-        """JIT-compile the three integrators at heyoka tolerance ``tol`` (once per tolerance) and the
+        """JIT-compile the four integrators at heyoka tolerance ``tol`` (once per tolerance) and the
         compiled functions (once)."""
         if self._tol == tol:
             return
