@@ -3,10 +3,23 @@
 One JIT per model: the reduced system's expressions (:func:`hybridroute.numeric.compile.prepare`,
 in generated symbols) become heyoka expressions with the parameters and μ as runtime parameters
 ``par[0..m-1]`` and ``par[m]``, so one compiled integrator serves every member of a family (γ*, μ
-and the parameters change per member; nothing is compiled again). Two integrators are built: the
-flow of (s, θ) with ṡ = X(s; μ), θ̇ = Θ(s; μ), and the first-order variational system of ṡ = X
-(heyoka's ``var_ode_sys``: Ẏ = DX Y, Y(0) = I). :attr:`HeyokaEngine.jit_seconds` is what building
-them cost.
+and the parameters change per member; nothing is compiled again). Four integrators are built:
+the flow of (s, θ) with ṡ = X(s; μ), θ̇ = Θ(s; μ) for the run's first segment and those after the
+second, the same with its first-order variations with respect to s for the run's second segment
+(the flow of P from Δ(s⁻), whose Y(T) = ∂s(T)/∂s(0) DP needs), the flow of s alone for first
+impacts and the flows of P (no θ, no variational equations: the impact-times path), and the
+first-order variational system of ṡ = X (heyoka's ``var_ode_sys``: Ẏ = DX Y, Y(0) = I) for a
+spectrum whose flow of P the run did not give; and
+compiled functions (cfuncs) of h, L_X h, ∇h, X, Φ, Δ and Δ − Φ over many states at once.
+:attr:`HeyokaEngine.jit_seconds` is what building them cost.
+
+Members are evaluated in batches (:meth:`_Worker.members`): the integration runs member by member,
+the small linear algebra (the rank of I + DΦ and of DΔ|TS, the charts, the eigenvalues) by
+stacked numpy calls, the projections onto S and the evaluations at the reset-condition points and
+the finite-difference starts by one compiled call for the whole batch. Each member is still
+computed from its own point alone: numpy runs LAPACK once per matrix of a stack, and the cfuncs
+have batch size 1 (no SIMD lanes), so a member's bits do not depend on which members share its
+batch or its process (a test).
 
 A member means exactly what :func:`hybridroute.family.member.evaluate_member` (``simulate``) means:
 the same run (segment by segment until the impact at or after 2K·t_i, Zeno and ``max_impacts``
@@ -45,9 +58,13 @@ How the crossing rule of :mod:`hybridroute.flow.events` maps onto heyoka's event
 * **Grazing.** At an impact, |L_X h| ≤ GRAZING_TOL·|∇h||X| (:data:`hybridroute.flow.integrate.
   GRAZING_TOL`) is the ``grazing`` outcome. A tangential touch without a sign change (the
   flow's scan: |h| within the rounding band ε at a dip that does not cross S) is ``grazing``
-  too: a non-terminal event on h² − ε² (ε a runtime parameter set per flow) sees the flow enter
-  the band (direction −) and leave it (+); leaving with no crossing of S since it came in is
-  the touch (at the midpoint of the two times, where a quadratic dip has its minimum).
+  too: two non-terminal events on the band's edges h + ε and h − ε (ε a runtime parameter set
+  per flow; simple roots, where one event on h² − ε² had a near-double root at every crossing
+  and doubled the cost of a flow) see the flow enter the band through an edge and leave it;
+  leaving through the edge it came in by, with no crossing of S since, is the touch (at the
+  midpoint of the two times, where a quadratic dip has its minimum). A touch exactly at h = 0
+  is a double root of h, which heyoka may report as a crossing from the wrong side: the side
+  check below sends that flow to the scipy flow (a test covers both).
 * **Guard not reached**: heyoka's ``time_limit`` at t₀ + t_max (or its ``step_limit`` at
   :data:`hybridroute.flow.integrate.MAX_STEPS`) is redone by the scipy flow, whose
   ``guard_not_reached`` outcome and message (the closest approach to S, the work bound) are then
@@ -69,26 +86,32 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from hybridroute.analysis.simulate import MU_TOL, fix_dimension, start_state
-from hybridroute.analysis.verdict import first_return, not_periodic, stability
+from hybridroute.analysis.orbit import RunReading, judge_orbit, read_run
+from hybridroute.analysis.simulate import fix_dimensions, start_state
+from hybridroute.analysis.verdict import stabilities
 from hybridroute.errors import HybridRouteError
-from hybridroute.flow.hybrid import HybridRun, apply_impact, flow_failed
+from hybridroute.flow.hybrid import HybridRun, ImpactEvent, apply_impact, flow_failed
 from hybridroute.flow.integrate import GRAZING_TOL, MAX_STEPS
 from hybridroute.flow.outcomes import FlowFailure, FlowFailureKind
 from hybridroute.numeric.model import CompiledSystem, NumericModel, finite_value
 from hybridroute.options import SimulationOptions
-from hybridroute.poincare.chart import align, flow_projection, onto_guard
-from hybridroute.poincare.impact import ResetCondition, momentum_after, reset_rank, saltation_matrix
-from hybridroute.poincare.spectrum import TAU_FACTOR, TAU_MAX, TAU_MIN, _sorted, default_fd_step, eigen_distance
-from hybridroute.symbolic.theorem import OrbitFacts, bounds_for
+from hybridroute.poincare.chart import align, aligned_bases, flow_projection
+from hybridroute.poincare.impact import ResetCondition, momentum_after, reset_ranks, saltation_matrix
+from hybridroute.poincare.spectrum import choose_tau, default_fd_step, eigen_distance, sorted_eigenvalues
 from hybridroute.vocab import Direction, Verdict
 
-from .member import MemberResult, split_point
+from .member import MemberResult, outcome_name, split_point
 
 if TYPE_CHECKING:
     from hybridroute.symbolic.routh import ReducedSystem
 
 Array = np.ndarray
+#: what the forkserver of the worker processes imports once, so that each worker it forks has it loaded
+PRELOAD = ("heyoka", "hybridroute.family.heyoka_engine", "hybridroute.analysis.simulate")
+#: fewer members than this run in this process alone: a worker process needs about a second to start
+#: (importing heyoka and numpy, JIT from heyoka's disk cache), which is about 2000 members' work
+POOL_FROM = 2000
+LOCAL_BATCH = 64  #: members per :meth:`_Worker.members` call in this process (a member does not depend on it)
 INSTALL_HINT = "pip install 'hybridroute[fast]' (heyoka >= 7)"
 
 
@@ -109,7 +132,6 @@ def require_heyoka() -> Any:
 class _Watch:
     """The state of one flow that the event callbacks read and write (one flow at a time)."""
 
-    system: CompiledSystem | None = None
     mu: float = 0.0
     eps_h: float = 0.0
     in_band: bool = False  # the flow started on S (|h| within the rounding band) moving off it
@@ -119,17 +141,16 @@ class _Watch:
     against: list[float] = field(default_factory=list)  # crossings against the guard direction
     touch: float | None = None  # a tangential touch within the rounding band: when
     touch_state: Array | None = None
-    entered_at: float | None = None  # when the flow entered the rounding band (None: not inside, or since crossed)
-    crossed_at: float = -math.inf  # the last crossing of S
+    entered_at: float | None = None  # when the flow entered the band |h| <= ε (None: not inside, or crossed S since)
+    entered_side: float = 0.0  # through which edge: −1 the lower (h = −ε), +1 the upper (h = ε)
     error: bool = False  # a callback could not evaluate h (a domain error)
     missed: bool = False  # a reported crossing or the end of the flow contradicts the side: heyoka missed a root
 
-    def crossed(self, d_sgn: int, t: float) -> None:
-        """A crossing in direction ``d_sgn`` at ``t``: the flow must have been on the side −d_sgn before it."""
+    def crossed(self, d_sgn: int) -> None:
+        """A crossing in direction ``d_sgn``: the flow must have been on the side −d_sgn before it."""
         if self.side == d_sgn:
             self.missed = True
         self.side = float(d_sgn)
-        self.crossed_at = t
 
     def spurious(self, d_sgn: int) -> bool:
         """Whether a root in direction ``d_sgn`` is the start's rounding-level root (not a crossing)."""
@@ -202,8 +223,10 @@ def blueprint(system: ReducedSystem, direction: Direction | str | None = None) -
 
 
 class _Worker:
-    """The two integrators of a :class:`Blueprint` (JIT-compiled here, once per tolerance), their
-    event callbacks, and the evaluation of members on them."""
+    """The four integrators of a :class:`Blueprint` (JIT-compiled here, once per tolerance: the flow of
+    (s, θ) for the run, with its variations for the run's second segment, of s alone for first
+    impacts and the flows of P, and the variational system),
+    their event callbacks, and the evaluation of members on them."""
 
     def __init__(self, bp: Blueprint):
         hy = require_heyoka()
@@ -220,45 +243,61 @@ class _Worker:
             if watch.spurious(d_sgn):
                 return True  # continue: the start's rounding-level root is not a crossing
             t = float(ta.time)
-            watch.crossed(d_sgn, t)
+            watch.crossed(d_sgn)
+            watch.entered_at = None  # a crossing inside the band: not a touch
             if d_sgn in impact:
                 return False  # stop here: the impact
             watch.against.append(t)
             return True
 
-        def band_cb(ta: Any, t: float, d_sgn: int) -> None:
-            if d_sgn < 0:  # entering the band |h| <= ε
-                watch.entered_at = float(t)
-                return
-            start = watch.entered_at  # leaving it: a touch when S was not crossed since it came in
-            if start is not None and watch.crossed_at < start and watch.touch is None:
-                watch.touch = 0.5 * (start + float(t))
-            watch.entered_at = None
+        def edge(side: float) -> Callable[[Any, float, int], None]:
+            """The callback of the band's edge h = side·ε (side −1 the lower edge, +1 the upper)."""
+
+            def cb(ta: Any, t: float, d_sgn: int) -> None:
+                if d_sgn == -side:  # the lower edge rising, or the upper falling: entering the band
+                    watch.entered_at, watch.entered_side = float(t), side
+                    return
+                # leaving it: on the side it came in from, with no crossing of S since, is a touch
+                if watch.entered_at is not None and watch.entered_side == side and watch.touch is None:
+                    watch.touch = 0.5 * (watch.entered_at + float(t))
+                watch.entered_at = None
+
+            return cb
 
         eps = hy.par[m + 1]
-        band = bp.guard * bp.guard - eps * eps
+        lower, upper = edge(-1.0), edge(1.0)
 
         def make_events() -> tuple[list[Any], list[Any]]:
-            return [hy.t_event(bp.guard, callback=crossing_cb)], [hy.nt_event(band, band_cb)]
+            return [hy.t_event(bp.guard, callback=crossing_cb)], [hy.nt_event(bp.guard + eps, lower),
+                                                                  hy.nt_event(bp.guard - eps, upper)]
 
         self._tol: float | None = None
         self._events = make_events
         self._flow_sys = list(bp.flow)
         self._var_sys = hy.var_ode_sys(list(bp.flow[:d]), hy.var_args.vars, order=1)
+        # the run's flow after its first impact: (s, θ) and their variations with respect to s (Y and
+        # ∂θ/∂s), so that this segment, the flow of P from Δ(s⁻), gives DP's Y without a flow of its own
+        self._run_var_sys = hy.var_ode_sys(list(bp.flow), list(bp.state_vars), order=1)
+        self._w0 = np.concatenate([np.eye(d), np.zeros((1, d))]).ravel()
         self._hy = hy
         self._ta: Any = None
         self._tv: Any = None
+        self._tp: Any = None
+        self._tw: Any = None
+        self._redone = False  # the last flow was redone by the scipy flow (see _fallback)
         self._pars = np.zeros(m + 2)  # the parameters, μ, the rounding band ε of the flow
         self._guard_cf: Any = None
         self._phi_cf: Any = None
         self._gap_cf: Any = None
+        self._reset_cf: Any = None
         self._normals: dict[int, Array] = {}
         self.jit_seconds = 0.0
         self.fallbacks = 0  #: flows redone by the scipy flow after heyoka missed a root (see _flow)
         hy.set_logger_level_error()  # its "root finding failed" warnings: the fallback handles them
 
     def build(self, tol: float) -> None:
-        """JIT-compile the two integrators at heyoka tolerance ``tol`` (once per tolerance)."""
+        """JIT-compile the four integrators at heyoka tolerance ``tol`` (once per tolerance) and the
+        compiled functions (once)."""
         if self._tol == tol:
             return
         hy = self._hy
@@ -270,8 +309,14 @@ class _Worker:
         self._ta = hy.taylor_adaptive(self._flow_sys, [0.0] * (d + 1), tol=tol, t_events=te, nt_events=nte)
         te, nte = self._events()
         self._tv = hy.taylor_adaptive(self._var_sys, [0.0] * d, tol=tol, t_events=te, nt_events=nte)
+        te, nte = self._events()
+        # the flow of s alone (no θ): first impacts and the flows of P, which need no θ
+        self._tp = hy.taylor_adaptive(self._flow_sys[:d], [0.0] * d, tol=tol, t_events=te, nt_events=nte)
+        te, nte = self._events()
+        self._tw = hy.taylor_adaptive(self._run_var_sys, [0.0] * (d + 1), tol=tol, t_events=te, nt_events=nte)
         self._tol = tol
         self.jit_seconds += time.perf_counter() - clock
+        self._cfuncs()
 
     # -- one flow ---------------------------------------------------------------------------------
 
@@ -293,26 +338,31 @@ class _Worker:
         def fail(kind: FlowFailureKind, detail: str, t: float, state: Array | None) -> FlowFailure:
             return FlowFailure(kind, f"{kind.value} {detail}".strip(), t, None if state is None else np.array(state[:d]))
 
-        if not np.all(np.isfinite(s0)):
+        s0_l = s0.tolist()
+        if not all(map(math.isfinite, s0_l)):
             return fail(FlowFailureKind.non_finite, "(the initial state is not finite)", t0, s0), taken
         try:
-            h0, lie0 = hs.h_lie(s0, mu)
-            eps_h = rounding_band(hs.grad_h(s0, mu).tolist(), s0.tolist(), options.atol)
+            h0, lie0 = hs.h_lie(s0_l, mu)
+            eps_h = rounding_band(hs.grad_h(s0_l, mu).tolist(), s0_l, options.atol)
         except (ArithmeticError, ValueError):
             return fail(FlowFailureKind.non_finite, f"(X, h or L_X h cannot be evaluated at the start, t = {t0:g})",
                         t0, s0), taken
-        w.system, w.mu, w.eps_h = hs, mu, eps_h
+        w.mu, w.eps_h = mu, eps_h
         w.in_band = abs(h0) <= eps_h and lie0 != 0
         w.start_side = math.copysign(1.0, lie0) if w.in_band else 0.0
         w.side = w.start_side if w.in_band else (math.copysign(1.0, h0) if h0 != 0 else 0.0)
         w.seen, w.against, w.touch, w.touch_state, w.error, w.missed = False, [], None, None, False, False
-        w.entered_at, w.crossed_at = None, -math.inf
+        w.entered_at = None
+        self._redone = False
         state = ta.state
-        state[:d] = s0
-        if extra is None:
+        state[:d] = s0_l
+        if extra is not None and theta:  # (s, θ) and their variations
             state[d] = theta0
-        else:
+            state[d + 1:] = extra
+        elif extra is not None:
             state[d:] = extra
+        elif len(state) > d:
+            state[d] = theta0
         self._pars[: self._mu_index] = hs.p
         self._pars[self._mu_index] = mu
         self._pars[self._mu_index + 1] = eps_h
@@ -332,7 +382,7 @@ class _Worker:
             if res[0] != outcome.time_limit:
                 break
             if ts != t_end:
-                taken[ts] = (np.array(state[:d]), float(state[d]))
+                taken[ts] = (np.array(state[:d]), float(state[d]) if len(state) > d else math.nan)
         code = res[0]
         t_now = float(ta.time)
         if w.missed:
@@ -361,7 +411,8 @@ class _Worker:
         if abs(lie) <= GRAZING_TOL * scale:
             return fail(FlowFailureKind.grazing, f"(at t = {t_now:.12g}: L_X h = {lie:.3g}, "
                         f"|grad h| |X| = {scale:.3g})", t_now, s_star), taken
-        return _Impact(t_now, s_star, float(state[d]) if extra is None else math.nan, float(lie)), taken
+        return _Impact(t_now, s_star, float(state[d]) if (extra is None or theta) and len(state) > d else math.nan,
+                       float(lie)), taken
 
     def _fallback(self, hs: CompiledSystem, s0: Array, mu: float, t0: float, options: SimulationOptions,
                   extra: Array | None, samples: Sequence[float], theta0: float, theta: bool
@@ -375,9 +426,10 @@ class _Worker:
         from hybridroute.flow.search import crossing_against_direction
 
         d = self.dim
-        if extra is not None:
+        self._redone = True
+        if extra is not None and not theta:
             ext: Extra | None = Extra(np.asarray(extra, dtype=float), None)
-        else:
+        else:  # a segment of the run (its variations, if any, are not redone: the spectrum flows again)
             ext = _theta_extra(hs, theta0) if theta else None
         c = flow_to_guard(hs, s0, mu, options, extra=ext, t0=t0, keep_trajectory=True)
         if isinstance(c, FlowFailure):
@@ -387,9 +439,9 @@ class _Worker:
                  if t0 < ts <= c.t and ext is not None}
         search = crossing_against_direction(hs, c.trajectory, t0, c.t, mu, atol=options.atol)
         self._watch.against = [] if search.t is None else [search.t]
-        if extra is not None:
+        if extra is not None and not theta:
             self._tv.state[d:] = c.extra
-        return _Impact(c.t, c.state, float(c.extra[0]) if extra is None and theta else math.nan,
+        return _Impact(c.t, c.state, float(c.extra[0]) if theta else math.nan,
                        c.lie_derivative), taken
 
     # -- one member -------------------------------------------------------------------------------
@@ -406,26 +458,32 @@ class _Worker:
             start = start_state(hs, model, start_d or None)
         except HybridRouteError as exc:
             return "error", None, None, None, str(exc)
-        c, _ = self._flow(self._ta, hs, start, mu0, 0.0, options)
+        c, _ = self._flow(self._tp, hs, start, mu0, 0.0, options)
         if isinstance(c, FlowFailure):
             return c.kind.name, None, None, start, c.message
         return "impact", c.t, c.state, start, ""
 
-    def _cfuncs(self) -> tuple[Any, Any]:
-        """Compiled functions over a batch of states: (h, L_X h, ∇h, X) and Φ (built on first use)."""
+    def _cfuncs(self) -> tuple[Any, Any, Any]:
+        """Compiled functions over a batch of states: (h, L_X h, ∇h, X), Φ and Δ (built on first use).
+
+        Batch size 1 (no SIMD lanes): heyoka's vectorised sin/cos and its scalar ones may differ in
+        the last bit, so with lanes a row's result would depend on its position in the call, and a
+        member on the members beside it."""
         if self._guard_cf is None:
             hy, bp = self._hy, self.bp
             clock = time.perf_counter()
             X = [e for _, e in bp.flow[: self.dim]]
             # the last output, par[m] = μ, makes every parameter an argument (heyoka counts them up
-            # to the highest index used), so both take the same (m + 1) × N parameter array
+            # to the highest index used), so all take the same (m + 1) × N parameter array
             mu = hy.par[bp.parameters]
-            self._guard_cf = hy.cfunc([bp.guard, bp.lie, *bp.grad, *X, mu], list(bp.state_vars))
-            self._phi_cf = hy.cfunc([*bp.phi, mu], list(bp.state_vars))
-            self._gap_cf = hy.cfunc([*(a - b for a, b in zip(bp.reset, bp.phi, strict=True)), mu],
-                                    list(bp.state_vars))
+            svars = list(bp.state_vars)
+            self._guard_cf = hy.cfunc([bp.guard, bp.lie, *bp.grad, *X, mu], svars, batch_size=1)
+            self._phi_cf = hy.cfunc([*bp.phi, mu], svars, batch_size=1)
+            self._gap_cf = hy.cfunc([*(a - b for a, b in zip(bp.reset, bp.phi, strict=True)), mu], svars,
+                                    batch_size=1)
+            self._reset_cf = hy.cfunc([*bp.reset, mu], svars, batch_size=1)
             self.jit_seconds += time.perf_counter() - clock
-        return self._guard_cf, self._phi_cf
+        return self._guard_cf, self._phi_cf, self._reset_cf
 
     def _starts(self, model: NumericModel, hs: CompiledSystem, names: tuple[str, ...], values: Array) -> Array:
         """γ* for each row of ``values`` (the components ``names`` given), completed in Fix(Φ) as
@@ -441,7 +499,7 @@ class _Worker:
         base = np.array(model.fixed_point, dtype=float)
         S = np.tile(base, (len(values), 1))
         S[:, given] = values
-        _, phi_cf = self._cfuncs()
+        phi_cf = self._cfuncs()[1]
         pars = np.tile(np.append(hs.p, 0.0)[:, None], (1, len(S)))
         if free:
             J = (hs.phi_jac(base) - np.eye(self.dim))[:, free]
@@ -456,18 +514,19 @@ class _Worker:
                 S[i] = np.nan
         return S
 
-    def _batch_flows(self, hs: CompiledSystem, S: Array, mus: Array, options: SimulationOptions
+    def _batch_flows(self, S: Array, pars: Array, options: SimulationOptions
                      ) -> tuple[list[float | None], list[Array | None]]:
         """The flows of the main integrator from the rows of ``S`` (θ₀ = 0, t₀ = 0) to their impacts,
         with the per-flow work of :meth:`_flow` done for all rows at once: h, L_X h, ∇h (the
         rounding band, the start-on-S rule) at the starts and L_X h, ∇h, X (the grazing test) at the
-        ends by one compiled call each. Returns (t_i, s⁻) per row; (None, None) for a row whose
+        ends by one compiled call each. ``pars``: each row's parameters and μ, as columns
+        ((m + 1) × rows). Returns (t_i, s⁻) per row; (None, None) for a row whose
         flow needs :meth:`_flow` (anything but a clean, transversal impact: t_max, a touch, a missed
         root, a non-finite value), which the caller redoes there."""
-        guard_cf, _ = self._cfuncs()
-        d, w, ta, n = self.dim, self._watch, self._ta, len(S)
+        guard_cf = self._cfuncs()[0]
+        d, w, ta, n = self.dim, self._watch, self._tp, len(S)
         outcome = self._hy.taylor_outcome
-        pars = np.vstack([np.tile(np.asarray(hs.p, dtype=float)[:, None], (1, n)), np.asarray(mus)[None, :]])
+        pars = np.ascontiguousarray(pars, dtype=float)
         G = guard_cf(np.ascontiguousarray(np.nan_to_num(S).T), pars=pars)
         h0, lie0, grad = G[0], G[1], G[2: 2 + d]
         # rounding_band's formula, for every row
@@ -478,29 +537,24 @@ class _Worker:
         ends = np.zeros((n, d))
         tp = ta.pars
         used = len(tp)  # the parameters the integrator uses (see build)
-        w.system = hs
         t_end = options.t_max
         state = ta.state
         # plain Python floats in the loop: indexing numpy arrays per flow costs more than the flow
         usable = (np.isfinite(S).all(axis=1) & np.isfinite(eps)).tolist()
-        rows, eps_l, mus_l = S.tolist(), eps.tolist(), np.asarray(mus, dtype=float).tolist()
+        rows, eps_l, par_l = S.tolist(), eps.tolist(), pars.T.tolist()
         band_l, side_l, start_l = in_band.tolist(), side.tolist(), np.sign(lie0).tolist()
-        full_l = [*map(float, hs.p), 0.0, 0.0]
-        never = -math.inf
         times: list[float | None] = [None] * n
         stops = (outcome.time_limit, outcome.step_limit, outcome.err_nf_state)
         for j in range(n):
             if not usable[j]:
                 continue
-            w.mu, w.eps_h, w.in_band = mus_l[j], eps_l[j], band_l[j]
+            w.mu, w.eps_h, w.in_band = par_l[j][-1], eps_l[j], band_l[j]
             w.start_side = start_l[j] if band_l[j] else 0.0
             w.side = side_l[j]
-            w.seen, w.touch, w.error, w.missed, w.entered_at, w.crossed_at = False, None, False, False, None, never
+            w.seen, w.touch, w.error, w.missed, w.entered_at = False, None, False, False, None
             w.against = []
-            full_l[-2], full_l[-1] = mus_l[j], eps_l[j]
-            tp[:] = full_l[:used]
-            state[:d] = rows[j]
-            state[d] = 0.0
+            tp[:] = [*par_l[j], eps_l[j]][:used]
+            state[:] = rows[j]
             ta.time = 0.0
             ta.reset_cooldowns()
             code = ta.propagate_until(t_end, max_steps=MAX_STEPS)[0]
@@ -554,7 +608,8 @@ class _Worker:
             values = np.array([parsed[i][1] for i in idx], dtype=float).reshape(len(idx), len(names))
             mus = np.array([parsed[i][0] for i in idx])
             S = self._starts(model, hs, names, values) if names else np.tile(model.fixed_point, (len(idx), 1))
-            for j, (t, end) in enumerate(zip(*self._batch_flows(hs, S, mus, options), strict=True)):
+            pars = np.vstack([np.tile(np.asarray(hs.p, dtype=float)[:, None], (1, len(idx))), mus[None, :]])
+            for j, (t, end) in enumerate(zip(*self._batch_flows(S, pars, options), strict=True)):
                 if t is None:
                     redo.append(idx[j])
                 else:
@@ -566,200 +621,296 @@ class _Worker:
     def member(self, model: NumericModel, point: Mapping[str, float], options: SimulationOptions,
                tolerance: float | None = None) -> MemberResult:
         """The member at ``point``, with the meaning of :func:`hybridroute.family.member.evaluate_member`."""
+        return self.members(model, [point], options, tolerance)[0]
+
+    def members(self, model: NumericModel, points: Sequence[Mapping[str, float]], options: SimulationOptions,
+                tolerance: float | None = None) -> list[MemberResult]:
+        """The members at ``points``, in order, each with the meaning of
+        :func:`hybridroute.family.member.evaluate_member`.
+
+        Every member is computed from its own point: the integration runs member by member, and what
+        is batched across the members is the small linear algebra (stacked SVDs and eigenvalue
+        problems: numpy calls LAPACK once per matrix of a stack, as for one matrix) and the compiled
+        evaluations of h, ∇h, X, Δ − Φ (heyoka cfuncs of batch size 1, so a row's bits do not depend
+        on the rows beside it). So a member does not depend on which others share its call.
+        """
         self.build(min(options.rtol, options.atol))
-        try:
-            start_d, mu, params = split_point(model, point)
-            hs = model.bind(params or None)
-            mu0 = model.mu0 if mu is None else finite_value(mu, "mu")
-            start = start_state(hs, model, start_d or None)
-            fix_dim = fix_dimension(hs, start)
-        except HybridRouteError as exc:
-            return MemberResult(point=dict(point), error=str(exc))
-        return self._member(point, hs, start, mu0, fix_dim, options, tolerance)
+        out: list[MemberResult | None] = [None] * len(points)
+        jobs: list[_Job] = []
+        systems: dict[tuple[tuple[str, float], ...], CompiledSystem] = {}
+        for i, p in enumerate(points):
+            try:
+                start_d, mu, params = split_point(model, p)
+                key = tuple(sorted(params.items()))
+                hs = systems.get(key)
+                if hs is None:
+                    hs = systems[key] = model.bind(params or None)
+                mu0 = model.mu0 if mu is None else finite_value(mu, "mu")
+                start = start_state(hs, model, start_d or None)
+            except HybridRouteError as exc:
+                out[i] = MemberResult(point=dict(p), error=str(exc))
+                continue
+            jobs.append(_Job(i, p, hs, start, mu0))
+        for hs in systems.values():
+            group = [j for j in jobs if j.hs is hs]
+            for j, r in zip(group, fix_dimensions(hs, [j.start for j in group]), strict=True):
+                j.fix_dim = r
+        for j in jobs:
+            run, segments, samples, j.early, j.variations = self._run(j.hs, j.start, j.mu0, options)
+            j.impacts, j.outcome = run.impacts, run.outcome
+            t_i = segments[0][1] if segments else None
+            j.s_minus = run.impacts[0].s_minus if segments and run.impacts else None
+            j.reading = read_run(options, j.start, j.mu0, run.impacts, t_i, samples.get)
+        self._impact_geometry([j for j in jobs if j.s_minus is not None], options)
+        self._spectra([j for j in jobs if j.outcome is None and j.s_minus is not None and j.reading is not None
+                       and not j.reading.mu_changes], options, tolerance)
+        for j in jobs:
+            out[j.index] = _member_result(j, options)
+        return [m for m in out if m is not None]
+
+    def _impact_geometry(self, jobs: list[_Job], options: SimulationOptions) -> None:
+        """The chart U of S at each s⁻, the reset condition near s⁻ (:meth:`_reset_conditions`) and
+        β = rank(DΔ|TS) (:func:`hybridroute.poincare.impact.reset_ranks`); a member whose reset or
+        chart cannot be evaluated there keeps neither, as ``simulate`` does."""
+        ready: list[_Job] = []
+        for j in jobs:
+            assert j.s_minus is not None
+            try:
+                U = j.hs.section_basis(j.s_minus, j.mu0)
+                j.restricted = j.hs.reset_jac(j.s_minus, j.mu0) @ U
+            except (ArithmeticError, ValueError):
+                continue
+            j.U0 = U
+            ready.append(j)
+        for j, rc in zip(ready, self._reset_conditions(ready, options), strict=True):
+            if rc is not None:
+                j.rc = rc
+        by_shape: dict[tuple[int, ...], list[_Job]] = {}
+        for j in ready:
+            if j.rc is not None:
+                by_shape.setdefault(j.restricted.shape, []).append(j)
+        for group in by_shape.values():
+            for j, beta in zip(group, reset_ranks(np.stack([j.restricted for j in group])), strict=True):
+                j.beta = beta
 
     def _reset_condition(self, hs: CompiledSystem, s_minus: Array, mu: float, options: SimulationOptions
                          ) -> ResetCondition:
-        """:func:`hybridroute.poincare.impact.reset_condition` (seed 0) with its NEAR_POINTS points at
-        once: the same random directions (drawn once per chart dimension from the same generator),
-        the same Newton projection onto S along ∇h(s⁻) (:func:`~hybridroute.poincare.chart.onto_guard`,
-        for all points together) and |Δ(p) − Φ(p)| by one compiled call."""
+        """:func:`hybridroute.poincare.impact.reset_condition` (seed 0) at one s⁻ (:meth:`_reset_conditions`)."""
+        job = _Job(0, {}, hs, s_minus, mu)
+        job.s_minus, job.U0 = np.asarray(s_minus, dtype=float), hs.section_basis(s_minus, mu)
+        rc = self._reset_conditions([job], options)[0]
+        if rc is None:
+            raise ValueError("the reset cannot be evaluated at s-")
+        return rc
+
+    def _reset_conditions(self, jobs: list[_Job], options: SimulationOptions) -> list[ResetCondition | None]:
+        """:func:`hybridroute.poincare.impact.reset_condition` (seed 0) at each member's s⁻, with its
+        NEAR_POINTS points for all members at once: the same random directions (drawn once per chart
+        dimension from the same generator), the same Newton projection onto S along ∇h(s⁻)
+        (:meth:`_onto_guard`) and |Δ(p) − Φ(p)| by one compiled call. None where Δ or Φ cannot be
+        evaluated at s⁻."""
         from hybridroute.poincare.impact import NEAR_POINTS, NEAR_RADIUS
 
-        guard_cf, _ = self._cfuncs()
+        self._cfuncs()
         d = self.dim
-        size = 1.0 + float(np.linalg.norm(s_minus))
-        tol = 1e3 * (options.rtol * size + options.atol)
-        residual = float(np.linalg.norm(hs.reset(s_minus, mu) - hs.phi(s_minus)))
-        g = hs.grad_h(s_minus, mu)
-        U = hs.section_basis(s_minus, mu)
-        k = U.shape[1]
-        Z = self._normals.get(k)
-        if Z is None:
-            rng = np.random.default_rng(0)
-            Z = self._normals[k] = np.array([rng.standard_normal(k) for _ in range(NEAR_POINTS)]).reshape(NEAR_POINTS, k)
-        radius = NEAR_RADIUS * size
-        V = Z @ U.T
-        P = s_minus + radius * V / np.linalg.norm(V, axis=1)[:, None]
-        pars = np.tile(np.append(np.asarray(hs.p, dtype=float), mu)[:, None], (1, NEAR_POINTS))
-        c = np.zeros(NEAR_POINTS)
-        active = np.ones(NEAR_POINTS, dtype=bool)
-        for _ in range(50):  # onto_guard's Newton on c, tol 1e-14, for the points not yet converged
-            Q = P + c[:, None] * g
-            G = guard_cf(np.ascontiguousarray(Q.T), pars=pars)
-            h, slope = G[0], g @ G[2: 2 + d]
-            stop = active & ((slope == 0.0) | ~np.isfinite(slope) | ~np.isfinite(h))
-            active &= ~stop
-            step = np.where(active, h / np.where(slope == 0.0, 1.0, slope), 0.0)
-            c -= step
-            active &= ~(np.abs(step) <= 1e-14 * (1.0 + np.abs(c)))
-            if not active.any():
-                break
-        Q = P + c[:, None] * g
+        out: list[ResetCondition | None] = [None] * len(jobs)
+        rows, dirs, cols, kept = [], [], [], []
+        for i, j in enumerate(jobs):
+            assert j.s_minus is not None and j.U0 is not None
+            s_minus, hs, mu = j.s_minus, j.hs, j.mu0
+            try:
+                residual = float(np.linalg.norm(hs.reset(s_minus, mu) - hs.phi(s_minus)))
+                g = hs.grad_h(s_minus, mu)
+            except (ArithmeticError, ValueError):
+                continue
+            size = 1.0 + float(np.linalg.norm(s_minus))
+            k = j.U0.shape[1]
+            Z = self._normals.get(k)
+            if Z is None:
+                rng = np.random.default_rng(0)
+                Z = self._normals[k] = np.array([rng.standard_normal(k) for _ in range(NEAR_POINTS)]).reshape(
+                    NEAR_POINTS, k)
+            V = Z @ j.U0.T
+            rows.append(s_minus + NEAR_RADIUS * size * V / np.linalg.norm(V, axis=1)[:, None])
+            dirs.append(np.tile(g, (NEAR_POINTS, 1)))
+            cols.append(np.tile(np.append(np.asarray(hs.p, dtype=float), mu)[:, None], (1, NEAR_POINTS)))
+            kept.append((i, residual, size))
+        if not kept:
+            return out
+        pars = np.ascontiguousarray(np.hstack(cols))
+        Q = self._onto_guard(np.vstack(rows), np.vstack(dirs), pars)
         gaps = self._gap_cf(np.ascontiguousarray(Q.T), pars=pars)[:d]
         near = np.linalg.norm(gaps, axis=0)
-        worst = float(np.max(np.where(np.isfinite(near), near, np.inf)))
-        return ResetCondition(residual, residual <= tol, worst, residual <= tol and worst <= tol, tol, NEAR_POINTS,
-                              radius)
+        near = np.where(np.isfinite(near), near, np.inf).reshape(len(kept), NEAR_POINTS).max(axis=1).tolist()
+        for (i, residual, size), worst in zip(kept, near, strict=True):
+            tol = 1e3 * (options.rtol * size + options.atol)
+            out[i] = ResetCondition(residual, residual <= tol, worst, residual <= tol and worst <= tol, tol,
+                                    NEAR_POINTS, NEAR_RADIUS * size)
+        return out
+
+    def _onto_guard(self, P: Array, D: Array, pars: Array, tol: float = 1e-14) -> Array:
+        """:func:`hybridroute.poincare.chart.onto_guard` for every row: the point of S on the line
+        P[i] + c·D[i] nearest P[i] by Newton on c, each row stopping as onto_guard stops (converged,
+        or a tangent line or a non-finite value: the last point kept); ``pars`` the rows' parameters
+        and μ (columns)."""
+        guard_cf = self._cfuncs()[0]
+        d = self.dim
+        c = np.zeros(len(P))
+        active = np.ones(len(P), dtype=bool)
+        with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+            for _ in range(50):
+                G = guard_cf(np.ascontiguousarray((P + c[:, None] * D).T), pars=pars)
+                h = G[0]
+                slope = D[:, 0] * G[2]
+                for k in range(1, d):  # ∇h·D row by row, in a fixed order (no BLAS reduction across rows)
+                    slope = slope + D[:, k] * G[2 + k]
+                stop = active & ((slope == 0.0) | ~np.isfinite(slope) | ~np.isfinite(h))
+                active &= ~stop
+                step = np.where(active, h / np.where(slope == 0.0, 1.0, slope), 0.0)
+                c -= step
+                active &= ~(np.abs(step) <= tol * (1.0 + np.abs(c)))
+                if not active.any():
+                    break
+        return P + c[:, None] * D
 
     def _run(self, hs: CompiledSystem, start: Array, mu0: float, options: SimulationOptions
              ) -> tuple[HybridRun, list[tuple[float, float, float]], dict[float, tuple[Array, float, float]],
-                        float | None]:
+                        float | None, _Variations | None]:
         """run_hybrid's loop on heyoka: segments (t0, t1, μ), the impacts, the samples at 2k t_i
-        (s, θ, μ of the segment) and the first crossing against the guard direction before the first impact."""
+        (s, θ, μ of the segment), the first crossing against the guard direction before the first
+        impact, and the variations along the second segment (the flow of P from Δ(s⁻), integrated
+        with them; None when that segment was not reached or was redone by the scipy flow)."""
         run = HybridRun()
         segments: list[tuple[float, float, float]] = []
         samples: dict[float, tuple[Array, float, float]] = {}
         early: float | None = None
+        var: _Variations | None = None
         s, mu, theta, t = start, mu0, 0.0, 0.0
         times: list[float] = []
+        d = self.dim
         while True:
-            c, taken = self._flow(self._ta, hs, s, mu, t, options, samples=times, theta0=theta, theta=True)
+            second = len(segments) == 1
+            ta = self._tw if second else self._ta
+            c, taken = self._flow(ta, hs, s, mu, t, options, extra=self._w0 if second else None, samples=times,
+                                  theta0=theta, theta=True)
             if not segments and isinstance(c, _Impact):
                 inside = [a for a in self._watch.against if 0.0 < a < c.t]
                 early = inside[0] if inside else None
             if isinstance(c, FlowFailure):
                 flow_failed(run, c)
-                return run, segments, samples, early
+                return run, segments, samples, early, var
+            if second and not self._redone:
+                Y = np.array(ta.state[d + 1:]).reshape(d + 1, d)[:d]
+                var = _Variations(Y, c.state, c.t - t, mu)
             segments.append((t, c.t, mu))
             samples.update({k: (v[0], v[1], mu) for k, v in taken.items()})
             if run.t_end is None:
                 run.t_end = 2 * options.periods * c.t
                 times = [2 * k * c.t for k in range(1, options.periods + 1)]
             if c.t >= run.t_end:
-                return run, segments, samples, early
+                return run, segments, samples, early, var
             after = apply_impact(hs, run, c.t, c.state, c.lie, c.theta, mu, options)
             if after is None:
-                return run, segments, samples, early
+                return run, segments, samples, early, var
             s, mu, theta = after
             t = c.t
 
-    def _member(self, point: Mapping[str, float], hs: CompiledSystem, start: Array, mu0: float, fix_dim: int,
-                options: SimulationOptions, tolerance: float | None) -> MemberResult:
-        run, segments, samples, early = self._run(hs, start, mu0, options)
-        mu_changes = any(abs(i.mu_after - i.mu_before) > MU_TOL * (1 + abs(i.mu_before)) for i in run.impacts)
-        t_i = s_minus = rc = beta = None
-        closure: list[float] = []
-        if segments:
-            t_i = segments[0][1]
-            s_minus = run.impacts[0].s_minus if run.impacts else None
-            if s_minus is not None:
-                try:
-                    rc = self._reset_condition(hs, s_minus, mu0, options)
-                    beta = reset_rank(hs, s_minus, mu0)
-                except (ArithmeticError, ValueError):
-                    pass
-            for k in range(1, options.periods + 1):
-                got = samples.get(2 * k * t_i)
-                if got is None:
-                    break
-                closure.append(float(np.linalg.norm(np.append(got[0] - start, got[2] - mu0))))
-        multiple = first_return(options, start, closure)
-        theta_adv = None
-        if t_i is not None:
-            got = samples.get(2 * (multiple or 1) * t_i)
-            theta_adv = None if got is None else got[1]
-        outcome = run.outcome
-        sp: _Spectrum | None = None
-        if outcome is None and s_minus is not None and not mu_changes:
-            res = self._spectrum(hs, s_minus, mu0, options, tolerance)
-            if isinstance(res, FlowFailure):
-                outcome = res
-            else:
-                sp = res
-        # simulate's rule (the one check uses too): which bounds apply to this orbit, and why not
-        bounds = bounds_for(OrbitFacts(n=hs.n, r=fix_dim, beta=beta,
-                                       reset_holds_near_impact=None if rc is None else rc.holds_near_impact,
-                                       impact=s_minus is not None, crosses_before_impact=early is not None,
-                                       momentum_conserved=not mu_changes))
-        why = not_periodic(options, start, early, None if sp is None else sp.return_residual, s_minus, closure,
-                           multiple)
-        verdict = None if sp is None else (Verdict.not_periodic if why else sp.verdict)
-        t_period = None if t_i is None else 2 * (multiple or 1) * t_i
-        if outcome is not None:
-            name = outcome.kind.name
-        elif why or multiple is None:
-            name = "not-periodic"
-        else:
-            name = "periodic"
-        return MemberResult(
-            point=dict(point), outcome=name, t_impact=t_i,
-            period=None if why or outcome is not None or multiple is None else t_period,
-            closure_error=_closure_error(closure, multiple), theta_advance=theta_adv,
-            eigenvalues=() if sp is None else tuple((float(v.real), float(v.imag)) for v in sp.eigenvalues),
-            Lambda0=None if sp is None else sp.Lambda0, Lambda1=None if sp is None else sp.Lambda1,
-            tolerance=None if sp is None else sp.tolerance, verdict=None if verdict is None else str(verdict),
-            bounds=bounds.to_dict(), residual=None if rc is None else rc.residual,
-            error="" if outcome is None else outcome.message,
-        )
-
     # -- the spectrum -----------------------------------------------------------------------------
 
-    def _spectrum(self, hs: CompiledSystem, s_minus: Array, mu: float, options: SimulationOptions,
-                  tolerance: float | None) -> _Spectrum | FlowFailure:
-        """poincare_spectrum's DP, DP_fd, eigenvalues, τ and counts, with heyoka's flows."""
+    def _spectra(self, jobs: list[_Job], options: SimulationOptions, tolerance: float | None) -> None:
+        """poincare_spectrum's DP, DP_fd, eigenvalues, τ and counts at each member's s⁻, with heyoka's
+        flows: the variational flow member by member, the 2k flows of the central differences of all
+        members by :meth:`_batch_flows` (one that is not a clean impact is redone by :meth:`_flow`),
+        the eigenvalues by stacked calls. Sets each member's spectrum, or its outcome when a flow fails."""
         d = self.dim
-        mu_next = momentum_after(hs, s_minus, mu)
-        Xi = saltation_matrix(hs, s_minus, mu)
-        U0 = hs.section_basis(s_minus, mu)
-        k = U0.shape[1]
-        f_minus = hs.f(s_minus, mu)
-        var, _ = self._flow(self._tv, hs, hs.reset(s_minus, mu), mu_next, 0.0, options,
-                            extra=np.eye(d).ravel())
-        if isinstance(var, FlowFailure):
-            return var
-        Y = np.array(self._tv.state[d:]).reshape(d, d)
-        W = Y @ (Xi @ U0)
-        s_end = var.state
-        f_end = hs.f(s_end, mu_next)
-        U1 = align(hs.section_basis(s_end, mu_next), U0)
-        chart_out = U1.T @ flow_projection(f_end, hs.grad_h(s_end, mu_next))
-        DP = chart_out @ W
-        delta = options.fd_step if options.fd_step is not None else default_fd_step(options, s_minus)
-        # the 2k flows of the central differences at once; one that is not a clean impact is redone by _flow
-        starts = []
-        for j in range(k):
-            for sign in (1.0, -1.0):
-                starts.append(hs.reset(onto_guard(hs, s_minus + sign * delta * U0[:, j], f_minus, mu), mu))
-        S = np.array(starts).reshape(2 * k, d)
-        _, ends = self._batch_flows(hs, S, np.full(2 * k, mu_next), options)
-        images = []
-        for j, end in enumerate(ends):
-            if end is None:
-                out, _ = self._flow(self._ta, hs, S[j], mu_next, 0.0, options)
-                if isinstance(out, FlowFailure):
-                    return out
-                end = out.state
-            images.append(chart_out @ (end - s_end))
-        cols = [(images[2 * j] - images[2 * j + 1]) / (2 * delta) for j in range(k)]
-        DP_fd = np.column_stack(cols) if cols else np.zeros((0, 0))
-        eig = _sorted(np.linalg.eigvals(DP)) if DP.size else np.zeros(0, dtype=complex)
-        eig_fd = np.linalg.eigvals(DP_fd) if DP_fd.size else np.zeros(0, dtype=complex)
-        eig_dis = eigen_distance(eig, eig_fd)
+        reset_cf = self._cfuncs()[2]
+        ready: list[tuple[_Job, Array, Array, Array, float, float, int, int]] = []
+        rows, dirs, cols, mus = [], [], [], []
+        flowed: list[tuple[_Job, float, Array, Array, Array, _Impact]] = []
+        for j in jobs:
+            hs, s_minus, mu = j.hs, j.s_minus, j.mu0
+            assert s_minus is not None
+            mu_next = momentum_after(hs, s_minus, mu)
+            Xi = saltation_matrix(hs, s_minus, mu)
+            U0 = j.U0 if j.U0 is not None else hs.section_basis(s_minus, mu)
+            got = j.variations
+            if got is not None and got.mu == mu_next:  # the run's flow of P from Δ(s⁻), with its variations
+                Y, var = got.Y, _Impact(got.period, got.s_end, math.nan, math.nan)
+            else:
+                flow, _ = self._flow(self._tv, hs, hs.reset(s_minus, mu), mu_next, 0.0, options,
+                                     extra=np.eye(d).ravel())
+                if isinstance(flow, FlowFailure):
+                    j.outcome = flow
+                    continue
+                Y, var = np.array(self._tv.state[d:]).reshape(d, d), flow
+            flowed.append((j, mu_next, Xi, U0, Y, var))
+        # the chart at each P(s⁻), aligned to U0 (poincare_spectrum's align(section_basis(s_end), U0)): stacked
+        # when every chart is ker ∇hᵀ (CompiledSystem's), else member by member
+        if flowed and all(type(f[0].hs).section_basis is CompiledSystem.section_basis and f[3].shape == (d, d - 1)
+                          for f in flowed):
+            grads = np.array([f[0].hs.grad_h(f[5].state, f[1]) for f in flowed]).reshape(len(flowed), d)
+            charts = list(aligned_bases(grads, np.stack([f[3] for f in flowed])))
+        else:
+            charts = [align(f[0].hs.section_basis(f[5].state, f[1]), f[3]) for f in flowed]
+        for (j, mu_next, Xi, U0, Y, var), U1 in zip(flowed, charts, strict=True):
+            hs, s_minus, mu = j.hs, j.s_minus, j.mu0
+            assert s_minus is not None
+            k = U0.shape[1]
+            s_end = var.state
+            f_end = hs.f(s_end, mu_next)
+            chart_out = U1.T @ flow_projection(f_end, hs.grad_h(s_end, mu_next))
+            DP = chart_out @ (Y @ (Xi @ U0))
+            delta = options.fd_step if options.fd_step is not None else default_fd_step(options, s_minus)
+            f_minus = hs.f(s_minus, mu)
+            for jj in range(k):
+                for sign in (1.0, -1.0):
+                    rows.append(s_minus + sign * delta * U0[:, jj])
+            dirs.append(np.tile(f_minus, (2 * k, 1)))
+            # μ⁺ frozen at its value at s⁻ for the flows, as in the variational flow (poincare_spectrum)
+            cols.append(np.tile(np.append(np.asarray(hs.p, dtype=float), mu)[:, None], (1, 2 * k)))
+            mus.append(np.full(2 * k, mu_next))
+            ready.append((j, DP, chart_out, s_end, delta, var.t, len(rows) - 2 * k, k))
+        if not ready:
+            return
+        pars = np.ascontiguousarray(np.hstack(cols))
+        starts = self._onto_guard(np.array(rows).reshape(len(rows), d), np.vstack(dirs), pars)
+        S = np.ascontiguousarray(reset_cf(np.ascontiguousarray(starts.T), pars=pars)[:d].T)
+        flow_pars = pars.copy()
+        flow_pars[-1] = np.concatenate(mus)
+        _, ends = self._batch_flows(S, flow_pars, options)
+        done: list[tuple[_Job, Array, Array, Array, float, float]] = []
+        for j, DP, chart_out, s_end, delta, period, first, k in ready:
+            images = []
+            for r in range(first, first + 2 * k):
+                end = ends[r]
+                if end is None:
+                    out, _ = self._flow(self._tp, j.hs, S[r], float(flow_pars[-1, r]), 0.0, options)
+                    if isinstance(out, FlowFailure):
+                        j.outcome = out
+                        break
+                    end = out.state
+                images.append(chart_out @ (end - s_end))
+            if j.outcome is not None:
+                continue
+            DP_fd = np.column_stack([(images[2 * c] - images[2 * c + 1]) / (2 * delta) for c in range(k)]) if k \
+                else np.zeros((0, 0))
+            done.append((j, DP, DP_fd, s_end, period, delta))
+        by_k: dict[int, list[tuple[_Job, Array, Array, Array, float, float]]] = {}
+        for item in done:
+            by_k.setdefault(item[1].shape[0], []).append(item)
         user_tau = tolerance if tolerance is not None else options.tolerance
-        tau = float(user_tau) if user_tau is not None else float(min(max(TAU_FACTOR * eig_dis, TAU_MIN), TAU_MAX))
-        l0, l1, verdict = stability(eig, tau)
-        return _Spectrum(DP, DP_fd, eig, tau, l0, l1, verdict, float(np.linalg.norm(s_end - s_minus)), var.t)
-
+        for k, group in by_k.items():
+            if k:
+                eigs = sorted_eigenvalues(np.linalg.eigvals(np.stack([g[1] for g in group])))
+                eigs_fd = np.linalg.eigvals(np.stack([g[2] for g in group]))
+            else:
+                eigs = eigs_fd = np.zeros((len(group), 0), dtype=complex)
+            taus = [choose_tau(eigen_distance(e, e_fd), user_tau)[0] for e, e_fd in zip(eigs, eigs_fd, strict=True)]
+            for (j, DP, DP_fd, s_end, period, _), eig, tau, (l0, l1, verdict) in zip(
+                    group, eigs, taus, stabilities(eigs, taus), strict=True):
+                assert j.s_minus is not None
+                j.spectrum = _Spectrum(DP, DP_fd, eig, tau, l0, l1, verdict, float(np.linalg.norm(s_end - j.s_minus)),
+                                       period)
 
 
 _WORKERS: dict[str, _Worker] = {}  #: per process: the integrators of each blueprint (one JIT each)
@@ -782,7 +933,7 @@ def evaluate_chunk(bp: Blueprint, data: Mapping[str, Any], points: Sequence[Mapp
     if model is None:
         model = _MODELS[key] = NumericModel.from_data(data)
     w = _worker(bp)
-    return [w.member(model, p, options, tolerance) for p in points]
+    return w.members(model, points, options, tolerance)
 
 
 _MODELS: dict[str, NumericModel] = {}  #: per worker process: models rebuilt from plain data, by content
@@ -795,7 +946,8 @@ class HeyokaEngine:
     Args:
         system: the reduced system: its expressions become heyoka's (:func:`blueprint`, needs
             sympy, here only); each process JIT-compiles them once.
-        jobs: worker processes for :meth:`evaluate` (1: in this process).
+        jobs: processes for :meth:`evaluate`: this one and ``jobs`` − 1 workers (1: this process alone).
+        pool_from: fewer members than this are evaluated in this process alone (:data:`POOL_FROM`).
         direction: override the guard direction (as the model's, when the caller overrides it).
 
     Raises:
@@ -805,8 +957,10 @@ class HeyokaEngine:
 
     name = "heyoka"
 
-    def __init__(self, system: ReducedSystem, jobs: int = 1, direction: Direction | str | None = None):
+    def __init__(self, system: ReducedSystem, jobs: int = 1, direction: Direction | str | None = None,
+                 pool_from: int = POOL_FROM):
         clock = time.perf_counter()
+        self.pool_from = max(1, int(pool_from))
         self.blueprint = blueprint(system, direction)
         self.prepare_seconds = time.perf_counter() - clock
         self.jobs = max(1, int(jobs))
@@ -832,31 +986,35 @@ class HeyokaEngine:
                  tolerance: float | None = None,
                  on_result: Callable[[int, MemberResult], None] | None = None) -> list[MemberResult]:
         """The members at ``points``, in that order (``options.periods`` periods each)."""
-        if self.jobs == 1 or len(points) <= 1:
-            out = []
+        if self.jobs == 1 or len(points) < self.pool_from:
+            out: list[MemberResult] = []
             w = self.local
-            for i, p in enumerate(points):
-                m = w.member(model, p, options, tolerance)
-                out.append(m)
-                if on_result is not None:
-                    on_result(i, m)
+            for i in range(0, len(points), LOCAL_BATCH):  # batches, so that on_result reports progress
+                for m in w.members(model, points[i: i + LOCAL_BATCH], options, tolerance):
+                    if on_result is not None:
+                        on_result(len(out), m)
+                    out.append(m)
             return out
         from concurrent.futures import Future, ProcessPoolExecutor
 
-        from hybridroute.report.runner import _context, _exit_with
+        from hybridroute.processes import context
+        from hybridroute.report.runner import _exit_with
 
         from .engines import collect
 
         data = model.to_data()
-        size = max(1, math.ceil(len(points) / (4 * self.jobs)))
+        size = max(8, min(256, math.ceil(len(points) / (16 * self.jobs))))
         ranges = [range(i, min(len(points), i + size)) for i in range(0, len(points), size)]
         results: list[MemberResult | None] = [None] * len(points)
-        with ProcessPoolExecutor(max_workers=self.jobs, mp_context=_context(), initializer=_exit_with,
+        with ProcessPoolExecutor(max_workers=self.jobs - 1, mp_context=context(PRELOAD), initializer=_exit_with,
                                  initargs=(os.getpid(),)) as pool:
             pending: dict[Future[list[MemberResult]], range] = {
                 pool.submit(evaluate_chunk, self.blueprint, data, [dict(points[i]) for i in r], options,
                             tolerance): r for r in ranges}
-            collect(pool, pending, results, on_result)
+            # this process is the jobs-th worker (collect's local)
+            w = self.local
+            collect(pool, pending, results, on_result,
+                    local=lambda r: w.members(model, [points[i] for i in r], options, tolerance))
         return [m for m in results if m is not None]
 
     def impact_times(self, model: NumericModel, points: Sequence[Mapping[str, float]],
@@ -882,6 +1040,58 @@ class HeyokaEngine:
         return None
 
 
+@dataclass(slots=True)
+class _Job:
+    """One member on its way through :meth:`_Worker.members`."""
+
+    index: int
+    point: Mapping[str, float]
+    hs: CompiledSystem
+    start: Array
+    mu0: float
+    fix_dim: int = 0
+    early: float | None = None
+    impacts: list[ImpactEvent] = field(default_factory=list)
+    outcome: FlowFailure | None = None
+    s_minus: Array | None = None
+    reading: RunReading | None = None
+    U0: Array | None = None
+    restricted: Array = field(default_factory=lambda: np.zeros((0, 0)))
+    rc: ResetCondition | None = None
+    beta: int | None = None
+    spectrum: _Spectrum | None = None
+    variations: _Variations | None = None
+
+
+@dataclass(frozen=True)
+class _Variations:
+    """Y(T) along the flow of P from Δ(s⁻) (the run's second segment), its end P(s⁻), T, and its μ."""
+
+    Y: Array
+    s_end: Array
+    period: float
+    mu: float
+
+
+def _member_result(j: _Job, options: SimulationOptions) -> MemberResult:
+    """The member record of a finished job: :func:`hybridroute.analysis.orbit.judge_orbit`, as ``simulate``."""
+    sp, rc, reading = j.spectrum, j.rc, j.reading
+    assert reading is not None
+    judged = judge_orbit(options, j.start, reading, n=j.hs.n, fix_dim=j.fix_dim, s_minus=j.s_minus, beta=j.beta,
+                         reset_holds_near_impact=None if rc is None else rc.holds_near_impact, early=j.early,
+                         return_residual=None if sp is None else sp.return_residual, failed=j.outcome is not None)
+    verdict = None if sp is None else (Verdict.not_periodic if judged.not_periodic else sp.verdict)
+    return MemberResult(
+        point=dict(j.point), outcome=outcome_name(j.outcome, judged.period), t_impact=reading.t_impact,
+        period=judged.period, closure_error=reading.closure_error, theta_advance=reading.theta_advance,
+        eigenvalues=() if sp is None else tuple((float(v.real), float(v.imag)) for v in sp.eigenvalues),
+        Lambda0=None if sp is None else sp.Lambda0, Lambda1=None if sp is None else sp.Lambda1,
+        tolerance=None if sp is None else sp.tolerance, verdict=None if verdict is None else str(verdict),
+        bounds=judged.bounds.to_dict(), residual=None if rc is None else rc.residual,
+        error="" if j.outcome is None else j.outcome.message,
+    )
+
+
 @dataclass(frozen=True)
 class _Spectrum:
     DP: Array
@@ -898,19 +1108,9 @@ class _Spectrum:
 def rounding_band(grad0: list[float], s0: list[float], atol: float) -> float:
     """:func:`hybridroute.flow.events.rounding_band` (the same formula, on plain floats: this runs
     once per flow, and numpy's norms of 4-vectors cost more than the flow's integration)."""
-    g2 = math.fsum(g * g for g in grad0)
-    return 10 * atol * math.fsum(abs(g) for g in grad0) + 1e-12 * math.sqrt(g2) * (1.0 + _norm(s0))
-
-
-def _closure_error(closure: list[float], multiple: int | None) -> float | None:
-    """:attr:`hybridroute.analysis.result.SimulationResult.closure_error` of these closure errors:
-    the largest at the multiples of the period multiple (every 2k·t_i when the orbit does not return)."""
-    if not closure:
-        return None
-    k = multiple or 1
-    return max(closure[k - 1::k])
+    return 10 * atol * sum(map(abs, grad0)) + 1e-12 * _norm(grad0) * (1.0 + _norm(s0))
 
 
 def _norm(v: list[float]) -> float:
-    return math.sqrt(math.fsum(x * x for x in v))
+    return math.hypot(*v)
 
