@@ -1,5 +1,5 @@
 """``python -m hybridroute``: the same as the ``hybridroute`` command."""
 
-from hybridroute.cli.main import main
+from hybridroute.cli.entry import main
 
 main()

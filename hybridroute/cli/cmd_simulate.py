@@ -7,9 +7,6 @@ from typing import Annotated
 
 import typer
 
-from hybridroute import jsonout
-from hybridroute.errors import EXIT_FAILED, EXIT_OK
-
 from .app import exit_on_error
 
 
@@ -56,30 +53,6 @@ def simulate(
     Exit codes: 0 the simulation ran; 1 it failed (guard not reached before t_max or within the step bound, non-finite
     state, grazing impact, Zeno: the message says which); 2 the spec (or an option) cannot be used.
     """
-    from hybridroute.analysis.simulate import simulate as run
-    from hybridroute.cache import load_model
+    from .run_simulate import run
 
-    model = load_model(spec)
-    result = run(model, periods=periods, tolerance=tolerance)
-    written: list[Path] = []
-    if out is not None or plot:
-        from hybridroute.export import write_trajectory
-
-        target = out if out is not None else Path("hybridroute-out")
-        written += write_trajectory(result, target)
-        if plot:
-            from hybridroute.plots import guard_slice, write_plots
-
-            written += write_plots(result, target, guard_slice(model, result))
-    if as_json:
-        print(jsonout.dumps(result.to_dict()))
-    else:
-        from .render_simulate import print_simulation
-
-        hint = None
-        if result.reset is not None and not result.reset.holds_at_impact and result.impact_state is not None:
-            from hybridroute.family.suggest import solve_command
-
-            hint = solve_command(model, [float(v) for v in result.impact_state], str(spec))
-        print_simulation(result, written, hint)
-    raise typer.Exit(code=EXIT_OK if result.ok else EXIT_FAILED)
+    raise typer.Exit(code=run(spec, periods, tolerance, as_json, out, plot))
