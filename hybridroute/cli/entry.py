@@ -47,6 +47,7 @@ def simple_simulate(argv: list[str]) -> SimulateArgs | None:
     rest = iter(argv[1:])
     for token in rest:
         name, eq, attached = token.partition("=")
+        value: str | None
         if token == "--json" and not as_json:
             as_json = True
             continue
