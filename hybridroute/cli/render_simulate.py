@@ -1,15 +1,21 @@
-"""Terminal rendering of ``hybridroute simulate``."""
+"""Terminal rendering of ``hybridroute simulate``.
+
+The summary is described once as blocks (:mod:`.render_plain`): rich draws them on a terminal, and
+when the output is a file or a pipe the same blocks are written as the plain text rich would have
+written, without importing rich (a warm ``simulate`` spends more on importing rich than on its
+numerics).
+"""
 
 from __future__ import annotations
 
+import sys
+from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from rich.panel import Panel
-from rich.table import Table
-from rich.text import Text
-
-from .console import console
+from . import render_plain
+from .console import console, console_width
+from .render_plain import Block, Grid, Lines, Table
 
 if TYPE_CHECKING:
     from hybridroute.analysis.result import SimulationResult
@@ -43,9 +49,61 @@ def outcome_row(r: SimulationResult) -> str:
 def print_simulation(r: SimulationResult, written: list[Path] | None = None, solve_hint: str | None = None) -> None:
     """Print the simulation summary, the spectrum and the bounds; ``solve_hint``: a ``family --solve``
     command that finds the gamma* whose impact lies on the locus Delta = Phi (when it fails at s-)."""
+    blocks = simulation_blocks(r, written, solve_hint)
+    width = render_plain.plain_width(sys.stdout, console_width())
+    text = None if width is None else render_plain.render(blocks, width)
+    if text is None:
+        print_rich(blocks)
+    else:
+        sys.stdout.write(text)
+        sys.stdout.flush()  # as rich does after each print, so that a closed pipe is seen here
+
+
+def print_rich(blocks: Sequence[Block]) -> None:
+    """Draw ``blocks`` with rich."""
+    from rich.panel import Panel
+    from rich.table import Table as RichTable
+    from rich.text import Text
+
     out = console()
+    for block in blocks:
+        if isinstance(block, Lines):
+            if block.markup:
+                out.print(block.plain)
+                continue
+            if len(block.pieces) == 1:
+                text = Text(block.pieces[0][0], style=block.pieces[0][1])
+            else:
+                text = Text()
+                for piece, style in block.pieces:
+                    text.append(piece, style=style or None)
+            out.print(text, soft_wrap=block.soft_wrap)
+        elif isinstance(block, Grid):
+            grid = RichTable.grid(padding=(0, 2))
+            grid.add_column(style="bold", no_wrap=True)
+            grid.add_column()
+            for k, v in block.rows:
+                grid.add_row(k, v)
+            out.print(Panel(grid, title=block.title, expand=False))
+        else:
+            table = RichTable(title=block.title, show_header=True)
+            for name, justify in block.columns:
+                table.add_column(name, justify=justify)
+            for row in block.rows:
+                table.add_row(*row)
+            out.print(table)
+
+
+def _line(text: str, style: str = "") -> Lines:
+    return Lines(((text, style),))
+
+
+def simulation_blocks(r: SimulationResult, written: list[Path] | None = None,
+                      solve_hint: str | None = None) -> list[Block]:
+    """What :func:`print_simulation` prints, as blocks."""
+    blocks: list[Block] = []
     if r.outcome is not None:
-        out.print(Text(f"FAILED: {r.outcome.message}", style="bold red"))
+        blocks.append(_line(f"FAILED: {r.outcome.message}", "bold red"))
     rows = [
         ("impact time t_i", _g(r.t_impact)),
         ("period 2 t_i", _g(r.period)) if is_periodic(r) else ("outcome", outcome_row(r)),
@@ -67,50 +125,41 @@ def print_simulation(r: SimulationResult, written: list[Path] | None = None, sol
             f"{n} = {v:.10g}" for n, v in zip(r.state_names, r.impact_state, strict=True))))
     if r.zeno is not None:
         rows.append(("Zeno", f"{r.zeno.impacts} impacts, accumulation time ~ {r.zeno.accumulation_time:.10g}"))
-    grid = Table.grid(padding=(0, 2))
-    grid.add_column(style="bold", no_wrap=True)
-    grid.add_column()
-    for k, v in rows:
-        grid.add_row(k, v)
-    out.print(Panel(grid, title=f"{r.spec}: simulation ({r.options.method}, rtol {r.options.rtol:g})", expand=False))
-    for w in r.warnings:
-        out.print(Text(f"warning: {w}", style="yellow"))
-    out.print(Text(r.certified_note, style="italic"))
+    blocks.append(Grid(f"{r.spec}: simulation ({r.options.method}, rtol {r.options.rtol:g})", tuple(rows)))
+    blocks += [_line(f"warning: {w}", "yellow") for w in r.warnings]
+    blocks.append(_line(r.certified_note, "italic"))
     if solve_hint:
-        out.print(Text("Delta = Phi fails at s- but D(Delta - Phi) is rank-deficient on TS: it may hold on a locus of "
-                       "S (docs/math.md §5, §9). To find the gamma* whose impact lands there:", style="yellow"))
-        out.print(Text(f"  {solve_hint}"), soft_wrap=True)
+        blocks.append(_line("Delta = Phi fails at s- but D(Delta - Phi) is rank-deficient on TS: it may hold on a "
+                            "locus of S (docs/math.md §5, §9). To find the gamma* whose impact lands there:", "yellow"))
+        blocks.append(Lines(((f"  {solve_hint}", ""),), soft_wrap=True))
 
     sp = r.spectrum
     if sp is not None:
         at = " of DP at s-, which is NOT a fixed point of P" if r.not_periodic else ""
-        table = Table(title=f"Poincare map P: S -> S, {plural(sp.DP.shape[0], 'eigenvalue')}{at} (variational + saltation)",
-                      show_header=True)
-        table.add_column("lambda (DP)")
-        table.add_column("|lambda|", justify="right")
-        for v in sp.eigenvalues:
-            table.add_row(f"{v.real:+.10f} {v.imag:+.10f}i", f"{abs(v):.10f}")
-        out.print(table)
+        blocks.append(Table(
+            f"Poincare map P: S -> S, {plural(sp.DP.shape[0], 'eigenvalue')}{at} (variational + saltation)",
+            (("lambda (DP)", "left"), ("|lambda|", "right")),
+            tuple((f"{v.real:+.10f} {v.imag:+.10f}i", f"{abs(v):.10f}") for v in sp.eigenvalues)))
         mono = ", ".join(f"{v.real:+.6f}{v.imag:+.6f}i" for v in sp.monodromy)
         b = r.bounds
-        lines = Text()
+        lines: list[tuple[str, str]] = []
         if len(sp.monodromy) and r.periodic:
-            lines.append(f"monodromy (2n = {len(sp.monodromy)}: the trivial multiplier 1, along the flow, "
-                         f"and those of DP): {mono}\n")
+            lines.append((f"monodromy (2n = {len(sp.monodromy)}: the trivial multiplier 1, along the flow, "
+                          f"and those of DP): {mono}\n", ""))
         elif len(sp.monodromy):  # s- is not on a periodic orbit: M has no trivial multiplier to name
-            lines.append(f"monodromy at s- (2n = {len(sp.monodromy)}; the orbit is not closed, so none of them "
-                         f"is the trivial 1): {mono}\n")
-        lines.append(f"finite differences (step {sp.fd_step:.2e}): |DP - DP_fd| = {sp.fd_disagreement:.2e}, "
-                     f"eigenvalues within {sp.eigen_disagreement:.2e}\n")
-        lines.append(f"tau = {sp.tolerance:.2e} ({sp.tolerance_source})   Lambda0 = {sp.Lambda0}   "
-                     f"Lambda1 = {sp.Lambda1}\n", style="bold")
+            lines.append((f"monodromy at s- (2n = {len(sp.monodromy)}; the orbit is not closed, so none of them "
+                          f"is the trivial 1): {mono}\n", ""))
+        lines.append((f"finite differences (step {sp.fd_step:.2e}): |DP - DP_fd| = {sp.fd_disagreement:.2e}, "
+                      f"eigenvalues within {sp.eigen_disagreement:.2e}\n", ""))
+        lines.append((f"tau = {sp.tolerance:.2e} ({sp.tolerance_source})   Lambda0 = {sp.Lambda0}   "
+                      f"Lambda1 = {sp.Lambda1}\n", "bold"))
         l0 = "n/a" if b.Lambda0_min is None else f">= {b.Lambda0_min} " + \
             ("met" if sp.Lambda0 >= b.Lambda0_min else "NOT met")
         l1 = "n/a" if b.Lambda1_min is None else f">= {b.Lambda1_min} " + \
             ("met" if sp.Lambda1 >= b.Lambda1_min else "NOT met")
-        lines.append(f"bounds: Lambda0 {l0} ({b.Lambda0_reason}); Lambda1 {l1} ({b.Lambda1_reason})\n")
+        lines.append((f"bounds: Lambda0 {l0} ({b.Lambda0_reason}); Lambda1 {l1} ({b.Lambda1_reason})\n", ""))
         style = {"unstable": "bold red", "asymptotically-stable": "bold green"}.get(sp.verdict, "bold yellow")
-        lines.append(f"verdict: {sp.verdict}\n", style=style)
-        out.print(lines)
-    for p in written or []:
-        out.print(f"wrote {p}")
+        lines.append((f"verdict: {sp.verdict}\n", style))
+        blocks.append(Lines(tuple(lines)))
+    blocks += [Lines(((f"wrote {p}", ""),), markup=True) for p in written or []]
+    return blocks
