@@ -170,12 +170,12 @@ def _grid(block: Grid, width: int) -> list[str] | None:
         return None
     w0 = max(len(k) for k, _ in block.rows)
     w1 = max(len(v) for _, v in block.rows)
-    title = f" {block.title} "
+    title = f" {block.title} " if block.title else ""
     inner = max(w0 + 2 + w1 + 2, len(title) + 2)  # the panel's padding: one column each side
     if inner + 2 > width:  # rich would fold cells or crop the title
         return None
     excess = inner - 2 - len(title)
-    top = "╭─" + "─" * (excess // 2) + title + "─" * (excess - excess // 2) + "─╮"
+    top = ("╭─" + "─" * (excess // 2) + title + "─" * (excess - excess // 2) + "─╮") if title else "╭" + "─" * inner + "╮"
     body = [f"│ {(k.ljust(w0) + '  ' + v.ljust(w1)).ljust(inner - 2)} │" for k, v in block.rows]
     return [top, *body, "╰" + "─" * inner + "╯"]
 
