@@ -11,8 +11,8 @@ messages). The code enters as a digest of every module of the package, so an edi
 A certification is stored under the same key plus the versions of mpmath, numpy, scipy and the
 ``--timeout``/``--samples`` overrides, and only when it cannot depend on the machine's speed: it
 certifies the spec, no proof ran out of time, the reduction finished its simplifications, and the
-whole certification took under half of ``check.timeout``, the smallest time bound of any of its
-steps. Its sampled points are seeded (``check.seed``), so the same inputs give the same evidence.
+whole certification took under half of ``check.timeout`` of CPU time, the smallest time bound of any
+of its steps (which count CPU time too, so the rule does not depend on the machine's load). Its sampled points are seeded (``check.seed``), so the same inputs give the same evidence.
 ``hybridroute check`` says when it shows a stored certification; ``hybridroute report`` never
 uses the cache.
 
@@ -230,16 +230,20 @@ def cached_certification(path: str | os.PathLike[str], raw: bytes | None,
 
 
 def store_certification(path: str | os.PathLike[str], raw: bytes | None, overrides: tuple[object, ...],
-                        cert: Certification, system: ReducedSystem | SpecError, timeout: float) -> bool:
+                        cert: Certification, system: ReducedSystem | SpecError, timeout: float,
+                        cpu_seconds: float) -> bool:
     """Store ``cert`` (as the JSON of :meth:`~hybridroute.checks.result.Certification.to_dict`) when
     it cannot depend on the machine's speed (see the module docstring); ``timeout`` is the
-    ``check.timeout`` it ran with. Returns whether it was stored."""
+    ``check.timeout`` it ran with, ``cpu_seconds`` the CPU time it took (the clock of every time
+    bound, :func:`hybridroute.timebox.cpu_seconds`; its wall time, ``cert.seconds``, grows with the
+    machine's load and would make the same certification stored on a quiet machine only). Returns
+    whether it was stored."""
     import json
 
     if raw is None or not enabled() or isinstance(system, SpecError):
         return False
     if not (cert.ok and system.complete and not any(c.timed_out for c in cert.checks)
-            and cert.seconds < timeout / 2):
+            and cpu_seconds < timeout / 2):
         return False
     entry = _certification_entry(Path(path), raw, overrides)
     if entry is None:

@@ -122,6 +122,28 @@ def test_check_reduces_and_certifies_through_the_cache_as_without_it(cache_home)
     assert code == 0 and "stored result" in text and "HYBRIDROUTE_NO_CACHE=1" in text
 
 
+def test_whether_a_certification_is_stored_depends_on_its_cpu_time_not_its_wall_time(cache_home):
+    import dataclasses
+
+    where, spec = cache_home
+    _check("--json", str(spec))
+    raw = cache.read_spec_bytes(spec)
+    cert = cache.cached_certification(spec, raw, (None, None))
+    assert cert is not None
+    for entry in where.glob("*.check.json"):
+        entry.unlink()
+    system, timeout = cache.reduce_file(spec), 10.0
+    # a loaded machine: an hour of wall time, but the CPU time of a quiet run -> stored
+    slow_wall = dataclasses.replace(cert, seconds=3600.0)
+    assert cache.store_certification(spec, raw, (None, None), slow_wall, system, timeout, cpu_seconds=0.5)
+    assert cache.cached_certification(spec, raw, (None, None)) == slow_wall
+    # half of check.timeout of CPU time: a proof may have been near its bound -> not stored
+    for entry in where.glob("*.check.json"):
+        entry.unlink()
+    assert not cache.store_certification(spec, raw, (None, None), cert, system, timeout, cpu_seconds=timeout / 2)
+    assert not list(where.glob("*.check.json"))
+
+
 def test_stored_certification_is_keyed_by_code_and_options(cache_home, monkeypatch):
     _, spec = cache_home
     _check("--json", str(spec))

@@ -12,9 +12,19 @@ from hybridroute.report.runner import run_specs
 
 
 def quick(path: str, timeout: float | None, plots: bool) -> SpecResult:
-    # finish in the reverse order of the paths: the later the name, the sooner it is done
-    time.sleep(0.05 * (9 - int(Path(path).stem[-1])))
     return SpecResult(path, Path(path).stem, cases=(Case("spec", "spec", PASSED),), seconds=float(os.getpid()))
+
+
+def after_s1(path: str, timeout: float | None, plots: bool) -> SpecResult:
+    """s0 (the first path) finishes only once the caller has seen s1's result: s1 then finishes
+    first whatever the machine's load, and the two ran at once, so in two worker processes."""
+    if Path(path).stem == "s0":
+        seen = Path(path).parent / "s1.seen"
+        deadline = time.monotonic() + 120  # a bound so that a broken runner fails instead of hanging
+        while not seen.exists():
+            assert time.monotonic() < deadline, "s1 never finished while s0 was running"
+            time.sleep(0.01)
+    return quick(path, timeout, plots)
 
 
 def dies_on_crash(path: str, timeout: float | None, plots: bool) -> SpecResult:
@@ -24,14 +34,19 @@ def dies_on_crash(path: str, timeout: float | None, plots: bool) -> SpecResult:
     return SpecResult(path, Path(path).stem, cases=(Case("spec", "spec", PASSED),))
 
 
-def test_results_sorted_whatever_the_order_of_completion():
-    paths = [f"/x/s{k}.yaml" for k in (3, 1, 4, 0, 2)]
+def test_results_sorted_whatever_the_order_of_completion(tmp_path):
+    paths = [str(tmp_path / f"s{k}.yaml") for k in (3, 1, 4, 0, 2)]
     seen: list[tuple[str, int, int]] = []
-    report = run_specs(paths, jobs=2, on_result=lambda r, done, total: seen.append((r.path, done, total)),
-                       evaluate=quick)
+
+    def on_result(r: SpecResult, done: int, total: int) -> None:
+        seen.append((r.path, done, total))
+        Path(r.path).with_suffix(".seen").touch()
+
+    report = run_specs(paths, jobs=2, on_result=on_result, evaluate=after_s1)
     assert [r.path for r in report.results] == sorted(paths)
     assert [d for _, d, _ in seen] == [1, 2, 3, 4, 5] and {t for _, _, t in seen} == {5}
-    assert [p for p, _, _ in seen] != sorted(paths)  # they did finish out of order
+    order = [Path(p).stem for p, _, _ in seen]
+    assert order.index("s1") < order.index("s0")  # they did finish out of order
     assert len({r.seconds for r in report.results}) == 2  # in two worker processes
     assert report.ok
 

@@ -16,7 +16,6 @@ order of the ``variables`` tuple, before ``lambdify`` (``cse=True``).
 from __future__ import annotations
 
 import functools
-import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -26,7 +25,7 @@ import sympy
 
 from hybridroute.errors import SymbolicTimeout
 from hybridroute.symbolic.tools import as_sympy
-from hybridroute.timebox import timeboxed
+from hybridroute.timebox import cpu_seconds, timeboxed
 from hybridroute.vocab import Evidence
 
 from .result import Counterexample
@@ -109,14 +108,15 @@ class Decision:
 
 def simplify_to_zero(exprs: Sequence[tuple[str, sympy.Expr]], seconds: float,
                      what: str = "simplify") -> Symbolic:
-    """Try to simplify each ``(label, expr)`` to 0; ``seconds`` bounds the whole attempt."""
-    deadline = time.monotonic() + seconds
+    """Try to simplify each ``(label, expr)`` to 0; ``seconds`` of CPU time bound the whole attempt
+    (like every budget: on a loaded machine the same proofs finish or run out)."""
+    deadline = cpu_seconds() + seconds
     remaining: list[tuple[str, sympy.Expr]] = []
     timed_out = False
     for label, e in exprs:
         if e == 0:
             continue
-        left = deadline - time.monotonic()
+        left = deadline - cpu_seconds()
         if timed_out or left <= 0:
             timed_out = True
             remaining.append((label, e))

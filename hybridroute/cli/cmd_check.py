@@ -59,6 +59,7 @@ def check(
     printed, the other specs are still checked).
     """
     from hybridroute import cache
+    from hybridroute.timebox import cpu_seconds
 
     code = EXIT_OK
     objects: list[dict[str, Any]] = []
@@ -76,9 +77,10 @@ def check(
                 objects.append({"spec": None, "file": str(path), "ok": False,
                                 "errors": exc.lines()})
                 continue
+            started = cpu_seconds()
             cert = _certify(spec, system, timeout, samples)
             cache.store_certification(path, raw, overrides, cert, system,
-                                      timeout if timeout is not None else spec.check.timeout)
+                                      timeout if timeout is not None else spec.check.timeout, cpu_seconds() - started)
         if not cert.ok and code == EXIT_OK:
             code = EXIT_FAILED
         if as_json:
