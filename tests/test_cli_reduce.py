@@ -41,11 +41,23 @@ def read_back(text: str, system: ReducedSystem) -> sympy.Expr:
 
 
 @pytest.mark.parametrize("name", PAPER_SPECS)
-def test_json_reads_back_to_the_library_objects(name: str) -> None:
-    system = reduced(name)
+def test_json_reads_back_to_the_library_objects(name: str, monkeypatch) -> None:
+    # The objects to read back to are those the command printed: its own reduction, recorded as it
+    # returns. Each simplification of a reduction has a CPU-time bound, so a second, separate
+    # reduction is not guaranteed to be the same tree on a loaded machine (it is the same system).
+    made: list[ReducedSystem] = []
+
+    def recording(spec, *args, **kwargs):
+        made.append(reduce_spec(spec, *args, **kwargs))
+        return made[-1]
+
+    monkeypatch.setattr("hybridroute.symbolic.routh.reduce_spec", recording)
     code, out, err = invoke("reduce", "--json", str(SPECS / f"{name}.yaml"))
     assert code == 0, err
+    assert len(made) == 1
+    system = made[0]
     data = json.loads(out)
+    assert data["simplified"] is system.complete
     assert data["state"] == list(system.state_names)
     # exact equality of the expression trees: str() then the safe parser is a faithful round trip
     assert read_back(data["routhian"], system) == system.routhian

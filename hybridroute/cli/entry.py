@@ -93,9 +93,10 @@ def _run(args: SimulateArgs) -> int:
     """Run the command with the error handling of the Typer path (``exit_on_error`` and Typer's own
     ``KeyboardInterrupt`` -> 130)."""
     from .failures import exit_code
-    from .run_simulate import run
 
     try:
+        from .run_simulate import run  # as in the Typer command: inside the error mapping
+
         return run(args.spec, args.periods, args.tolerance, args.as_json)
     except KeyboardInterrupt:
         return 130
