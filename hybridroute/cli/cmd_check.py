@@ -2,21 +2,12 @@
 
 from __future__ import annotations
 
-import dataclasses
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, Any
+from typing import Annotated
 
 import typer
 
-from hybridroute import jsonout
-from hybridroute.errors import EXIT_FAILED, EXIT_INPUT, EXIT_OK, SpecError
-
-from .app import exit_on_error, print_errors
-
-if TYPE_CHECKING:
-    from hybridroute.checks.result import Certification
-    from hybridroute.spec import Spec
-    from hybridroute.symbolic.routh import ReducedSystem
+from .app import exit_on_error
 
 
 @exit_on_error
@@ -58,55 +49,6 @@ def check(
     certified (a check failed or could not be decided); 2 a spec could not be read (its error is
     printed, the other specs are still checked).
     """
-    from hybridroute import cache
-    from hybridroute.timebox import cpu_seconds
+    from .run_check import run
 
-    code = EXIT_OK
-    objects: list[dict[str, Any]] = []
-    overrides = (timeout, samples)
-    for path in specs:
-        raw = cache.read_spec_bytes(path)
-        cert = cache.cached_certification(path, raw, overrides)
-        from_cache = cert is not None
-        if cert is None:
-            try:
-                spec, system = cache.load_reduced(path, raw)
-            except SpecError as exc:
-                print_errors(exc)
-                code = EXIT_INPUT
-                objects.append({"spec": None, "file": str(path), "ok": False,
-                                "errors": exc.lines()})
-                continue
-            started = cpu_seconds()
-            cert = _certify(spec, system, timeout, samples)
-            cache.store_certification(path, raw, overrides, cert, system,
-                                      timeout if timeout is not None else spec.check.timeout, cpu_seconds() - started)
-        if not cert.ok and code == EXIT_OK:
-            code = EXIT_FAILED
-        if as_json:
-            objects.append({**cert.to_dict(), "from_cache": from_cache})
-        else:
-            from .console import console
-            from .render_check import print_certification
-
-            print_certification(cert)
-            if from_cache:
-                console().print(f"(stored result: these checks already ran on this spec with this code and "
-                                f"these options, in {cert.seconds:.2f} s; HYBRIDROUTE_NO_CACHE=1 runs them again)\n")
-    if as_json:
-        print(jsonout.dumps(objects[0] if len(objects) == 1 else objects))
-    raise typer.Exit(code=code)
-
-
-def _certify(spec: Spec, system: ReducedSystem | SpecError, timeout: float | None,
-             samples: int | None) -> Certification:
-    """``certify_spec(spec, options)`` with the reduction already done (``system``, or the error
-    the reduction refused the spec with)."""
-    from hybridroute.checks.budget import certify_within_budget
-
-    options = spec.check
-    if timeout is not None:
-        options = dataclasses.replace(options, timeout=timeout)
-    if samples is not None:
-        options = dataclasses.replace(options, samples=samples)
-    return certify_within_budget(spec, system, options)
+    raise typer.Exit(code=run(specs, as_json, timeout, samples))
