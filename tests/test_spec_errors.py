@@ -278,7 +278,7 @@ def test_control_characters_in_keys_are_escaped(tmp_path: Path) -> None:
     assert "\x1b" not in stderr
     assert stderr.splitlines() == [f"{path}:20:1: a\\nb\\x1b[2J: unknown field 'a\\nb\\x1b[2J' "
                                    "(one of: hybridroute, name, description, coordinates, cyclic, parameters, "
-                                   "lagrangian, momentum, guard, reset, involution, fixed_point, simulation, "
+                                   "lagrangian, momentum, guard, reset, involution, fixed_point, control, simulation, "
                                    "check, expect, family)"]
 
 

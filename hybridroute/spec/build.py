@@ -19,13 +19,15 @@ import sympy
 
 from hybridroute.errors import ExpressionError, SpecError, SpecProblem, SymbolicTimeout
 from hybridroute.options import CheckOptions, SimulationOptions
+from hybridroute.symbolic.control import virtual_outputs
 from hybridroute.symbolic.involution import fixed_point_completion
 from hybridroute.timebox import budget_seconds, cpu_seconds, timeboxed
 
 from . import format as fmt
 from .expr import name_problem, parse_expression, shown
+from .control import read_control
 from .family import read_family
-from .model import MU, Expectations, Spec, Tolerance
+from .model import MU, Control, Expectations, Spec, Tolerance
 from .yamlio import MAX_BYTES, Document, Location, Path, dotted, read_yaml
 
 MAX_COORDINATES = 20  #: the symbolic stage is polynomial in n (a Hessian, a determinant): keep n small
@@ -226,9 +228,11 @@ class _Builder:
             direction = data["guard"].get("direction", "rising")
         reset = self.reset(data, symbols, coords, q_names, values)
         involution = self.involution(data, symbols, shape, cyclic, param_names, values)
+        control = read_control(self, data, symbols, shape, cyclic, params, param_names, values)
         fixed = given = None
-        if involution is not None and "fixed_point" in data and isinstance(data["fixed_point"], dict):
-            fixed, given = self.fixed_point(data, symbols, shape, involution, param_names, values)
+        if (involution is not None and "fixed_point" in data and isinstance(data["fixed_point"], dict)
+                and (control is not None or "control" not in data)):
+            fixed, given = self.fixed_point(data, symbols, shape, involution, param_names, values, control)
         sim = self.options(data, "simulation", fmt.SPEC.child("simulation"), SimulationOptions, param_names, values)
         chk = self.options(data, "check", fmt.SPEC.child("check"), CheckOptions, param_names, values)
         expect = self.expectations(data, param_names, values)
@@ -247,7 +251,7 @@ class _Builder:
             symbols=MappingProxyType(dict(symbols)), parameters=tuple(params), lagrangian=lagrangian,
             momentum=momentum, guard=guard, guard_direction=direction, reset=reset, involution=involution,
             fixed_point=fixed, fixed_point_given=given, simulation=sim, check=chk, expect=expect,
-            locations=MappingProxyType(self.locations), family=family,
+            locations=MappingProxyType(self.locations), family=family, control=control,
         )
 
     def names(self, data: dict[str, Any]) -> tuple[dict[str, sympy.Symbol], list[str], str, list[str]]:
@@ -388,7 +392,8 @@ class _Builder:
 
     def fixed_point(self, data: dict[str, Any], symbols: dict[str, sympy.Symbol], shape: list[str],
                     involution: tuple[sympy.Expr, ...], params: Mapping[str, sympy.Symbol],
-                    values: Mapping[sympy.Symbol, sympy.Expr]) -> tuple[tuple[sympy.Expr, ...] | None, frozenset[str]]:
+                    values: Mapping[sympy.Symbol, sympy.Expr],
+                    control: Control | None = None) -> tuple[tuple[sympy.Expr, ...] | None, frozenset[str]]:
         raw = data["fixed_point"]
         state = [c for c in shape] + [c + "_dot" for c in shape]
         given: dict[str, sympy.Expr] = {}
@@ -408,13 +413,22 @@ class _Builder:
             given[str(key)] = v
         if not ok:
             return None, frozenset(given)
+        constraints: tuple[sympy.Expr, ...] = ()
+        if control is not None:  # γ* in Z ∩ Fix(Φ) (docs/math.md §7)
+            y, ydot = virtual_outputs(
+                tuple(symbols[a] for a in control.actuated), tuple(symbols[a + "_dot"] for a in control.actuated),
+                tuple(symbols[u] for u in control.unactuated), tuple(symbols[u + "_dot"] for u in control.unactuated),
+                control.constraints)
+            constraints = tuple(e.subs(values) for e in y + ydot)
         completed = fixed_point_completion(
             tuple(symbols[c] for c in shape), tuple(symbols[c + "_dot"] for c in shape),
             tuple(e.subs(values) for e in involution), {symbols[k]: v for k, v in given.items()},
+            constraints=constraints,
         )
         if completed.point is None:
             blamed: Path = ("fixed_point", completed.blame) if completed.blame else ("fixed_point",)
-            self.add(blamed, completed.message, "a point with F(x) = x and DF(x) x_dot = -x_dot")
+            self.add(blamed, completed.message, "a point with F(x) = x and DF(x) x_dot = -x_dot"
+                     + (", on Z (y = 0, y_dot = 0)" if control is not None else ""))
             return None, frozenset(given)
         return completed.point, frozenset(given)
 

@@ -138,7 +138,24 @@ SPEC = Field(
         Field("involution", EXPR_MAP, "The involution F of the shape space: the image of each shape coordinate. "
               "Coordinates left out are mapped to themselves.", required=True),
         Field("fixed_point", EXPR_MAP, "The starting point gamma* in Fix(Phi): some or all of the shape coordinates "
-              "and velocities; the rest are completed from Phi(s) = s.", required=True),
+              "and velocities; the rest are completed from Phi(s) = s (and from Z with a control section).",
+              required=True),
+        Field("control", SECTION, "Underactuated control by virtual constraints (docs/math.md §7): inputs on some "
+              "shape coordinates, the constraints x_a = h(x_u) that define the zero-dynamics manifold "
+              "Z = {y = 0, y_dot = 0}, y = x_a - h(x_u), and optionally an output feedback. With it, fixed_point "
+              "may give only unactuated components: the rest is completed from Z and Phi(s) = s.", children=(
+            Field("actuated", NAMES, "The shape coordinates x_a with an input u_x_a, a generalized force in their "
+                  "Routh equation: d/dt dR/dx_dot - dR/dx = B u. The cyclic coordinate is never actuated, and at "
+                  "least one shape coordinate must stay unactuated.", required=True),
+            Field("virtual_constraints", EXPR_MAP, "x_a = h(x_u): one expression per actuated coordinate, of the "
+                  "unactuated shape coordinates and parameters only (holonomic: no velocities).", required=True),
+            Field("feedback", SECTION, "The full-order closed loop off Z by input-output linearization: "
+                  "y_ddot = -kp*y - kd*y_dot. The gains become the parameters kp and kd (family --vary kp=...).",
+                  children=(
+                Field("kp", NUMBER, "Proportional gain.", required=True, minimum=0, maximum=1e8),
+                Field("kd", NUMBER, "Derivative gain.", required=True, minimum=0, maximum=1e8),
+            )),
+        )),
         Field("simulation", SECTION, "Numerical settings of the simulation.", children=(
             Field("periods", INT, "How many periods to simulate.", default=3, minimum=1, maximum=1000),
             Field("rtol", NUMBER, "Relative tolerance of the integrator (scipy raises anything below 100 machine "

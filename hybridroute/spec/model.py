@@ -103,6 +103,29 @@ class FamilyDeclaration:
 
 
 @dataclass(frozen=True)
+class Control:
+    """The ``control:`` section (docs/math.md §7): inputs, virtual constraints, optional feedback.
+
+    Attributes:
+        actuated: the actuated shape coordinates x_a, in the order of ``Spec.shape``.
+        unactuated: the other shape coordinates x_u (at least one), same order.
+        constraints: h_a(x_u), one per actuated coordinate (same order), with parameters as symbols.
+        gains: ``("kp", "kd")`` when ``feedback`` is given (they are then parameters of the spec,
+            appended after the spec's own), else None (the loop is closed with ÿ = 0 only).
+    """
+
+    actuated: tuple[str, ...]
+    unactuated: tuple[str, ...]
+    constraints: tuple[sympy.Expr, ...]
+    gains: tuple[str, str] | None = None
+
+    @property
+    def inputs(self) -> tuple[str, ...]:
+        """The input names u_x_a, in actuated order."""
+        return tuple(f"u_{a}" for a in self.actuated)
+
+
+@dataclass(frozen=True)
 class Spec:
     """A validated spec. Expressions are sympy; numbers are exact.
 
@@ -123,6 +146,7 @@ class Spec:
             components the user gave (the rest were completed from Φ(s) = s).
         locations: field path (e.g. ``"guard.h"``) → where it is in the file.
         family: the default family (``family:``), or None.
+        control: the ``control:`` section, or None for an uncontrolled system.
     """
 
     file: str
@@ -146,6 +170,7 @@ class Spec:
     expect: Expectations | None
     locations: Mapping[str, Location]
     family: FamilyDeclaration | None = None
+    control: Control | None = None
 
     # -- views in the notation of docs/math.md ----------------------------------------------------
     @property

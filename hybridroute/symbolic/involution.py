@@ -187,15 +187,21 @@ def reversing_map(x: tuple[sympy.Symbol, ...], xdot: tuple[sympy.Symbol, ...],
 def fixed_point_completion(
     x: tuple[sympy.Symbol, ...], xdot: tuple[sympy.Symbol, ...], F: tuple[sympy.Expr, ...],
     given: Mapping[sympy.Symbol, sympy.Expr], seconds: float = FIX_SOLVE_SECONDS,
+    constraints: tuple[sympy.Expr, ...] = (),
 ) -> FixedPointCompletion:
-    """:func:`complete_fixed_point`, saying also which given component is to blame."""
+    """:func:`complete_fixed_point`, saying also which given component is to blame.
+
+    ``constraints`` are further expressions of the state that must vanish at γ*: the outputs
+    (y, ẏ) of a controlled system, so that γ* is completed in Z ∩ Fix(Φ) (docs/math.md §7).
+    """
     given = {k: v if isinstance(v, sympy.Basic) else number(v) for k, v in given.items()}  # Python numbers, exactly
     state = x + xdot
     unknowns = [s for s in state if s not in given]
 
     def residuals() -> list[sympy.Expr]:
-        # Φ(s) − s, component by component: F(x) − x, then −DF(x)ẋ − ẋ
-        return [sympy.expand((e - s).subs(given)) for e, s in zip(reversing_map(x, xdot, F), state, strict=True)]
+        # Φ(s) − s, component by component: F(x) − x, then −DF(x)ẋ − ẋ; then the constraints
+        rows = [sympy.expand((e - s).subs(given)) for e, s in zip(reversing_map(x, xdot, F), state, strict=True)]
+        return rows + [sympy.expand(c.subs(given)) for c in constraints]
 
     try:
         rows = timeboxed(residuals, seconds, "forming Phi(s) - s")
@@ -212,6 +218,11 @@ def fixed_point_completion(
             return True
 
     wrong = [(i, e) for i, e in enumerate(rows) if not (e.free_symbols & set(unknowns)) and off(e)]
+    off_z = [e for i, e in wrong if i >= len(state)]
+    if off_z:
+        blame = next((str(s) for s in reversed(state) if s in given), None)
+        return FixedPointCompletion(None, "the given point is not on the zero-dynamics manifold Z: (y, y_dot) = "
+                                    + ", ".join(str(e) for e in off_z), blame)
     if wrong:
         parts = ", ".join(f"{e} in {state[i]}" for i, e in wrong)
         blame = next((str(state[i]) for i, _ in wrong if state[i] in given), None)
@@ -229,8 +240,8 @@ def fixed_point_completion(
             return FixedPointCompletion(None, "could not complete the point from Phi(s) = s; give every component")
     real = [sol for sol in solutions if all(v.is_real is not False for v in sol.values())]
     if not real:
-        return FixedPointCompletion(None, "the given components are not in Fix(Phi): Phi(s) = s has no (real) "
-                                          "solution with them")
+        where = "Z ∩ Fix(Phi): Phi(s) = s on Z" if constraints else "Fix(Phi): Phi(s) = s"
+        return FixedPointCompletion(None, f"the given components are not in {where} has no (real) solution with them")
     if len(real) > 1:
         names = sorted({str(k) for sol in real for k in sol})
         return FixedPointCompletion(None, f"Phi(s) = s has {len(real)} solutions for {', '.join(names)}; "
