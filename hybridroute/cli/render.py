@@ -74,7 +74,23 @@ def reduction_json(system: ReducedSystem) -> dict[str, Any]:
         "phi": {n: str(e) for n, e in zip(spec.state_names, system.phi, strict=True)},
         "fixed_point": {n: str(v) for n, v in zip(spec.state_names, system.fixed_point, strict=True)},
         "simplified": system.complete,
+        **_control_json(system),
     }
+
+
+def _control_json(system: ReducedSystem) -> dict[str, Any]:
+    """The ``"control"`` object of a controlled spec (docs/reduce.md), or nothing."""
+    law = system.control
+    if law is None:
+        return {}
+    return {"control": {
+        "inputs": list(law.inputs),
+        "u_star": {u: str(e) for u, e in zip(law.inputs, law.u_star, strict=True)},
+        "zero_dynamics": {
+            "coordinates": list(law.unactuated),
+            "accelerations": {f"{c}_ddot": str(e) for c, e in zip(law.unactuated, law.zero_dynamics, strict=True)},
+        },
+    }}
 
 
 def reduction_latex(system: ReducedSystem) -> str:
@@ -109,6 +125,31 @@ def reduction_latex(system: ReducedSystem) -> str:
     return "\n".join([r"\begin{align*}", body, r"\end{align*}"])
 
 
+def _print_control(body: Text, system: ReducedSystem, d: dict[sympy.Symbol, sympy.Symbol], w: int) -> None:
+    """The control part of ``reduce``: B, the outputs, the decoupling matrix, u(s), u* and the zero dynamics."""
+    law = system.control
+    assert law is not None
+    spec = system.spec
+    body.append("\nVirtual constraints  y = x_a − h(x_u), Z = {y = 0, ẏ = 0}; input matrix B (rows: "
+                + ", ".join(spec.shape) + ")\n", style="bold")
+    body.append("B =\n" + _pretty(law.input_matrix, d, w) + "\n")
+    for y, v in zip(law.outputs, law.rates, strict=True):
+        body.append(_pretty(sympy.Eq(sympy.Symbol("y"), y), d, w) + "\n")
+        body.append(_pretty(sympy.Eq(sympy.Symbol("ydot"), v), d, w) + "\n")
+    body.append("Decoupling matrix  A = ∂y/∂x M⁻¹ B  (ÿ = L_X ẏ + A u)\n", style="bold")
+    body.append("A =\n" + _pretty(law.decoupling, d, w) + "\n")
+    gains = "ÿ = −kp y − kd ẏ" if law.gains is not None else "ÿ = 0"
+    body.append(f"Feedback u(s) by input-output linearization ({gains})\n", style="bold")
+    for u, e in zip(law.input_symbols, law.law, strict=True):
+        body.append(_pretty(sympy.Eq(u, e), d, w) + "\n")
+    body.append("u* on Z (from ÿ = 0)\n", style="bold")
+    for u, e in zip(law.input_symbols, law.u_star, strict=True):
+        body.append(_pretty(sympy.Eq(sympy.Symbol(str(u) + "^*"), e), d, w) + "\n")
+    body.append("Zero dynamics on Z, in " + ", ".join(law.unactuated) + "\n", style="bold")
+    for c, e in zip(law.unactuated, law.zero_dynamics, strict=True):
+        body.append(_pretty(sympy.Eq(spec.symbols[c + "_ddot"], e), d, w) + "\n")
+
+
 def print_reduction(system: ReducedSystem) -> None:
     spec = system.spec
     out = console()
@@ -124,7 +165,10 @@ def print_reduction(system: ReducedSystem) -> None:
     body.append(_pretty(sympy.Eq(spec.theta_dot, system.theta_dot), d, w) + "\n\n")
     body.append(f"Routhian  R^μ = (L − μ {th}̇) at {th}̇ = Θ   (the paper's sign convention)\n", style="bold")
     body.append(_pretty(sympy.Eq(sympy.Symbol("R"), system.routhian), d, w) + "\n\n")
-    body.append("Routh equations  d/dt ∂R/∂ẋ − ∂R/∂x = 0\n", style="bold")
+    law = system.control
+    body.append("Routh equations  d/dt ∂R/∂ẋ − ∂R/∂x = 0\n" if law is None else
+                "Controlled Routh equations  d/dt ∂R/∂ẋ − ∂R/∂x − B u = 0   (inputs are generalized forces)\n",
+                style="bold")
     for e in system.routh_equations:
         body.append(_pretty(sympy.Eq(e, 0), d, w) + "\n")
     if system.accelerations is None:
@@ -138,9 +182,12 @@ def print_reduction(system: ReducedSystem) -> None:
         for i, e in enumerate(system.forcing):
             body.append(_pretty(sympy.Eq(sympy.Symbol(f"f_{i + 1}"), e), d, w) + "\n")
     else:
-        body.append("\nSolved for ẍ with M = ∂²R/∂ẋ² (the Hessian of R, not of L)\n", style="bold")
+        closed = ", closed loop with u(s)" if law is not None else ""
+        body.append(f"\nSolved for ẍ with M = ∂²R/∂ẋ² (the Hessian of R, not of L){closed}\n", style="bold")
         for a, e in zip(spec.xddot, system.accelerations, strict=True):
             body.append(_pretty(sympy.Eq(a, e), d, w) + "\n")
+    if law is not None:
+        _print_control(body, system, d, w)
     body.append("\nGuard on TP\n", style="bold")
     body.append(_pretty(sympy.Eq(sympy.Symbol("h"), system.guard), d, w) + "\n")
     body.append(f"(impacts: h {spec.guard_direction})\n")

@@ -24,8 +24,8 @@ from hybridroute.symbolic.involution import fixed_point_completion
 from hybridroute.timebox import budget_seconds, cpu_seconds, timeboxed
 
 from . import format as fmt
-from .expr import name_problem, parse_expression, shown
 from .control import read_control
+from .expr import name_problem, parse_expression, shown
 from .family import read_family
 from .model import MU, Control, Expectations, Spec, Tolerance
 from .yamlio import MAX_BYTES, Document, Location, Path, dotted, read_yaml

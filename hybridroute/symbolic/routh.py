@@ -24,6 +24,7 @@ from __future__ import annotations
 import functools
 import random
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import mpmath
 import sympy
@@ -33,6 +34,9 @@ from hybridroute.spec.model import MU, Spec
 from hybridroute.timebox import budget_seconds, cpu_seconds, timeboxed
 
 from .tools import SIMPLIFY_SECONDS, ZeroTest, sample_point, simplify_bounded, zero_test
+
+if TYPE_CHECKING:
+    from .control import ControlLaw
 
 REDUCE_SECONDS = 10.0  #: CPU seconds for one reduction (the shipped specs take under 1 s)
 #: the largest n solved for ẍ symbolically (the explicit form); beyond, the mass-matrix form.
@@ -71,6 +75,9 @@ class ReducedSystem:
         fixed_point: γ*, exact, in state order.
         complete: False if some simplification ran out of time (results are then correct but
             possibly unsimplified).
+        control: for a spec with ``control:``, the :class:`~hybridroute.symbolic.control.ControlLaw`;
+            then ``routh_equations`` carry the inputs (``... − u_x_a``), and ``accelerations`` and
+            ``vector_field`` are those of the closed loop X + C u (docs/math.md §7). None otherwise.
     """
 
     spec: Spec
@@ -91,6 +98,7 @@ class ReducedSystem:
     fixed_point: tuple[sympy.Expr, ...]
     complete: bool
     forcing: tuple[sympy.Expr, ...] = ()
+    control: ControlLaw | None = None
 
     @property
     def mass_matrix_form(self) -> bool:
@@ -223,7 +231,7 @@ def reduce_spec(spec: Spec, seconds: float = SIMPLIFY_SECONDS, budget: float | N
     exhausted = _fail(spec, "lagrangian", f"the Routh reduction did not finish within {budget:g} s of CPU time",
                       "a smaller Lagrangian, or a larger reduce budget (HYBRIDROUTE_BUDGET_REDUCE, docs/check.md)")
     try:
-        system = timeboxed(lambda: _reduce(spec, seconds), budget, "the Routh reduction")
+        system = timeboxed(lambda: _reduce_controlled(spec, seconds), budget, "the Routh reduction")
     except SymbolicTimeout:
         raise exhausted from None
     except RecursionError:
@@ -255,6 +263,16 @@ def _check_real_at_start(system: ReducedSystem) -> None:
 
 def _complex_at(e: sympy.Expr, point: dict[sympy.Symbol, sympy.Expr]) -> complex:
     return complex(sympy.N(e.subs(point), 20))
+
+
+def _reduce_controlled(spec: Spec, seconds: float) -> ReducedSystem:
+    """:func:`_reduce`, then with ``control:`` the loop closed (:func:`hybridroute.symbolic.control.close_loop`)."""
+    system = _reduce(spec, seconds)
+    if spec.control is None:
+        return system
+    from .control import close_loop
+
+    return close_loop(system, seconds)
 
 
 def _reduce(spec: Spec, seconds: float) -> ReducedSystem:
