@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -16,6 +16,9 @@ from hybridroute.options import SimulationOptions
 from hybridroute.poincare.impact import ResetCondition
 from hybridroute.poincare.spectrum import PoincareSpectrum
 from hybridroute.symbolic.theorem import Bounds
+
+if TYPE_CHECKING:
+    from .control import ControlMeasures
 
 Array = np.ndarray
 
@@ -60,6 +63,9 @@ class SimulationResult:
         timings: seconds spent compiling, integrating and in the spectrum.
         start, mu, parameters: the run's γ*, μ₀ and parameter values (the spec's unless the
             caller gave others).
+        control: for a controlled spec, the measures of :mod:`hybridroute.analysis.control`
+            (the top level is then the hybrid zero dynamics: spectrum on W = Z ∩ S, r = dim
+            Fix(Φ|_Z)); None otherwise.
     """
 
     spec: str
@@ -95,6 +101,7 @@ class SimulationResult:
     start: tuple[float, ...] = ()
     mu: float | None = None
     parameters: Mapping[str, float] = field(default_factory=dict)
+    control: ControlMeasures | None = None
 
     @property
     def ok(self) -> bool:
@@ -137,18 +144,7 @@ class SimulationResult:
     def to_dict(self) -> dict[str, Any]:
         """The ``simulate --json`` object (keys are a stable contract; see docs/simulate.md)."""
         sp = self.spectrum
-        poincare = None
-        if sp is not None:
-            poincare = {
-                "dimension": int(sp.DP.shape[0]),
-                "eigenvalues": _complex_list(sp.eigenvalues),
-                "monodromy": _complex_list(sp.monodromy),
-                "Lambda0": sp.Lambda0, "Lambda1": sp.Lambda1,
-                "tolerance": sp.tolerance, "tolerance_source": sp.tolerance_source,
-                "fd_disagreement": _num(sp.fd_disagreement), "eigen_disagreement": _num(sp.eigen_disagreement),
-                "fd_step": sp.fd_step, "verdict": sp.verdict, "return_residual": _num(sp.return_residual),
-                "DP": _matrix(sp.DP), "DP_fd": _matrix(sp.DP_fd),
-            }
+        poincare = None if sp is None else spectrum_dict(sp)
         bounds = self.bounds.to_dict()
         bounds["Lambda0_met"] = None if sp is None or self.bounds.Lambda0_min is None else \
             sp.Lambda0 >= self.bounds.Lambda0_min
@@ -196,7 +192,22 @@ class SimulationResult:
                         "t_max": self.options.t_max, "max_step": self.options.max_step},
             "start": {"fixed_point": [_num(v) for v in self.start], "mu": _num(self.mu),
                       "parameters": {k: _num(v) for k, v in self.parameters.items()}},
+            **({} if self.control is None else {"control": self.control.to_dict()}),
         }
+
+
+def spectrum_dict(sp: PoincareSpectrum) -> dict[str, Any]:
+    """The ``"poincare"`` object of ``simulate --json`` (docs/simulate.md)."""
+    return {
+        "dimension": int(sp.DP.shape[0]),
+        "eigenvalues": _complex_list(sp.eigenvalues),
+        "monodromy": _complex_list(sp.monodromy),
+        "Lambda0": sp.Lambda0, "Lambda1": sp.Lambda1,
+        "tolerance": sp.tolerance, "tolerance_source": sp.tolerance_source,
+        "fd_disagreement": _num(sp.fd_disagreement), "eigen_disagreement": _num(sp.eigen_disagreement),
+        "fd_step": sp.fd_step, "verdict": sp.verdict, "return_residual": _num(sp.return_residual),
+        "DP": _matrix(sp.DP), "DP_fd": _matrix(sp.DP_fd),
+    }
 
 
 def _num(v: float | None) -> float | None:

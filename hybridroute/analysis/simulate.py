@@ -26,7 +26,7 @@ from hybridroute.errors import UsageError
 from hybridroute.flow.hybrid import HybridRun, run_hybrid, sample_trajectory
 from hybridroute.flow.outcomes import FlowFailure
 from hybridroute.flow.search import crossing_against_direction
-from hybridroute.numeric.model import CompiledSystem, NumericModel, finite_value
+from hybridroute.numeric.model import CompiledSystem, NumericModel, ZeroDynamicsSystem, finite_value
 from hybridroute.numeric.system import Array, HybridSystem
 from hybridroute.options import SimulationOptions
 from hybridroute.poincare.impact import reset_condition, reset_rank
@@ -162,7 +162,9 @@ def simulate(system: ReducedSystem | NumericModel, periods: int | None = None, t
                         "impact: its mirror image under Phi is an impact of the flow from Delta(s-), which therefore "
                         "does not return to gamma* as the period theorem needs (docs/math.md §4).")
     # the one rule that check uses too: which of the theorem's bounds apply to this orbit, and why not
-    bounds = bounds_for(OrbitFacts(n=hs.n, r=fix_dim, beta=beta,
+    # the hybrid zero dynamics: the bounds are those of the system on Z, n − k shape coordinates
+    n_free = hs.n - hs.k if isinstance(hs, ZeroDynamicsSystem) else hs.n
+    bounds = bounds_for(OrbitFacts(n=n_free, r=fix_dim, beta=beta,
                                    reset_holds_near_impact=None if rc is None else rc.holds_near_impact,
                                    impact=s_minus is not None, crosses_before_impact=early is not None,
                                    momentum_conserved=not mu_changes))
@@ -170,6 +172,15 @@ def simulate(system: ReducedSystem | NumericModel, periods: int | None = None, t
                        closure, multiple)
     if why and spectrum is not None:
         spectrum = replace(spectrum, verdict=Verdict.not_periodic)
+    trajectory = sample_trajectory(hs, run, model.cyclic)
+    control = None
+    if isinstance(hs, ZeroDynamicsSystem):
+        from .control import measure_control
+
+        clock = time.perf_counter()
+        control = measure_control(model, hs, run, trajectory, start, mu0, None if outcome else s_minus, options,
+                                  dict(parameters) if parameters else None, tolerance)
+        timings["closed_loop"] = time.perf_counter() - clock
     return SimulationResult(
         spec=model.name, file=model.file, periods=options.periods, options=options,
         state_names=hs.state_names, outcome=outcome, zeno=run.zeno, t_impact=t_i, impact_state=s_minus,
@@ -180,9 +191,9 @@ def simulate(system: ReducedSystem | NumericModel, periods: int | None = None, t
         reset=rc, reversibility_residual=_reversibility(hs, run), theta_advance=theta_adv,
         mu_sequence=tuple(seg.mu for seg in run.segments), impacts=tuple(run.impacts), spectrum=spectrum,
         fix_dim=fix_dim, beta=beta, bounds=bounds, warnings=tuple(warnings),
-        trajectory=sample_trajectory(hs, run, model.cyclic), timings=timings, crossing_before_impact=early,
+        trajectory=trajectory, timings=timings, crossing_before_impact=early,
         not_periodic=tuple(why), start=tuple(float(v) for v in start), mu=mu0,
-        parameters=(hs.parameters if isinstance(hs, CompiledSystem) else {}),
+        parameters=(hs.parameters if isinstance(hs, CompiledSystem) else {}), control=control,
     )
 
 
@@ -237,14 +248,21 @@ def start_state(system: HybridSystem, model: NumericModel,
 
 
 def fix_dimension(system: HybridSystem, start: Array) -> int:
-    """r = dim Fix(Φ) at γ* = rank(I + DΦ(γ*)) (docs/math.md §3), by SVD.
+    """r = dim Fix(Φ) at γ* = rank(I + DΦ(γ*)) (docs/math.md §3), by SVD; for the hybrid zero
+    dynamics, dim Fix(Φ|_Z), the dimension of the intersection of that eigenspace with TZ.
 
     DΦ is an involution at a fixed point of Φ, so its +1 eigenspace, the tangent space of
     Fix(Φ), is the range of I + DΦ. DΦ is evaluated from its exact derivative, so a structural
     zero singular value is at rounding level, far below :data:`FIX_RANK_RTOL`.
     """
-    sv = np.linalg.svd(np.eye(system.dim) + system.phi_jac(start), compute_uv=False)
-    return int(np.sum(sv > FIX_RANK_RTOL * max(1.0, float(sv[0]))))
+    u, sv, _ = np.linalg.svd(np.eye(system.dim) + system.phi_jac(start))
+    r = int(np.sum(sv > FIX_RANK_RTOL * max(1.0, float(sv[0]))))
+    if not isinstance(system, ZeroDynamicsSystem):
+        return r
+    # dim Fix(Φ|_Z) = dim(T Fix(Φ) ∩ TZ) = r + dim TZ − rank [T Fix(Φ), TZ] (docs/math.md §7)
+    tz = system.tangent_basis(start, system.model.mu0)
+    both = np.linalg.svd(np.column_stack([u[:, :r], tz]), compute_uv=False)
+    return r + tz.shape[1] - int(np.sum(both > FIX_RANK_RTOL * max(1.0, float(both[0]))))
 
 
 def _return_time(system: HybridSystem, run: HybridRun, star: Array, mu: float) -> tuple[float, float] | None:

@@ -132,6 +132,13 @@ def _compile_model(system: ReducedSystem, cse: bool = True) -> NumericModel:
         Function("phi_jac", (("s", s), ("p", p)), flat(Phi.jacobian(S))),
         Function("theta_dot", std, (pre.theta_dot,), "scalar"),
     ]
+    if pre.outputs is not None and pre.control_law is not None:  # a controlled system (docs/math.md §7)
+        Y = sympy.Matrix(pre.outputs)
+        functions += [
+            Function("outputs", std, pre.outputs),
+            Function("outputs_jac", std, flat(Y.jacobian(S))),
+            Function("control_input", std, pre.control_law),
+        ]
     if pre.mu_plus is not None:
         functions.append(Function("mu_plus", std, (pre.mu_plus,), "scalar"))
     if pre.theta_reset is not None:
@@ -148,6 +155,7 @@ def _compile_model(system: ReducedSystem, cse: bool = True) -> NumericModel:
         guard_gradient_constant=all(e.free_symbols.isdisjoint(set(s) | {mu}) for e in grad),
         options=spec.simulation, source=source, latex_names=_latex_names(spec),
         form="mass-matrix" if pre.vector_field is None else "explicit",
+        inputs=() if system.control is None else system.control.inputs,
     )
 
 
@@ -197,6 +205,8 @@ class Prepared:
     theta_reset: sympy.Expr | None
     mass_matrix: tuple[sympy.Expr, ...] | None = None
     forcing: tuple[sympy.Expr, ...] | None = None
+    outputs: tuple[sympy.Expr, ...] | None = None  #: (y, ẏ) of a controlled system
+    control_law: tuple[sympy.Expr, ...] | None = None  #: its feedback u(s)
 
     def explicit_field(self) -> tuple[sympy.Expr, ...]:
         """X = (ẋ, ẍ): :attr:`vector_field`, or in the mass-matrix form M⁻¹f by an unsimplified
@@ -238,7 +248,10 @@ def prepare(system: ReducedSystem) -> Prepared:
         return out
 
     M = system.mass_matrix
+    law = system.control
     return Prepared(
+        outputs=None if law is None else tuple(prep(e) for e in law.outputs + law.rates),
+        control_law=None if law is None else tuple(prep(e) for e in law.law),
         state=s, parameters=p, mu=mu, theta=theta,
         vector_field=None if system.vector_field is None else tuple(prep(e) for e in system.vector_field),
         mass_matrix=tuple(prep(M[i, j]) for i in range(M.rows) for j in range(M.cols)),

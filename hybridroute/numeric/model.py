@@ -62,7 +62,7 @@ REQUIRED = ("f", "f_ode", "var_ode", "jac", "h", "grad_h", "h_lie", "reset", "re
 #: what a model of the mass-matrix form generates instead of X, DX, the fused ODEs and h_lie
 MASS_MATRIX = ("mf", "mf_jac")
 REQUIRED_MASS_MATRIX = ("mf", "mf_jac", "h", "grad_h", "reset", "reset_jac", "phi", "phi_jac", "theta_dot")
-OPTIONAL = ("mu_plus", "theta_plus")
+OPTIONAL = ("mu_plus", "theta_plus", "outputs", "outputs_jac", "control_input")
 
 #: The names generated code may use from ``math`` (what sympy's Python printer emits for the
 #: allow-listed functions of a spec, and for its constants).
@@ -144,6 +144,8 @@ class NumericModel:
         latex_names: LaTeX of each state name and of θ (for plot labels).
         source: the generated Python module (:mod:`hybridroute.numeric.codegen`).
         form: "explicit" (the module computes X) or "mass-matrix" (it computes M and f).
+        inputs: the input names u_x_a of a controlled system (docs/math.md §7), whose module also
+            has ``outputs`` (y, ẏ), ``outputs_jac`` and ``control_input`` (u); () otherwise.
     """
 
     name: str
@@ -162,6 +164,12 @@ class NumericModel:
     source: str
     latex_names: Mapping[str, str] = field(default_factory=dict)
     form: str = "explicit"
+    inputs: tuple[str, ...] = ()
+
+    @property
+    def controlled(self) -> bool:
+        """Whether this is a controlled system, restricted to Z by :meth:`bind`."""
+        return bool(self.inputs)
 
     @property
     def dim(self) -> int:
@@ -196,8 +204,15 @@ class NumericModel:
             values[name] = finite_value(value, f"parameter {name}")
         return tuple(values[name] for name in self.parameter_names)
 
-    def bind(self, parameters: Mapping[str, float] | None = None) -> CompiledSystem:
-        """The hybrid system at the spec's parameter values, with ``parameters`` overriding some."""
+    def bind(self, parameters: Mapping[str, float] | None = None, *, full_order: bool = False) -> CompiledSystem:
+        """The hybrid system at the spec's parameter values, with ``parameters`` overriding some.
+
+        A controlled model gives its hybrid zero dynamics (:class:`ZeroDynamicsSystem`: the same
+        closed-loop flow, whose Poincaré section is W = Z ∩ S), or with ``full_order`` the
+        full-order closed loop (section S).
+        """
+        if self.controlled and not full_order:
+            return ZeroDynamicsSystem(self, self.parameters(parameters))
         return CompiledSystem(self, self.parameters(parameters))
 
     def to_data(self) -> dict[str, Any]:
@@ -206,7 +221,7 @@ class NumericModel:
         data["options"] = dataclasses.asdict(self.options)
         data["direction"] = str(self.direction)
         data["latex_names"] = dict(self.latex_names)
-        for key in ("state_names", "parameter_names", "parameter_values", "fixed_point"):
+        for key in ("state_names", "parameter_names", "parameter_values", "fixed_point", "inputs"):
             data[key] = list(data[key])
         data["format"] = FORMAT
         return data
@@ -232,6 +247,7 @@ class NumericModel:
                 options=SimulationOptions(**data["options"]), source=str(data["source"]),
                 latex_names={str(k): str(v) for k, v in data.get("latex_names", {}).items()},
                 form=_form(data.get("form", "explicit")),
+                inputs=tuple(str(v) for v in data.get("inputs", ())),
             )
         except (KeyError, TypeError, ValueError) as exc:
             raise GeneratedCodeError(f"a malformed numeric model ({exc})") from None
@@ -329,6 +345,7 @@ class CompiledSystem:
         self._reset, self._reset_jac = fns["reset"], fns["reset_jac"]
         self._phi, self._phi_jac, self._theta_dot = fns["phi"], fns["phi_jac"], fns["theta_dot"]
         self._mu_plus, self._theta_plus = fns.get("mu_plus"), fns.get("theta_plus")
+        self._outputs, self._outputs_jac, self._input = fns.get("outputs"), fns.get("outputs_jac"), fns.get("control_input")
         self.guard_gradient: Array | None = None
         if model.guard_gradient_constant:
             zero = [0.0] * self.dim
@@ -413,3 +430,47 @@ class CompiledSystem:
 
     def section_basis(self, s: State, mu: float) -> Array:
         return kernel_basis(self.grad_h(s, mu))
+
+
+class ZeroDynamicsSystem(CompiledSystem):
+    """The hybrid zero dynamics of a controlled model (docs/math.md §7): the closed-loop flow
+    X + C u, whose Poincaré section is W = Z ∩ S. :meth:`section_basis` is an orthonormal basis
+    of TW = ker (∇h, ∇y, ∇ẏ)ᵀ, so the Poincaré map has dim W = 2(n − k) − 1 eigenvalues."""
+
+    def __init__(self, model: NumericModel, p: tuple[float, ...]):
+        super().__init__(model, p)
+        if self._outputs is None or self._outputs_jac is None or self._input is None:
+            raise GeneratedCodeError("a controlled model lacks outputs, outputs_jac or control_input")
+
+    @property
+    def k(self) -> int:
+        """The number of inputs."""
+        return len(self.model.inputs)
+
+    def outputs(self, s: State, mu: float) -> Array:
+        """(y, ẏ) at s: 0 on Z."""
+        assert self._outputs is not None
+        return np.array(self._outputs(_floats(s), mu, self.p), dtype=float)
+
+    def outputs_jac(self, s: State, mu: float) -> Array:
+        """The 2k × 2n Jacobian of (y, ẏ): TZ is its kernel."""
+        assert self._outputs_jac is not None
+        return np.array(self._outputs_jac(_floats(s), mu, self.p), dtype=float).reshape(2 * self.k, self.dim)
+
+    def control_input(self, s: State, mu: float) -> Array:
+        """The feedback u(s) (u* on Z)."""
+        assert self._input is not None
+        return np.array(self._input(_floats(s), mu, self.p), dtype=float)
+
+    def tangent_basis(self, s: State, mu: float) -> Array:
+        """An orthonormal basis (2n × 2(n − k)) of TZ at s, by SVD."""
+        return null_space(self.outputs_jac(s, mu))
+
+    def section_basis(self, s: State, mu: float) -> Array:
+        return null_space(np.vstack([self.grad_h(s, mu).reshape(1, -1), self.outputs_jac(s, mu)]))
+
+
+def null_space(rows: Array) -> Array:
+    """An orthonormal basis of the kernel of the full-row-rank matrix ``rows`` (r × d), by SVD."""
+    _, _, vt = np.linalg.svd(np.asarray(rows, dtype=float))
+    return vt[rows.shape[0]:].T
