@@ -164,7 +164,36 @@ def figures(result: SimulationResult, guard: GuardSlice | None = None) -> dict[s
             out["configuration"] = _configuration(plt, result, guard)
     if result.spectrum is not None:
         out["eigenvalues"] = _eigenvalues(plt, result)
+    if result.control is not None and result.control.times.size:
+        out["control"] = _control(plt, result)
     return out
+
+
+def _control(plt: Any, result: SimulationResult) -> Any:
+    """y(t) and u(t) (docs/math.md §7): along the hybrid zero dynamics, and with feedback along
+    the full-order closed loop from a start off Z."""
+    c = result.control
+    assert c is not None
+    k = len(c.inputs)
+    runs = [("HZD from $\\gamma^*$", c.times, c.outputs, c.input_values)]
+    cl = c.closed_loop
+    if cl is not None and cl.times.size:
+        runs.append(("closed loop from a start off $Z$", cl.times, cl.outputs, cl.inputs))
+    fig, axes = plt.subplots(2 * k, 1, sharex=True, figsize=(8, 3.2 * k + 0.9), squeeze=False, layout="constrained")
+    for j, name in enumerate(c.inputs):
+        for i, (label, t, y, u) in enumerate(runs):
+            axes[2 * j, 0].plot(t, y[:, j], lw=1.2, color=f"C{i}", label=label)
+            axes[2 * j + 1, 0].plot(t, u[:, j], lw=1.2, color=f"C{i}", label=label)
+        axes[2 * j, 0].set_ylabel(f"$y$ ({name[2:]})")
+        axes[2 * j + 1, 0].set_ylabel(f"$u$ ({name[2:]})")
+    for ax in axes[:, 0]:
+        for imp in result.impacts:
+            ax.axvline(imp.t, color="0.6", lw=0.8, ls="--")
+        ax.grid(alpha=0.3)
+    _outside_legend(axes[0, 0])
+    axes[-1, 0].set_xlabel("$t$")
+    fig.suptitle(_wrapped(_title(result) + "  (outputs y and inputs u; dashed: impacts)", fig, 10), fontsize=10)
+    return fig
 
 
 def write_plots(result: SimulationResult, out_dir: str | Path, guard: GuardSlice | None = None) -> list[Path]:

@@ -57,9 +57,13 @@ def print_simulation(r: SimulationResult, written: list[Path] | None = None, sol
          f"{r.reset.tol:.1e}; {'holds' if r.reset.holds_near_impact else 'not'} near s- on S)"),
         ("impacts", str(len(r.impacts))),
         ("mu sequence", ", ".join(f"{m:.10g}" for m in r.mu_sequence[:6]) + (" ..." if len(r.mu_sequence) > 6 else "")),
-        ("r = dim Fix(Phi)", str(r.fix_dim)),
-        ("beta = rank DDelta|TS", "-" if r.beta is None else str(r.beta)),
+        ("r = dim Fix(Phi|Z)" if r.control else "r = dim Fix(Phi)", str(r.fix_dim)),
+        ("beta = rank DDelta|TW" if r.control else "beta = rank DDelta|TS", "-" if r.beta is None else str(r.beta)),
     ]
+    if r.control is not None:
+        rows.insert(0, ("system", "hybrid zero dynamics on Z (the closed loop with u*; docs/math.md §7)"))
+        rows += [("max |y|, |y_dot| along the orbit", f"{_e(r.control.max_output)}, {_e(r.control.max_output_rate)}"),
+                 ("peak |u|", _g(r.control.peak_input))]
     if is_periodic(r):  # "per period" needs a period
         rows.insert(5, ("theta advance per period", _g(r.theta_advance)))
     if r.impact_state is not None:
@@ -84,8 +88,9 @@ def print_simulation(r: SimulationResult, written: list[Path] | None = None, sol
     sp = r.spectrum
     if sp is not None:
         at = " of DP at s-, which is NOT a fixed point of P" if r.not_periodic else ""
-        table = Table(title=f"Poincare map P: S -> S, {plural(sp.DP.shape[0], 'eigenvalue')}{at} (variational + saltation)",
-                      show_header=True)
+        section = "W -> W (W = Z ∩ S)" if r.control else "S -> S"
+        table = Table(title=f"Poincare map P: {section}, {plural(sp.DP.shape[0], 'eigenvalue')}{at} "
+                      "(variational + saltation)", show_header=True)
         table.add_column("lambda (DP)")
         table.add_column("|lambda|", justify="right")
         for v in sp.eigenvalues:
@@ -112,5 +117,32 @@ def print_simulation(r: SimulationResult, written: list[Path] | None = None, sol
         style = {"unstable": "bold red", "asymptotically-stable": "bold green"}.get(sp.verdict, "bold yellow")
         lines.append(f"verdict: {sp.verdict}\n", style=style)
         out.print(lines)
+    if r.control is not None and r.control.closed_loop is not None:
+        _print_closed_loop(r)
     for p in written or []:
         out.print(f"wrote {p}")
+
+
+def _print_closed_loop(r: SimulationResult) -> None:
+    """The full-order closed loop y_ddot = -kp y - kd y_dot: its spectrum on S, and the run off Z."""
+    assert r.control is not None and r.control.closed_loop is not None
+    cl = r.control.closed_loop
+    out = console()
+    kp, kd = cl.gains
+    if cl.poincare is not None:
+        table = Table(title=f"full-order closed loop (kp = {kp:g}, kd = {kd:g}): P: S -> S, "
+                      f"{plural(cl.poincare.DP.shape[0], 'eigenvalue')} (measured; not reversible off Z)",
+                      show_header=True)
+        table.add_column("lambda (DP)")
+        table.add_column("|lambda|", justify="right")
+        for v in cl.poincare.eigenvalues:
+            table.add_row(f"{v.real:+.10f} {v.imag:+.10f}i", f"{abs(v):.10f}")
+        out.print(table)
+        out.print(Text(f"finite differences: eigenvalues within {cl.poincare.eigen_disagreement:.2e}; "
+                       f"verdict: {cl.poincare.verdict}"))
+    if cl.failure:
+        out.print(Text(f"closed loop: {cl.failure}", style="yellow"))
+    if cl.converged is not None:
+        word = "converges to Z" if cl.converged else "does NOT converge to Z"
+        out.print(Text(f"from a start off Z (|(y, y_dot)| = {_e(cl.perturbation)}): {word}; max |(y, y_dot)| over "
+                       f"the last period {_e(cl.max_output_error)}; peak |u| {_g(cl.peak_input)}"))
