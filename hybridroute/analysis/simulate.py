@@ -167,7 +167,8 @@ def simulate(system: ReducedSystem | NumericModel, periods: int | None = None, t
     bounds = bounds_for(OrbitFacts(n=n_free, r=fix_dim, beta=beta,
                                    reset_holds_near_impact=None if rc is None else rc.holds_near_impact,
                                    impact=s_minus is not None, crosses_before_impact=early is not None,
-                                   momentum_conserved=not mu_changes))
+                                   momentum_conserved=not mu_changes,
+                                   z_invariant=_phi_keeps_z(hs, s_minus, mu0, options)))
     why = not_periodic(options, start, early, None if spectrum is None else spectrum.return_residual, s_minus,
                        closure, multiple)
     if why and spectrum is not None:
@@ -195,6 +196,17 @@ def simulate(system: ReducedSystem | NumericModel, periods: int | None = None, t
         not_periodic=tuple(why), start=tuple(float(v) for v in start), mu=mu0,
         parameters=(hs.parameters if isinstance(hs, CompiledSystem) else {}), control=control,
     )
+
+
+def _phi_keeps_z(system: HybridSystem, s_minus: Array | None, mu: float, options: SimulationOptions) -> bool | None:
+    """For the hybrid zero dynamics: whether Φ(s⁻) is on Z, to integration accuracy (the orbit
+    stays on Z to about that; 1e3 × the local tolerance, as for Δ(s⁻) on S). True when there is no Z."""
+    if not isinstance(system, ZeroDynamicsSystem):
+        return True
+    if s_minus is None:
+        return None
+    off = float(np.max(np.abs(system.outputs(system.phi(s_minus), mu))))
+    return off <= 1e3 * (options.atol + options.rtol * (1 + float(np.linalg.norm(s_minus))))
 
 
 def _model_of(system: ReducedSystem) -> NumericModel:

@@ -8,6 +8,7 @@ import time
 from hybridroute.errors import SpecError
 from hybridroute.options import CheckOptions
 from hybridroute.spec import Spec
+from hybridroute.symbolic.control import without_feedback
 from hybridroute.symbolic.involution import fixed_set
 from hybridroute.symbolic.routh import ReducedSystem, reduce_spec
 from hybridroute.symbolic.theorem import OrbitFacts, bounds_for, theorem_bounds
@@ -15,11 +16,12 @@ from hybridroute.vocab import CheckStatus
 
 from . import impact
 from .context import build_context
+from .control import fix_dimension_on_z
 from .registry import REGISTRY, Run
 from .result import Certification, CheckResult, FirstImpact
 
-#: what the status of ``momentum_preserved`` says about p_θ(Δ(s)) = μ on S
-_CONSERVED = {CheckStatus.passed: True, CheckStatus.failed: False}
+#: what the status of a check says about its statement (``momentum_preserved``: p_θ(Δ(s)) = μ on S)
+_HOLDS = {CheckStatus.passed: True, CheckStatus.failed: False}
 
 
 def _warnings(checks: tuple[CheckResult, ...], extra: list[str]) -> tuple[str, ...]:
@@ -28,6 +30,15 @@ def _warnings(checks: tuple[CheckResult, ...], extra: list[str]) -> tuple[str, .
 
 def _ok(checks: tuple[CheckResult, ...]) -> bool:
     return all(c.status in (CheckStatus.passed, CheckStatus.warn) for c in checks)
+
+
+def _theorem_statement(checks: tuple[CheckResult, ...]) -> str:
+    """Whether the theorem of the paper's §5 (docs/math.md §7) applies to a controlled spec."""
+    bad = [c.id for c in checks if c.status not in (CheckStatus.passed, CheckStatus.warn)]
+    if not bad:
+        return ("the theorem of docs/math.md §7 applies: orbits of the hybrid zero dynamics from Z ∩ Fix(Phi) "
+                "whose first crossing is an impact are periodic with period 2 t_i")
+    return "the theorem of docs/math.md §7 does not apply: " + ", ".join(bad) + " did not pass"
 
 
 def certify(system: ReducedSystem, options: CheckOptions | None = None) -> Certification:
@@ -45,22 +56,30 @@ def certify(system: ReducedSystem, options: CheckOptions | None = None) -> Certi
     spec = system.spec
     options = options or spec.check
     started = time.monotonic()
+    system = without_feedback(system)  # a controlled spec: the loop closed by y_ddot = 0 (docs/math.md §7)
     run = Run(build_context(spec, system, options), REGISTRY)
     checks = run.run_all(REGISTRY.for_spec(spec))
     point, locus = run.impact, run.locus
     fix = fixed_set(system)
-    beta = impact.reset_rank(run.ctx, point)
+    beta = impact.reset_rank(run.ctx, point)  # on a controlled spec the chart is W = Z ∩ S
     holds_near = {"all": True, "locus": False, "nowhere": False}.get(
         locus.kind, False if locus.evidence.holds is False else None)
     momentum = run.results.get("momentum_preserved")
+    r, n, theorem = fix.dimension, system.n, None
+    z_invariant: bool | None = True
+    if system.control is not None:  # the bounds of the hybrid zero dynamics: n - k, dim Fix(Phi|Z), Delta = Phi on W
+        r, n = fix_dimension_on_z(run.ctx), system.n - system.control.k
+        holds_near = _HOLDS.get(run.results["reset_matches_Phi"].status)
+        theorem = _theorem_statement(checks)
+        z_invariant = _HOLDS.get(run.results["zero_dynamics_Phi_invariant"].status)
     bounds = bounds_for(OrbitFacts(
-        n=system.n, r=fix.dimension, beta=beta, reset_holds_near_impact=holds_near, impact=point.found,
+        n=n, r=r, beta=beta, reset_holds_near_impact=holds_near, impact=point.found,
         crosses_before_impact=point.crossed_against is not None,
-        momentum_conserved=None if momentum is None else _CONSERVED.get(momentum.status)))
+        momentum_conserved=None if momentum is None else _HOLDS.get(momentum.status), z_invariant=z_invariant))
     extra = [] if system.complete else ["the reduction's simplifications ran out of time: expressions are "
                                         "correct but not simplified"]
     return Certification(
-        spec=spec.name, file=spec.file, ok=_ok(checks), checks=checks, fix_dim=fix.dimension,
+        spec=spec.name, file=spec.file, ok=_ok(checks), checks=checks, fix_dim=r, theorem=theorem,
         fix_description=fix.description, reset_rank=beta, bounds=bounds.to_dict(),
         warnings=_warnings(checks, extra), reset_locus=locus.description,
         impact=None if point.t is None or point.state is None else

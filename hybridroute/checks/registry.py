@@ -21,12 +21,13 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING
 
-from . import hybrid, impact, lagrangian, reversal
+from hybridroute.spec import Spec
+
+from . import control, hybrid, impact, lagrangian, reversal
 from .context import Context, not_checked
 from .reset_locus import Locus, find_locus, reset_matches_phi
 
 if TYPE_CHECKING:
-    from hybridroute.spec import Spec
 
     from .impact import ImpactPoint
     from .result import CheckResult
@@ -206,8 +207,10 @@ register(Check("routhian_invariant", 90,
                lambda run: reversal.routhian_invariant(run.ctx, run.result("vector_field_reversible")), _SYSTEM,
                reads=("vector_field_reversible",)))
 # what Delta = Phi gives depends on p_theta being conserved (the theorem's orbits have one mu)
+# on a controlled spec the reset condition is the theorem's on the zero dynamics: Delta = Phi on W = Z ∩ S
 register(Check("reset_matches_Phi", 110,
-               lambda run: reset_matches_phi(run.ctx, run.locus, run.impact, run.result("momentum_preserved")),
+               lambda run: control.reset_matches_phi_on_w(run.ctx) if run.ctx.spec.control is not None else
+               reset_matches_phi(run.ctx, run.locus, run.impact, run.result("momentum_preserved")),
                _IMPACT | {Input.locus}, charged=frozenset({Input.locus}), reads=("momentum_preserved",)))
 register(Check("guard_regular", 120, lambda run: hybrid.guard_regular(run.ctx), _SYSTEM))
 register(Check("guard_transversal", 130, lambda run: impact.guard_transversal(run.ctx, run.impact), _IMPACT,
@@ -216,6 +219,21 @@ register(Check("first_crossing_is_impact", 140, lambda run: impact.first_crossin
                _IMPACT))
 register(Check("zeno_reset_clear", 150, lambda run: impact.zeno_reset_clear(run.ctx, run.impact), _IMPACT))
 register(Check("fixed_point_valid", 160, lambda run: reversal.fixed_point_valid(run.ctx)))
+
+
+def _controlled(spec: Spec) -> bool:
+    return spec.control is not None
+
+
+# the paper's §5 (docs/math.md §7): the hypotheses on the zero dynamics of a controlled spec
+register(Check("decoupling_regular", 170, lambda run: control.decoupling_regular(run.ctx), _SYSTEM,
+               applies=_controlled))
+register(Check("zero_dynamics_Phi_invariant", 180, lambda run: control.zero_dynamics_Phi_invariant(run.ctx),
+               _SYSTEM, applies=_controlled))
+register(Check("input_reversal", 190, lambda run: control.input_reversal(run.ctx), _SYSTEM, applies=_controlled))
+register(Check("feedback_equivariant", 200, lambda run: control.feedback_equivariant(run.ctx), _SYSTEM,
+               applies=_controlled))
+register(Check("hybrid_invariant", 210, lambda run: control.hybrid_invariant(run.ctx), _SYSTEM, applies=_controlled))
 
 #: the ids of every registered check, in table order
 CHECK_IDS = REGISTRY.ids

@@ -155,6 +155,9 @@ class Certification:
         impact: the first impact of the orbit from γ*.
         warnings: what a user must know although the spec is certified.
         seconds: wall time of the certification.
+        theorem: for a controlled spec, whether the theorem of the paper's §5 applies (and which
+            checks keep it from applying); None otherwise. ``fix_dim`` is then dim Fix(Φ|_Z), and
+            ``reset_rank`` and the bounds are those of the zero dynamics on W = Z ∩ S.
     """
 
     spec: str
@@ -169,6 +172,7 @@ class Certification:
     reset_locus: str | None = None
     impact: FirstImpact | None = None
     seconds: float = 0.0
+    theorem: str | None = None
 
     def __repr__(self) -> str:
         from hybridroute.reprs import certification_repr
@@ -207,6 +211,7 @@ class Certification:
             "impact": None if self.impact is None else self.impact.to_dict(),
             "warnings": list(self.warnings),
             "seconds": self.seconds,
+            **({} if self.theorem is None else {"theorem": self.theorem}),
         }
 
     @classmethod
@@ -224,4 +229,5 @@ class Certification:
             fix_description=data["fix_description"], reset_rank=data["reset_rank"], bounds=dict(data["bounds"]),
             warnings=tuple(str(w) for w in data["warnings"]), reset_locus=data["reset_locus"],
             impact=None if impact is None else FirstImpact.from_dict(impact), seconds=data["seconds"],
+            theorem=data.get("theorem"),
         )

@@ -91,6 +91,16 @@ def fixed_point_valid(ctx: Context) -> CheckResult:
                            f"Phi(gamma*) differs from gamma* by {worst:.3g} in {worst_name}: gamma* is not in Fix(Phi)",
                            Counterexample(names, worst, worst_name))
     extra = ""
+    if ctx.system is not None and ctx.system.control is not None:  # γ* ∈ Z ∩ Fix(Φ) (docs/math.md §7)
+        from .control import off_z
+
+        outside = off_z(ctx)
+        if outside is not None:
+            label, value = outside
+            return CheckResult("fixed_point_valid", CheckStatus.failed, Evidence.symbolic,
+                               f"gamma* is in Fix(Phi) but not on Z ({label} = {value:.3g}): it is not in Z ∩ Fix(Phi)",
+                               Counterexample(names, value, label))
+        extra = "; gamma* is on Z"
     if ctx.system is not None:
         system = ctx.system
         for n, e in zip(system.state_names, system.explicit_field, strict=True):
@@ -104,6 +114,6 @@ def fixed_point_valid(ctx: Context) -> CheckResult:
             return CheckResult("fixed_point_valid", CheckStatus.warn, Evidence.symbolic,
                                "gamma* is in Fix(Phi) but lies on S (h(gamma*) = 0): the first crossing is "
                                "decided by the guard direction", None)
-        extra = f"; X(gamma*) is finite, h(gamma*) = {float(h):.6g}"
+        extra += f"; X(gamma*) is finite, h(gamma*) = {float(h):.6g}"
     return CheckResult("fixed_point_valid", CheckStatus.passed, Evidence.symbolic,
                        "Phi(gamma*) = gamma* exactly" + extra, None)

@@ -51,10 +51,12 @@ def print_certification(cert: Certification) -> None:
     b = cert.bounds
     lines = Text()
     r = "unknown" if cert.fix_dim is None else str(cert.fix_dim)
-    lines.append(f"r = dim Fix(Phi) = {r}")
+    on_z = cert.theorem is not None  # a controlled spec: r and beta of the zero dynamics (docs/math.md §7)
+    lines.append(f"r = dim Fix(Phi|Z) = {r}" if on_z else f"r = dim Fix(Phi) = {r}")
     if cert.fix_description:
         lines.append(f"   Fix(Phi) = {cert.fix_description}")
-    lines.append(f"\nbeta = rank(DDelta|TS) at s- = {'unknown' if cert.reset_rank is None else cert.reset_rank}")
+    lines.append(f"\nbeta = rank(DDelta|{'TW' if on_z else 'TS'}) at s- = "
+                 f"{'unknown' if cert.reset_rank is None else cert.reset_rank}")
     if cert.impact is not None:
         s = ", ".join(f"{k}={v:.6g}" for k, v in cert.impact.state.items())
         lines.append(f"   (impact at t_i = {cert.impact.t:.10g}: {s})")
@@ -72,4 +74,6 @@ def print_certification(cert: Certification) -> None:
     failing = [c.id for c in cert.checks if c.status in (CheckStatus.failed, CheckStatus.undecided)]
     tail = "" if cert.ok else f": {', '.join(failing)}"
     out.print(Text(f"{cert.spec}: ").append(verdict).append(tail + f"   ({cert.seconds:.2f} s)"))
+    if cert.theorem is not None:
+        out.print(Text(cert.theorem, style="bold green" if cert.ok else "bold red"))
     out.print()

@@ -149,3 +149,16 @@ def close_loop(base: ReducedSystem, seconds: float) -> ReducedSystem:
     forcing = tuple(sympy.Matrix(base.forcing) + B * sympy.Matrix(law_out.law)) if base.forcing else ()
     return replace(base, routh_equations=routh, accelerations=accelerations, vector_field=vector_field,
                    forcing=forcing, complete=complete, control=law_out)
+
+
+def without_feedback(system: ReducedSystem) -> ReducedSystem:
+    """``system`` with the gains set to 0 (the loop closed by ÿ = 0 alone): the same flow on Z, and
+    the field whose reversibility the theorem of docs/math.md §7 is about (an output PD term
+    −k_d ẏ is not reversible off Z). ``system`` itself when it has no gains."""
+    law = system.control
+    if law is None or law.gains is None:
+        return system
+    strip = law.without_gains
+    return replace(system, vector_field=None if system.vector_field is None else tuple(map(strip, system.vector_field)),
+                   accelerations=None if system.accelerations is None else tuple(map(strip, system.accelerations)),
+                   forcing=tuple(map(strip, system.forcing)), control=replace(law, law=tuple(map(strip, law.law))))

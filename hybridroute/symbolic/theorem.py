@@ -64,6 +64,10 @@ CROSSES_FIRST = ("gamma crosses S against the guard direction before its impact:
 #: why Λ₁ ≥ r is withheld when the reset changes p_θ (or may change it)
 MOMENTUM_CHANGES = "the reset changes p_theta (mu+ != mu): the period theorem and its bound assume p_theta conserved"
 MOMENTUM_UNKNOWN = "undecided whether the reset preserves the momentum p_theta, which the theorem holds fixed"
+#: why Λ₁ ≥ r is withheld for the hybrid zero dynamics when Φ does not map Z into Z (docs/math.md §7)
+Z_NOT_INVARIANT = ("Phi does not map Z into Z, so the zero dynamics are not reversible: the theorem of "
+                   "docs/math.md §7 does not apply")
+Z_INVARIANCE_UNKNOWN = "undecided whether Phi maps Z into Z, which the theorem of docs/math.md §7 needs"
 
 
 @dataclass(frozen=True)
@@ -78,6 +82,8 @@ class OrbitFacts:
         impact: whether the orbit from γ* reaches an impact s⁻ (without one there is no Poincaré map).
         crosses_before_impact: whether γ crosses S against the guard direction before its impact.
         momentum_conserved: whether the reset preserves p_θ = μ on S (None: unknown).
+        z_invariant: for the hybrid zero dynamics of a controlled system, whether Φ(Z) ⊂ Z (None:
+            unknown); True for an uncontrolled system, which has no Z.
     """
 
     n: int
@@ -87,6 +93,7 @@ class OrbitFacts:
     impact: bool
     crosses_before_impact: bool
     momentum_conserved: bool | None
+    z_invariant: bool | None = True
 
 
 def bounds_for(facts: OrbitFacts) -> Bounds:
@@ -107,5 +114,8 @@ def bounds_for(facts: OrbitFacts) -> Bounds:
         return replace(bounds, Lambda1_min=None, Lambda1_reason=CROSSES_FIRST)
     if facts.momentum_conserved is not True:
         why = MOMENTUM_CHANGES if facts.momentum_conserved is False else MOMENTUM_UNKNOWN
+        return replace(bounds, Lambda1_min=None, Lambda1_reason=why)
+    if facts.z_invariant is not True:
+        why = Z_NOT_INVARIANT if facts.z_invariant is False else Z_INVARIANCE_UNKNOWN
         return replace(bounds, Lambda1_min=None, Lambda1_reason=why)
     return bounds
