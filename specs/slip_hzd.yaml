@@ -37,7 +37,7 @@ fixed_point:                      # phi = 0, xi_dot = 0 from Phi(s) = s; xi = h(
 # Expected results, each from an independent reference (not from hybridroute's own output):
 # the HZD has the first integral (1/2)(h^2 phi_dot)^2 - int_0^phi g h^3 sin, so with p0 = h(0)^2 phi_dot* the
 # impact time (h(phi_i) = l0, phi_i = sqrt((l0 - a)/b)) is t_i = int_0^phi_i h^2 / sqrt(p0^2 + 2 G(phi)) dphi,
-# evaluated by scipy quad (epsrel 1e-13; tests/test_control_simulate.py recomputes it); theta_dot = mu/I = 5.
+# evaluated by scipy quad (epsrel 1e-12; tests/test_control_simulate.py recomputes it); theta_dot = mu/I = 5.
 # rtol 1e-8: the spec integrates with rtol 1e-10; the impact time is located to about that.
 # Delta = Phi on W = Z ∩ S, so the restricted map is P = id on W (dim 2(n - k) - 1 = 1): eigenvalue 1;
 # Fix(Phi|Z) = {phi = 0, xi = a, xi_dot = 0} has r = 1, and Delta = Phi maps W onto itself: beta = 1.

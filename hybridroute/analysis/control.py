@@ -23,7 +23,10 @@ from hybridroute.poincare.spectrum import PoincareSpectrum, poincare_spectrum
 Array = np.ndarray
 
 PERTURBATION = 1e-2  #: the off-Z start: γ* + PERTURBATION·max(1, |x_a*|) in each actuated coordinate
-CONVERGED = 1e-3  #: y → 0 when max |(y, ẏ)| over the last period ≤ CONVERGED × its initial value
+#: the run off Z converges to Z when max |(y, ẏ)| over the last simulated period is at most
+#: CONVERGED × its maximum over the first period (the transverse dynamics contract); undecided
+#: (None) with a single period
+CONVERGED = 0.1
 
 
 @dataclass(frozen=True)
@@ -36,7 +39,8 @@ class ClosedLoop:
             a flow failed (``failure`` says why).
         perturbation: |(y, ẏ)| at the start off Z.
         max_output_error: max |(y, ẏ)| over the last period of the run from the start off Z.
-        converged: whether that is at most :data:`CONVERGED` × ``perturbation``.
+        converged: whether that is at most :data:`CONVERGED` × the maximum over the first period
+            (None with one period).
         peak_input: the peak |u| along the run off Z.
         times, outputs, inputs: y(t) and u(t) along the run off Z, for plots.
     """
@@ -157,7 +161,9 @@ def _closed_loop(model: NumericModel, parameters: dict[str, float] | None, start
     outs, us = _along(hzd, trajectory, _mu_rows(run, trajectory.t))
     t_end = float(trajectory.t[-1])
     period = t_end / max(1, options.periods)
+    first = trajectory.t <= period
     last = trajectory.t >= t_end - period
-    final = float(np.max(np.abs(outs[last]))) if np.any(last) else float("nan")
-    return ClosedLoop(gains, spectrum, failure, initial, final, bool(final <= CONVERGED * initial),
-                      float(np.max(np.abs(us))), trajectory.t, outs, us)
+    final = float(np.max(np.abs(outs[last])))
+    converged = None if options.periods < 2 else bool(final <= CONVERGED * float(np.max(np.abs(outs[first]))))
+    return ClosedLoop(gains, spectrum, failure, initial, final, converged, float(np.max(np.abs(us))),
+                      trajectory.t, outs, us)

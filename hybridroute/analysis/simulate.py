@@ -229,6 +229,8 @@ def start_state(system: HybridSystem, model: NumericModel,
             point that is not (and cannot be completed to a point) in Fix(Φ).
     """
     names = system.state_names
+    if isinstance(system, ZeroDynamicsSystem):
+        return _start_on_z(system, model, fixed_point)
     if fixed_point is None:
         return np.array(model.fixed_point, dtype=float)
     if isinstance(fixed_point, Mapping):
@@ -256,6 +258,51 @@ def start_state(system: HybridSystem, model: NumericModel,
     if miss > FIX_TOL * (1 + float(np.linalg.norm(s))):
         raise UsageError(f"fixed_point: the point is not in Fix(Phi) (|Phi(s) - s| = {miss:.3g}); give "
                                "components that determine a point of Fix(Phi), see docs/math.md §3")
+    return s
+
+
+def _start_on_z(system: ZeroDynamicsSystem, model: NumericModel,
+                fixed_point: Mapping[str, float] | Sequence[float] | None) -> Array:
+    """γ* in Z ∩ Fix(Φ) for the hybrid zero dynamics (docs/math.md §7): the given components
+    (by default the spec's unactuated ones) are kept, the others are solved from Φ(s) = s,
+    y(s) = 0, ẏ(s) = 0 by Gauss–Newton from the spec's γ* (at other parameter values Z moves, and
+    γ* with it). A full state must lie in Z ∩ Fix(Φ) as given."""
+    names = system.state_names
+    actuated = {name[len("u_"):] for name in model.inputs}
+    s = np.array(model.fixed_point, dtype=float)
+    given: list[int]
+    if fixed_point is None:
+        given = [i for i, n in enumerate(names) if n.removesuffix("_dot") not in actuated]
+    elif isinstance(fixed_point, Mapping):
+        unknown = [k for k in fixed_point if k not in names]
+        if unknown:
+            raise UsageError(f"fixed_point: {', '.join(map(str, unknown))} not in the state ({', '.join(names)})")
+        given = [names.index(k) for k in fixed_point]
+        for k, v in fixed_point.items():
+            s[names.index(k)] = finite_value(v, f"fixed_point.{k}")
+    else:
+        s = np.array([finite_value(v, "fixed_point") for v in fixed_point], dtype=float)
+        if s.shape != (len(names),):
+            raise UsageError(f"fixed_point: {len(s)} values for a state of dimension {len(names)} "
+                             f"({', '.join(names)})")
+        given = list(range(len(names)))
+    free = [i for i in range(len(names)) if i not in given]
+    mu = model.mu0
+
+    def residual(s: Array) -> Array:
+        return np.concatenate([system.phi(s) - s, system.outputs(s, mu)])
+
+    for _ in range(20):
+        r = residual(s)
+        if not free or float(np.linalg.norm(r)) <= FIX_TOL * (1 + float(np.linalg.norm(s))):
+            break
+        J = np.vstack([system.phi_jac(s) - np.eye(len(s)), system.outputs_jac(s, mu)])[:, free]
+        step, *_ = np.linalg.lstsq(J, -r, rcond=None)
+        s[free] += step
+    miss = float(np.linalg.norm(residual(s)))
+    if miss > FIX_TOL * (1 + float(np.linalg.norm(s))):
+        raise UsageError(f"fixed_point: the point is not in Z ∩ Fix(Phi) (|(Phi(s) - s, y, y_dot)| = {miss:.3g}); "
+                         "give unactuated components that determine a point of it, see docs/math.md §7")
     return s
 
 

@@ -42,6 +42,11 @@ def check(
 
     Example:  hybridroute check specs/slip.yaml specs/spring_pendulum.yaml
 
+    A controlled spec (a control: section) adds the hypotheses of the paper's section 5 on the
+    zero-dynamics manifold Z: decoupling_regular, zero_dynamics_Phi_invariant, input_reversal
+    (with Gamma), feedback_equivariant, hybrid_invariant; reset_matches_Phi is then decided on
+    W = Z cap S, and the last line says whether the section 5 theorem applies.
+
     In CI, filter on the stable check ids, e.g.
     hybridroute check --json specs/slip.yaml | jq '.checks[] | select(.id=="vector_field_reversible")'
 

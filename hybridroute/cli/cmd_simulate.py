@@ -47,6 +47,12 @@ def simulate(
     A spec that is not certified can still be simulated: the output then says that periodicity
     is not guaranteed, and measures what happens.
 
+    A controlled spec (a control: section) is simulated on its hybrid zero dynamics: the closed
+    loop with u* from gamma* in Z; the Poincare map is restricted to W = Z cap S (2(n - k) - 1
+    eigenvalues), and max |y|, |y_dot| along the orbit show that it stays on Z. With feedback the
+    full-order closed loop is simulated too (its 2n - 1 multipliers, and a start off Z); --plot
+    then draws y(t) and u(t). Example:  hybridroute simulate specs/slip_hzd.yaml --plot
+
     Example:  hybridroute simulate specs/slip.yaml --periods 5 --out results --plot
 
     The symbolic stage (the Routh reduction) and the generated numeric code are cached under

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hybridroute.numeric.model import NumericModel
+from hybridroute.numeric.model import NULL_RTOL, NumericModel, ZeroDynamicsSystem, null_space
 
 from .axes import Axis, FamilyInputError, free_of, name_problems, parse_vary, projector
 
@@ -26,7 +26,20 @@ def free_components(model: NumericModel) -> tuple[str, ...]:
 
 
 def _projector(model: NumericModel) -> np.ndarray:
-    return projector(model.bind().phi_jac(np.array(model.fixed_point)))
+    """(I + DΦ(γ*))/2, the projector onto T Fix(Φ); for a controlled model the orthogonal projector
+    onto T Fix(Φ) ∩ TZ (the family lives in Z ∩ Fix(Φ), docs/math.md §7)."""
+    hs = model.bind()
+    star = np.array(model.fixed_point)
+    P = projector(hs.phi_jac(star))
+    if not isinstance(hs, ZeroDynamicsSystem):
+        return P
+    # vectors v = E a with E a basis of T Fix(Φ) that lie in TZ: outputs_jac · E a = 0
+    u, sv, _ = np.linalg.svd(P)
+    E = u[:, : int(np.sum(sv > NULL_RTOL * max(1.0, float(sv[0]))))]
+    Q = E @ null_space(hs.outputs_jac(star, model.mu0) @ E)
+    if Q.size:
+        Q = np.linalg.qr(Q)[0]
+    return Q @ Q.T
 
 
 def check_names(model: NumericModel, names: Sequence[str], where: str) -> None:

@@ -470,7 +470,14 @@ class ZeroDynamicsSystem(CompiledSystem):
         return null_space(np.vstack([self.grad_h(s, mu).reshape(1, -1), self.outputs_jac(s, mu)]))
 
 
+NULL_RTOL = 1e-10  #: singular values below this (relative to max(1, σ_max)) count as 0 in :func:`null_space`
+
+
 def null_space(rows: Array) -> Array:
-    """An orthonormal basis of the kernel of the full-row-rank matrix ``rows`` (r × d), by SVD."""
-    _, _, vt = np.linalg.svd(np.asarray(rows, dtype=float))
-    return vt[rows.shape[0]:].T
+    """An orthonormal basis of the kernel of ``rows`` (r × d), by SVD. The matrices here are
+    exact derivatives evaluated in double precision, so a structural zero singular value is at
+    rounding level (~1e-16), far below :data:`NULL_RTOL`."""
+    rows = np.atleast_2d(np.asarray(rows, dtype=float))
+    _, sv, vt = np.linalg.svd(rows)
+    rank = int(np.sum(sv > NULL_RTOL * max(1.0, float(sv[0])))) if sv.size else 0
+    return vt[rank:].T

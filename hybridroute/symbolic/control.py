@@ -98,6 +98,10 @@ def close_loop(base: ReducedSystem, seconds: float) -> ReducedSystem:
 
     def simp(e: sympy.Expr) -> sympy.Expr:
         nonlocal complete
+        if base.mass_matrix_form:  # as the reduction there: cancel only, no global simplify (routh.py)
+            from .routh import _cancel
+
+            return _cancel(e, seconds)
         out, finished = simplify_bounded(e, seconds)
         complete = complete and finished
         return out
