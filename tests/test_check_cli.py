@@ -8,7 +8,7 @@ from pathlib import Path
 from conftest import SPECS
 from typer.testing import CliRunner
 
-from hybridroute.checks import CHECK_IDS
+from hybridroute.checks.registry import UNCONTROLLED_CHECK_IDS
 from hybridroute.cli.main import app
 from hybridroute.errors import EXIT_FAILED, EXIT_INPUT, EXIT_OK
 
@@ -25,7 +25,7 @@ def test_shipped_specs_are_certified() -> None:
     code, out, err = invoke(str(SPECS / "slip.yaml"), str(SPECS / "spring_pendulum.yaml"))
     assert code == EXIT_OK, err
     assert out.count("certified") == 2 and "NOT certified" not in out
-    for cid in CHECK_IDS:
+    for cid in UNCONTROLLED_CHECK_IDS:
         assert cid in out
 
 
@@ -34,7 +34,7 @@ def test_json_of_one_spec_is_an_object_and_of_several_a_list() -> None:
     assert code == EXIT_OK
     one = json.loads(out)
     assert one["spec"] == "slip" and one["ok"] is True
-    assert [c["id"] for c in one["checks"]] == list(CHECK_IDS)
+    assert [c["id"] for c in one["checks"]] == list(UNCONTROLLED_CHECK_IDS)
     assert (one["fix_dim"], one["reset_rank"]) == (2, 3)
     assert one["bounds"]["Lambda1_min"] == 2
     code, out, _ = invoke("--json", str(SPECS / "slip.yaml"), str(SPECS / "spring_pendulum.yaml"))

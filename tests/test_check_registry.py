@@ -21,7 +21,10 @@ from hybridroute.vocab import CheckStatus, Evidence
 DOCUMENTED_IDS = ("lagrangian_regular", "cyclic_coordinate", "g_regular", "guard_cyclic", "reset_equivariant",
                   "momentum_preserved", "involution_F", "involution_Phi", "routhian_invariant",
                   "vector_field_reversible", "reset_matches_Phi", "guard_regular", "guard_transversal",
-                  "first_crossing_is_impact", "zeno_reset_clear", "fixed_point_valid")
+                  "first_crossing_is_impact", "zeno_reset_clear", "fixed_point_valid",
+                  # controlled specs only (docs/math.md §7)
+                  "decoupling_regular", "zero_dynamics_Phi_invariant", "input_reversal", "feedback_equivariant",
+                  "hybrid_invariant")
 
 
 def test_registered_ids_are_the_documented_ones_in_order() -> None:

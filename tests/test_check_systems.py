@@ -14,7 +14,8 @@ from conftest import SPECS
 from numpy.testing import assert_allclose
 from scipy.integrate import solve_ivp
 
-from hybridroute.checks import CHECK_IDS, Certification, certify, certify_spec
+from hybridroute.checks import Certification, certify, certify_spec
+from hybridroute.checks.registry import UNCONTROLLED_CHECK_IDS
 from hybridroute.spec import load_spec, parse_spec
 from hybridroute.symbolic.routh import reduce_spec
 
@@ -116,7 +117,7 @@ def slip_impact() -> np.ndarray:
 def test_shipped_slip_passes_with_the_zeno_warning() -> None:
     cert = certify_spec(load_spec(SPECS / "slip.yaml"))
     st = statuses(cert)
-    assert [c.id for c in cert.checks] == list(CHECK_IDS)
+    assert [c.id for c in cert.checks] == list(UNCONTROLLED_CHECK_IDS)
     # Δ = Φ and h∘F = h, so h(Δ(s)) = h(s) = 0 on S: the reset lands on the guard (docs/math.md §2 caveat)
     assert st.pop("zeno_reset_clear") == "warn"
     assert set(st.values()) == {"pass"}
@@ -290,7 +291,7 @@ def test_non_cyclic_theta_still_gets_a_table() -> None:
     assert_allclose(ce.residual, abs(math.sin(ce.point["theta"])), rtol=1e-12)
     assert cert.check("vector_field_reversible").status == "undecided"
     assert cert.fix_dim is None and not cert.ok
-    assert [c.id for c in cert.checks] == list(CHECK_IDS)
+    assert [c.id for c in cert.checks] == list(UNCONTROLLED_CHECK_IDS)
 
 
 def test_singular_lagrangian_fails_regularity() -> None:
@@ -323,7 +324,7 @@ def test_to_dict_has_the_contract_keys() -> None:
     assert {"Lambda0_min", "Lambda1_min"} <= set(d["bounds"])
     for c in d["checks"]:
         assert {"id", "status", "method", "detail", "counterexample"} <= set(c)
-    assert [c["id"] for c in d["checks"]] == list(CHECK_IDS)
+    assert [c["id"] for c in d["checks"]] == list(UNCONTROLLED_CHECK_IDS)
 
 
 @pytest.mark.parametrize(("extra", "failing", "residual"), [

@@ -208,12 +208,12 @@ def test_the_reduction_has_a_budget() -> None:
 
 def test_the_certification_budget_reports_every_check_undecided() -> None:
     from hybridroute.checks.budget import certify_within_budget
-    from hybridroute.checks.registry import CHECK_IDS
+    from hybridroute.checks.registry import UNCONTROLLED_CHECK_IDS
     from hybridroute.symbolic.routh import reduce_spec
 
     spec = parse_spec(BASE, "h.yaml")
     cert = certify_within_budget(spec, reduce_spec(spec), budget=1e-6)
-    assert not cert.ok and len(cert.checks) == len(CHECK_IDS)
+    assert not cert.ok and len(cert.checks) == len(UNCONTROLLED_CHECK_IDS)
     assert all(c.status == "undecided" and "check budget" in c.detail for c in cert.checks)
 
 

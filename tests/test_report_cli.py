@@ -29,7 +29,7 @@ import pytest
 from typer.testing import CliRunner
 
 import hybridroute
-from hybridroute.checks import CHECK_IDS
+from hybridroute.checks.registry import UNCONTROLLED_CHECK_IDS
 from hybridroute.cli.main import app
 from hybridroute.report import run_report
 
@@ -128,7 +128,7 @@ def test_junit_testcases_and_failures(batch):
     good = suites["spring_pendulum.yaml"]
     names = [t.get("name") for t in good.iter("testcase")]
     assert names[:2] == ["spec", "certified"] and "simulation" in names and "expect: period" in names
-    assert sum(n.startswith("check: ") for n in names) == len(CHECK_IDS)  # one testcase per check of `check`
+    assert sum(n.startswith("check: ") for n in names) == len(UNCONTROLLED_CHECK_IDS)  # one testcase per check of `check`
     assert failures(good) == {}
     tilted = failures(suites["tilted.yml"])
     # tilted.yml has no expect: section: both fail on the defaults, which quote no expectation

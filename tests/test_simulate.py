@@ -186,12 +186,15 @@ def test_saltation_and_finite_differences_agree_on_every_shipped_spec(path: Path
     res = simulate(reduce_spec(spec))
     assert res.ok, res.outcome
     sp = res.spectrum
-    assert sp.DP.shape == (2 * len(spec.shape) - 1,) * 2
-    assert len(sp.monodromy) == 2 * len(spec.shape)
+    # a controlled spec is simulated on its zero dynamics: the map on W = Z ∩ S (docs/math.md §7)
+    k = 0 if spec.control is None else len(spec.control.actuated)
+    assert sp.DP.shape == (2 * (len(spec.shape) - k) - 1,) * 2
+    assert len(sp.monodromy) == (2 * len(spec.shape) if k == 0 else 0)
     # central differences with step rtol^(1/3): truncation and integration noise both ~rtol^(2/3) ~ 2e-7
     assert sp.fd_disagreement < 1e-5
     assert sp.eigen_disagreement < 1e-4
-    assert res.closure_error < 1e-7
+    if spec.expect is None or spec.expect.verdict != "not-periodic":  # a counterexample kept on purpose does not close
+        assert res.closure_error < 1e-7
 
 
 # -- Zeno ----------------------------------------------------------------------------------------

@@ -23,7 +23,7 @@ from hybridroute.vocab import CheckStatus, Evidence
 
 from .context import Context, result
 from .domain import Chart, box_points, find_chart, half_widths, project_onto_surface
-from .evidence import Decision, Pair, Point, compile_mpmath, decide, evaluate
+from .evidence import Decision, Pair, Point, compile_mpmath, decide, smallest_value
 from .result import CheckResult, Counterexample
 
 #: the ids this module decides; the §5 theorem holds on Z when they pass (with the other checks)
@@ -123,14 +123,7 @@ def decoupling_regular(ctx: Context) -> CheckResult:
                            "cannot be enforced there (no u solves y_ddot = 0)", Counterexample(names, 0.0, "det A"))
     d = ctx.domain
     fn = compile_mpmath(d.variables, [det])
-    smallest, used, skipped = None, 0, 0
-    for p in d.tp:
-        v = evaluate(fn, p, ctx.digits)
-        if v is None:
-            skipped += 1
-            continue
-        used += 1
-        smallest = abs(float(v[0])) if smallest is None else min(smallest, abs(float(v[0])))
+    smallest, _, used, skipped = smallest_value(fn, d.tp, ctx.digits, lambda v: abs(float(v[0])))
     constant = det.is_number
     where = f"; min |det A| = {smallest:.3g} at {used} points of TP around gamma*" if smallest is not None else ""
     text = (f"det A = {det} is a non-zero constant" if constant else f"det A(gamma*) = {abs(at_star):.6g}, not 0") + where

@@ -171,6 +171,29 @@ def evaluate(fn: Callable[..., list], point: Sequence[Any], digits: int) -> list
         return out
 
 
+def smallest_value(fn: Callable[..., list], points: Sequence[Point], digits: int,
+                   size: Callable[[list], float]) -> tuple[float | None, Point | None, int, int]:
+    """The smallest ``size(fn(point))`` over ``points``, for a check that a quantity does not vanish.
+
+    Returns:
+        (smallest, the point where it is, points used, points skipped because ``fn`` was not
+        finite and real there); smallest and point are None when no point could be used.
+    """
+    smallest: float | None = None
+    where: Point | None = None
+    used = skipped = 0
+    for p in points:
+        v = evaluate(fn, p, digits)
+        if v is None:
+            skipped += 1
+            continue
+        used += 1
+        value = size(v)
+        if smallest is None or value < smallest:
+            smallest, where = value, p
+    return smallest, where, used, skipped
+
+
 def residuals(pairs: Sequence[Pair], variables: Sequence[sympy.Symbol], points: Sequence[Point],
               names: Sequence[str], digits: int) -> Numeric:
     """Evaluate every pair at every point; the worst relative failure is the counterexample."""

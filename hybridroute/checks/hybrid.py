@@ -10,7 +10,7 @@ from hybridroute.timebox import timeboxed
 from hybridroute.vocab import CheckStatus, Evidence
 
 from .context import Context, result
-from .evidence import Pair, compile_mpmath, evaluate
+from .evidence import Pair, compile_mpmath, smallest_value
 from .result import CheckResult, Counterexample
 
 
@@ -57,16 +57,8 @@ def guard_regular(ctx: Context) -> CheckResult:
     d = ctx.domain
     # numeric: |∇h| at the sampled points of S
     fn = compile_mpmath(d.variables, grad)
-    smallest, where, used, skipped = None, None, 0, 0
-    for p in d.surface:
-        v = evaluate(fn, p, ctx.digits)
-        if v is None:
-            skipped += 1
-            continue
-        used += 1
-        norm = float(sum(x * x for x in v)) ** 0.5
-        if smallest is None or norm < smallest:
-            smallest, where = norm, p
+    smallest, where, used, skipped = smallest_value(fn, d.surface, ctx.digits,
+                                                    lambda v: float(sum(x * x for x in v)) ** 0.5)
     near = f"min |grad h| = {smallest:.3g} at {used} points of S" if smallest is not None else "no point of S"
     # symbolic: a constant non-zero component, or no common zero of h and ∇h
     if any(g.is_number and g != 0 for g in grad):

@@ -237,3 +237,5 @@ register(Check("hybrid_invariant", 210, lambda run: control.hybrid_invariant(run
 
 #: the ids of every registered check, in table order
 CHECK_IDS = REGISTRY.ids
+#: the ids of the checks of a spec without ``control:`` (the rest apply to controlled specs only)
+UNCONTROLLED_CHECK_IDS = tuple(c.id for c in REGISTRY.checks if c.applies is None)
