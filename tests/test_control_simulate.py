@@ -174,3 +174,19 @@ def test_even_constraint_is_certified_with_gamma_one() -> None:
     assert cert.ok and cert.theorem is not None and "applies" in cert.theorem
     assert "Gamma = 1" in cert.check("input_reversal").detail  # C = (0, 0, 1/m, 0) and DPhi C = -C by hand
     assert cert.fix_dim == 1 and cert.reset_rank == 1
+
+
+def test_family_over_phi_dot_and_b_stays_on_Z_and_matches_the_quadrature(slip_hzd) -> None:  # type: ignore[no-untyped-def]
+    from hybridroute.family.grid import Axis, free_components
+    from hybridroute.family.run import run_family
+    from hybridroute.numeric.compile import compiled_model
+
+    model = compiled_model(slip_hzd)
+    # on Z ∩ Fix(Phi) = {phi = 0, xi = a, xi_dot = 0} only phi_dot is free: xi is fixed by Z
+    assert free_components(model) == ("phi_dot",)
+    fam = run_family(model, [Axis("phi_dot", 0.8, 1.2, 2), Axis("b", 0.3, 0.5, 2)])
+    for m in fam.members:
+        w, b = m.point["phi_dot"], m.point["b"]
+        assert m.outcome == "periodic"
+        assert m.t_impact == pytest.approx(quadrature_impact_time(w, A, b), rel=1e-8)  # as in the first test
+        assert len(m.eigenvalues) == 1 and abs(complex(*m.eigenvalues[0]) - 1) < 1e-6  # P = id on W
