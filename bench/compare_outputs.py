@@ -15,6 +15,7 @@ compared key by key:
   disagreements, ~1e-10..1e-7) change by their own size, which stays below ATOL;
 * numbers quoted inside strings likewise (the words must be equal);
 * keys present in only one version are listed (a deliberate addition or removal shows here);
+* a spec the base version refuses (one that uses a section this version adds) is listed, not compared;
 * timing keys ("seconds") are ignored.
 
 Prints every difference and a summary line; exits 1 when a value differs beyond the tolerance.
@@ -45,6 +46,8 @@ def run(command: str, spec: Path, tree: Path) -> Any:
     env = dict(os.environ, HYBRIDROUTE_NO_CACHE="1", COLUMNS="120", PYTHONPATH=str(tree))
     proc = subprocess.run([sys.executable, "-m", "hybridroute", command, f"specs/{spec.name}", "--json"],
                           cwd=tree, env=env, capture_output=True, text=True, check=False)
+    if not proc.stdout.strip():  # the spec was refused (exit 2): e.g. a section the base does not know
+        return None
     return json.loads(proc.stdout)
 
 
@@ -89,13 +92,17 @@ def main() -> int:
         try:
             for spec in specs:
                 shutil.copyfile(spec, tree / "specs" / spec.name)
-            diffs = extras = 0
+            diffs = extras = skipped = 0
             for spec in specs:
                 for command in COMMANDS:
                     out: list[str] = []
                     extra: list[str] = []
-                    compare(run(command, spec, ROOT), run(command, spec, tree), f"{spec.stem} {command}",
-                            out, extra)
+                    new, old = run(command, spec, ROOT), run(command, spec, tree)
+                    if old is None and new is not None:  # a spec using what this change adds
+                        print(f"NEW     {spec.stem} {command}: the base version refuses the spec; not compared")
+                        skipped += 1
+                        continue
+                    compare(new, old, f"{spec.stem} {command}", out, extra)
                     for line in out:
                         print("DIFFERS ", line)
                     for line in extra:
@@ -106,7 +113,8 @@ def main() -> int:
             subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(tree)], check=False,
                            capture_output=True)
     print(f"{len(specs)} specs x {len(COMMANDS)} commands: {diffs} values differ beyond "
-          f"atol {ATOL:g} + rtol {RTOL:g}, {extras} keys in one version only")
+          f"atol {ATOL:g} + rtol {RTOL:g}, {extras} keys in one version only, {skipped} runs only this "
+          "version can read")
     return 1 if diffs else 0
 
 
