@@ -40,3 +40,18 @@ control:
 fixed_point:          # phi = 0, xi_dot = psi_dot = 0 from Phi(s) = s; xi = a + c*psi**2 from Z
   psi: 0.2
   phi_dot: 1.0
+# Expected from docs/math.md §7 and §5, not from hybridroute's output: Z ∩ Fix(Phi) = {phi = 0, psi_dot = 0,
+# xi = a + c psi**2, xi_dot = 0} has r = dim Fix(Phi|Z) = 2 (psi, phi_dot); Delta = Phi on W and Phi(W) = W,
+# so P∘P = id on W and its 2(n - k) - 1 = 3 eigenvalues are ±1 (Lambda1 = 3, Lambda0 = 0); Delta = Phi is
+# invertible, so beta = rank(DDelta|TW) = 3.
+expect:
+  Lambda0: 0
+  Lambda1: 3
+  fix_dim: 2
+  reset_rank: 3
+  certified: true
+  verdict: neutrally-stable
+  checks:
+    zero_dynamics_Phi_invariant: pass
+    hybrid_invariant: pass
+    zeno_reset_clear: warn
