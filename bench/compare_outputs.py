@@ -98,7 +98,8 @@ def main() -> int:
                     out: list[str] = []
                     extra: list[str] = []
                     new, old = run(command, spec, ROOT), run(command, spec, tree)
-                    if old is None and new is not None:  # a spec using what this change adds
+                    refused = old is None or isinstance(old, dict) and old.get("spec") is None  # check's error object
+                    if refused and new is not None:  # a spec using what this change adds
                         print(f"NEW     {spec.stem} {command}: the base version refuses the spec; not compared")
                         skipped += 1
                         continue
