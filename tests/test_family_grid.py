@@ -14,7 +14,12 @@ from hybridroute.cache import load_model, reduce_file
 from hybridroute.family.grid import Axis, FamilyInputError, Grid, check_names, free_components, parse_vary
 from hybridroute.symbolic.involution import fixed_set
 
-SPECS = [*shipped_specs(), ROOT / "tests" / "specs" / "gain_oscillators.yaml"]
+SPECS = [*(p for p in shipped_specs() if "control:" not in p.read_text()), ROOT / "tests" / "specs" / "gain_oscillators.yaml"]
+#: controlled specs: the family lives on Z ∩ Fix(Phi) (docs/math.md §7); the components that vary on it,
+#: by hand: Fix(Phi) frees (xi, phi_dot) for the SLIP and Z fixes xi = h(0) = a; for the tail Fix(Phi) frees
+#: (xi, psi, phi_dot) and Z ties xi = a + c psi**2, which varies with psi at psi* = 0.2 (2 c psi* != 0)
+CONTROLLED = {"slip_hzd.yaml": ("phi_dot",), "slip_hzd_asymmetric.yaml": ("phi_dot",),
+              "slip_hzd_tail.yaml": ("xi", "psi", "phi_dot")}
 
 
 @pytest.mark.parametrize("path", SPECS, ids=lambda p: p.stem)
@@ -29,6 +34,15 @@ def test_free_components_are_the_parametrisation_s(path) -> None:
                                                       for n in param.free)]
     given = dict(zip(param.free, values, strict=True))
     assert_allclose(start_state(model.bind(), model, given), param(*values), atol=1e-12)
+
+
+@pytest.mark.parametrize("name", sorted(CONTROLLED))
+def test_free_components_of_a_controlled_spec_are_those_of_Z_and_Fix_Phi(name: str) -> None:
+    model = load_model(ROOT / "specs" / name)
+    assert free_components(model) == CONTROLLED[name]
+    if name == "slip_hzd_tail.yaml":  # xi and psi are one coordinate of Z ∩ Fix(Phi): not both axes
+        with pytest.raises(FamilyInputError, match="not independent"):
+            check_names(model, ["xi", "psi"], "--vary")
 
 
 def test_dependent_components_together() -> None:
