@@ -145,3 +145,8 @@ def test_the_heyoka_engine_from_the_command_line_gives_the_scipy_members(tmp_pat
         assert b["period"] == pytest.approx(a["period"], rel=1e-9)
     bad = CliRunner().invoke(app, [*args, "--engine", "heyoka", "--scheduler", "tcp://127.0.0.1:1"])
     assert bad.exit_code == 2
+    # a controlled spec: its members are hybrid zero dynamics, which the heyoka engine does not
+    # integrate (it would integrate the uncontrolled field): refused before anything runs
+    hzd = CliRunner().invoke(app, ["family", str(ROOT / "specs" / "slip_hzd.yaml"), "--vary", "phi_dot=0.9:1.1:2",
+                                   "--engine", "heyoka", "--jobs", "1"])
+    assert hzd.exit_code == 2 and "hybrid zero dynamics" in hzd.stderr and "Traceback" not in hzd.output

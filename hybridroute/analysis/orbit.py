@@ -86,7 +86,8 @@ class OrbitJudgement:
 
 def judge_orbit(options: SimulationOptions, start: Array, reading: RunReading, *, n: int, fix_dim: int,
                 s_minus: Array | None, beta: int | None, reset_holds_near_impact: bool | None,
-                early: float | None, return_residual: float | None, failed: bool) -> OrbitJudgement:
+                early: float | None, return_residual: float | None, failed: bool,
+                z_invariant: bool | None = True) -> OrbitJudgement:
     """:func:`hybridroute.symbolic.theorem.bounds_for` (the rule ``check`` uses too) and
     :func:`hybridroute.analysis.verdict.not_periodic` of a run's reading.
 
@@ -97,10 +98,11 @@ def judge_orbit(options: SimulationOptions, start: Array, reading: RunReading, *
         early: the first crossing of S against the guard direction before the impact, or None.
         return_residual: |P(s⁻) − s⁻| of the spectrum, None without one.
         failed: the run or the spectrum's flows ended in a failure (no period then).
+        z_invariant: for the hybrid zero dynamics, whether Φ(Z) ⊂ Z (True without control).
     """
     bounds = bounds_for(OrbitFacts(n=n, r=fix_dim, beta=beta, reset_holds_near_impact=reset_holds_near_impact,
                                    impact=s_minus is not None, crosses_before_impact=early is not None,
-                                   momentum_conserved=not reading.mu_changes))
+                                   momentum_conserved=not reading.mu_changes, z_invariant=z_invariant))
     why = not_periodic(options, start, early, return_residual, s_minus, list(reading.closure), reading.multiple)
     period = None if why or failed or reading.multiple is None else reading.period_time
     return OrbitJudgement(bounds, tuple(why), period)

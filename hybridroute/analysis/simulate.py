@@ -26,7 +26,7 @@ from hybridroute.errors import UsageError
 from hybridroute.flow.hybrid import HybridRun, run_hybrid, sample_trajectory
 from hybridroute.flow.outcomes import FlowFailure
 from hybridroute.flow.search import crossing_against_direction
-from hybridroute.numeric.model import CompiledSystem, NumericModel, finite_value
+from hybridroute.numeric.model import CompiledSystem, NumericModel, ZeroDynamicsSystem, finite_value
 from hybridroute.numeric.system import Array, HybridSystem
 from hybridroute.options import SimulationOptions
 from hybridroute.poincare.impact import reset_condition, reset_rank
@@ -153,13 +153,24 @@ def simulate(system: ReducedSystem | NumericModel, periods: int | None = None, t
         warnings.append(f"gamma crosses S against the '{hs.direction}' direction at t = {early:.10g}, before the "
                         "impact: its mirror image under Phi is an impact of the flow from Delta(s-), which therefore "
                         "does not return to gamma* as the period theorem needs (docs/math.md §4).")
-    # the one rule that check and every family engine use too (analysis/orbit.py)
-    judged = judge_orbit(options, start, reading, n=hs.n, fix_dim=fix_dim, s_minus=s_minus, beta=beta,
+    # the one rule that check and every family engine use too (analysis/orbit.py); for the hybrid
+    # zero dynamics the bounds are those of the system on Z, n − k shape coordinates
+    n_free = hs.n - hs.k if isinstance(hs, ZeroDynamicsSystem) else hs.n
+    judged = judge_orbit(options, start, reading, n=n_free, fix_dim=fix_dim, s_minus=s_minus, beta=beta,
                          reset_holds_near_impact=None if rc is None else rc.holds_near_impact, early=early,
                          return_residual=None if spectrum is None else spectrum.return_residual,
-                         failed=outcome is not None)
+                         failed=outcome is not None, z_invariant=_phi_keeps_z(hs, s_minus, mu0, options))
     if judged.not_periodic and spectrum is not None:
         spectrum = replace(spectrum, verdict=Verdict.not_periodic)
+    trajectory = sample_trajectory(hs, run, model.cyclic)
+    control = None
+    if isinstance(hs, ZeroDynamicsSystem):
+        from .control import measure_control
+
+        clock = time.perf_counter()
+        control = measure_control(model, hs, run, trajectory, start, mu0, None if outcome else s_minus, options,
+                                  dict(parameters) if parameters else None, tolerance)
+        timings["closed_loop"] = time.perf_counter() - clock
     return SimulationResult(
         spec=model.name, file=model.file, periods=options.periods, options=options,
         state_names=hs.state_names, outcome=outcome, zeno=run.zeno, t_impact=t_i, impact_state=s_minus,
@@ -170,10 +181,21 @@ def simulate(system: ReducedSystem | NumericModel, periods: int | None = None, t
         reset=rc, reversibility_residual=_reversibility(hs, run), theta_advance=reading.theta_advance,
         mu_sequence=tuple(seg.mu for seg in run.segments), impacts=tuple(run.impacts), spectrum=spectrum,
         fix_dim=fix_dim, beta=beta, bounds=judged.bounds, warnings=tuple(warnings),
-        trajectory=sample_trajectory(hs, run, model.cyclic), timings=timings, crossing_before_impact=early,
+        trajectory=trajectory, timings=timings, crossing_before_impact=early,
         not_periodic=judged.not_periodic, start=tuple(float(v) for v in start), mu=mu0,
-        parameters=(hs.parameters if isinstance(hs, CompiledSystem) else {}),
+        parameters=(hs.parameters if isinstance(hs, CompiledSystem) else {}), control=control,
     )
+
+
+def _phi_keeps_z(system: HybridSystem, s_minus: Array | None, mu: float, options: SimulationOptions) -> bool | None:
+    """For the hybrid zero dynamics: whether Φ(s⁻) is on Z, to integration accuracy (the orbit
+    stays on Z to about that; 1e3 × the local tolerance, as for Δ(s⁻) on S). True when there is no Z."""
+    if not isinstance(system, ZeroDynamicsSystem):
+        return True
+    if s_minus is None:
+        return None
+    off = float(np.max(np.abs(system.outputs(system.phi(s_minus), mu))))
+    return off <= 1e3 * (options.atol + options.rtol * (1 + float(np.linalg.norm(s_minus))))
 
 
 def _model_of(system: ReducedSystem) -> NumericModel:
@@ -196,6 +218,8 @@ def start_state(system: HybridSystem, model: NumericModel,
             point that is not (and cannot be completed to a point) in Fix(Φ).
     """
     names = system.state_names
+    if isinstance(system, ZeroDynamicsSystem):
+        return _start_on_z(system, model, fixed_point)
     if fixed_point is None:
         return np.array(model.fixed_point, dtype=float)
     if isinstance(fixed_point, Mapping):
@@ -226,8 +250,54 @@ def start_state(system: HybridSystem, model: NumericModel,
     return s
 
 
+def _start_on_z(system: ZeroDynamicsSystem, model: NumericModel,
+                fixed_point: Mapping[str, float] | Sequence[float] | None) -> Array:
+    """γ* in Z ∩ Fix(Φ) for the hybrid zero dynamics (docs/math.md §7): the given components
+    (by default the spec's unactuated ones) are kept, the others are solved from Φ(s) = s,
+    y(s) = 0, ẏ(s) = 0 by Gauss–Newton from the spec's γ* (at other parameter values Z moves, and
+    γ* with it). A full state must lie in Z ∩ Fix(Φ) as given."""
+    names = system.state_names
+    actuated = {name[len("u_"):] for name in model.inputs}
+    s = np.array(model.fixed_point, dtype=float)
+    given: list[int]
+    if fixed_point is None:
+        given = [i for i, n in enumerate(names) if n.removesuffix("_dot") not in actuated]
+    elif isinstance(fixed_point, Mapping):
+        unknown = [k for k in fixed_point if k not in names]
+        if unknown:
+            raise UsageError(f"fixed_point: {', '.join(map(str, unknown))} not in the state ({', '.join(names)})")
+        given = [names.index(k) for k in fixed_point]
+        for k, v in fixed_point.items():
+            s[names.index(k)] = finite_value(v, f"fixed_point.{k}")
+    else:
+        s = np.array([finite_value(v, "fixed_point") for v in fixed_point], dtype=float)
+        if s.shape != (len(names),):
+            raise UsageError(f"fixed_point: {len(s)} values for a state of dimension {len(names)} "
+                             f"({', '.join(names)})")
+        given = list(range(len(names)))
+    free = [i for i in range(len(names)) if i not in given]
+    mu = model.mu0
+
+    def residual(s: Array) -> Array:
+        return np.concatenate([system.phi(s) - s, system.outputs(s, mu)])
+
+    for _ in range(20):
+        r = residual(s)
+        if not free or float(np.linalg.norm(r)) <= FIX_TOL * (1 + float(np.linalg.norm(s))):
+            break
+        J = np.vstack([system.phi_jac(s) - np.eye(len(s)), system.outputs_jac(s, mu)])[:, free]
+        step, *_ = np.linalg.lstsq(J, -r, rcond=None)
+        s[free] += step
+    miss = float(np.linalg.norm(residual(s)))
+    if miss > FIX_TOL * (1 + float(np.linalg.norm(s))):
+        raise UsageError(f"fixed_point: the point is not in Z ∩ Fix(Phi) (|(Phi(s) - s, y, y_dot)| = {miss:.3g}); "
+                         "give unactuated components that determine a point of it, see docs/math.md §7")
+    return s
+
+
 def fix_dimension(system: HybridSystem, start: Array) -> int:
-    """r = dim Fix(Φ) at γ* = rank(I + DΦ(γ*)) (docs/math.md §3), by SVD.
+    """r = dim Fix(Φ) at γ* = rank(I + DΦ(γ*)) (docs/math.md §3), by SVD; for the hybrid zero
+    dynamics, dim Fix(Φ|_Z), the dimension of the intersection of that eigenspace with TZ.
 
     DΦ is an involution at a fixed point of Φ, so its +1 eigenspace, the tangent space of
     Fix(Φ), is the range of I + DΦ. DΦ is evaluated from its exact derivative, so a structural
@@ -237,11 +307,23 @@ def fix_dimension(system: HybridSystem, start: Array) -> int:
 
 
 def fix_dimensions(system: HybridSystem, starts: Sequence[Array]) -> list[int]:
-    """:func:`fix_dimension` at each γ* of ``starts`` (one stacked SVD: the same LAPACK call per matrix)."""
+    """:func:`fix_dimension` at each γ* of ``starts`` (one stacked SVD: the same LAPACK call per matrix).
+
+    For the hybrid zero dynamics, dim Fix(Φ|_Z) = dim(T Fix(Φ) ∩ TZ) = r + dim TZ − rank [T Fix(Φ), TZ]
+    (docs/math.md §7).
+    """
     if not len(starts):
         return []
-    sv = np.linalg.svd(np.stack([np.eye(system.dim) + system.phi_jac(s) for s in starts]), compute_uv=False)
-    return [int(np.sum(row > FIX_RANK_RTOL * max(1.0, float(row[0])))) for row in sv]
+    u, sv, _ = np.linalg.svd(np.stack([np.eye(system.dim) + system.phi_jac(s) for s in starts]))
+    dims = [int(np.sum(row > FIX_RANK_RTOL * max(1.0, float(row[0])))) for row in sv]
+    if not isinstance(system, ZeroDynamicsSystem):
+        return dims
+    out = []
+    for basis, r, s in zip(u, dims, starts, strict=True):
+        tz = system.tangent_basis(s, system.model.mu0)
+        both = np.linalg.svd(np.column_stack([basis[:, :r], tz]), compute_uv=False)
+        out.append(r + tz.shape[1] - int(np.sum(both > FIX_RANK_RTOL * max(1.0, float(both[0])))))
+    return out
 
 
 def _return_time(system: HybridSystem, run: HybridRun, star: Array, mu: float) -> tuple[float, float] | None:

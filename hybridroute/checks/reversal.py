@@ -108,6 +108,16 @@ def fixed_point_valid(ctx: Context) -> CheckResult:
                            f"Phi(gamma*) differs from gamma* by {worst:.3g} in {worst_name}: gamma* is not in Fix(Phi)",
                            Counterexample(names, worst, worst_name))
     extra = ""
+    if ctx.system is not None and ctx.system.control is not None:  # γ* ∈ Z ∩ Fix(Φ) (docs/math.md §7)
+        from .control import off_z
+
+        outside = off_z(ctx)
+        if outside is not None:
+            label, value = outside
+            return CheckResult("fixed_point_valid", CheckStatus.failed, Evidence.symbolic,
+                               f"gamma* is in Fix(Phi) but not on Z ({label} = {value:.3g}): it is not in Z ∩ Fix(Phi)",
+                               Counterexample(names, value, label))
+        extra = "; gamma* is on Z"
     if ctx.system is not None:
         system = ctx.system
         if system.mass_matrix_form:  # X(γ*) by solving M ẍ = f there: no X as expressions
@@ -127,6 +137,6 @@ def fixed_point_valid(ctx: Context) -> CheckResult:
                                "gamma* is in Fix(Phi) but lies on S (h(gamma*) = 0): the first crossing is "
                                "decided by the guard direction", None)
         how = " (M x_ddot = f solved there)" if system.mass_matrix_form else ""
-        extra = f"; X(gamma*) is finite{how}, h(gamma*) = {float(h):.6g}"
+        extra += f"; X(gamma*) is finite{how}, h(gamma*) = {float(h):.6g}"
     return CheckResult("fixed_point_valid", CheckStatus.passed, Evidence.symbolic,
                        "Phi(gamma*) = gamma* exactly" + extra, None)

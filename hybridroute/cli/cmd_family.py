@@ -99,6 +99,9 @@ def family(
         raise FamilyInputError("--engine heyoka runs on local processes (--jobs); --scheduler takes the scipy engine")
     model = load_model(spec)
     options = dataclasses.replace(model.options, periods=periods or 1)
+    if engine_name == "heyoka" and model.controlled:
+        raise FamilyInputError(f"{spec}: --engine heyoka does not integrate the hybrid zero dynamics of a "
+                               "controlled spec (control:); use --engine scipy (docs/family.md)")
     if engine_name == "heyoka":
         from hybridroute.cache import reduce_file
         from hybridroute.family.heyoka_engine import HeyokaEngine

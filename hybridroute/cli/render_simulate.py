@@ -115,9 +115,13 @@ def simulation_blocks(r: SimulationResult, written: list[Path] | None = None,
          f"{r.reset.tol:.1e}; {'holds' if r.reset.holds_near_impact else 'not'} near s- on S)"),
         ("impacts", str(len(r.impacts))),
         ("mu sequence", ", ".join(f"{m:.10g}" for m in r.mu_sequence[:6]) + (" ..." if len(r.mu_sequence) > 6 else "")),
-        ("r = dim Fix(Phi)", str(r.fix_dim)),
-        ("beta = rank DDelta|TS", "-" if r.beta is None else str(r.beta)),
+        ("r = dim Fix(Phi|Z)" if r.control else "r = dim Fix(Phi)", str(r.fix_dim)),
+        ("beta = rank DDelta|TW" if r.control else "beta = rank DDelta|TS", "-" if r.beta is None else str(r.beta)),
     ]
+    if r.control is not None:
+        rows.insert(0, ("system", "hybrid zero dynamics on Z (the closed loop with u*; docs/math.md §7)"))
+        rows += [("max |y|, |y_dot| along the orbit", f"{_e(r.control.max_output)}, {_e(r.control.max_output_rate)}"),
+                 ("peak |u|", _g(r.control.peak_input))]
     if is_periodic(r):  # "per period" needs a period
         rows.insert(5, ("theta advance per period", _g(r.theta_advance)))
     if r.impact_state is not None:
@@ -136,8 +140,9 @@ def simulation_blocks(r: SimulationResult, written: list[Path] | None = None,
     sp = r.spectrum
     if sp is not None:
         at = " of DP at s-, which is NOT a fixed point of P" if r.not_periodic else ""
+        section = "W -> W (W = Z ∩ S)" if r.control else "S -> S"
         blocks.append(Table(
-            f"Poincare map P: S -> S, {plural(sp.DP.shape[0], 'eigenvalue')}{at} (variational + saltation)",
+            f"Poincare map P: {section}, {plural(sp.DP.shape[0], 'eigenvalue')}{at} (variational + saltation)",
             (("lambda (DP)", "left"), ("|lambda|", "right")),
             tuple((f"{v.real:+.10f} {v.imag:+.10f}i", f"{abs(v):.10f}") for v in sp.eigenvalues)))
         mono = ", ".join(f"{v.real:+.6f}{v.imag:+.6f}i" for v in sp.monodromy)
@@ -161,5 +166,30 @@ def simulation_blocks(r: SimulationResult, written: list[Path] | None = None,
         style = {"unstable": "bold red", "asymptotically-stable": "bold green"}.get(sp.verdict, "bold yellow")
         lines.append((f"verdict: {sp.verdict}\n", style))
         blocks.append(Lines(tuple(lines)))
+    if r.control is not None and r.control.closed_loop is not None:
+        blocks += _closed_loop_blocks(r)
     blocks += [Lines(((f"wrote {p}", ""),), markup=True) for p in written or []]
+    return blocks
+
+
+def _closed_loop_blocks(r: SimulationResult) -> list[Block]:
+    """The full-order closed loop y_ddot = -kp y - kd y_dot: its spectrum on S, and the run off Z."""
+    assert r.control is not None and r.control.closed_loop is not None
+    cl = r.control.closed_loop
+    blocks: list[Block] = []
+    kp, kd = cl.gains
+    if cl.poincare is not None:
+        blocks.append(Table(
+            f"full-order closed loop (kp = {kp:g}, kd = {kd:g}): P: S -> S, "
+            f"{plural(cl.poincare.DP.shape[0], 'eigenvalue')} (measured; not reversible off Z)",
+            (("lambda (DP)", "left"), ("|lambda|", "right")),
+            tuple((f"{v.real:+.10f} {v.imag:+.10f}i", f"{abs(v):.10f}") for v in cl.poincare.eigenvalues)))
+        blocks.append(_line(f"finite differences: eigenvalues within {cl.poincare.eigen_disagreement:.2e}; "
+                            f"verdict: {cl.poincare.verdict}"))
+    if cl.failure:
+        blocks.append(_line(f"closed loop: {cl.failure}", "yellow"))
+    if cl.converged is not None:
+        word = "converges to Z" if cl.converged else "does NOT converge to Z"
+        blocks.append(_line(f"from a start off Z (|(y, y_dot)| = {_e(cl.perturbation)}): {word}; max |(y, y_dot)| "
+                            f"over the last period {_e(cl.max_output_error)}; peak |u| {_g(cl.peak_input)}"))
     return blocks
