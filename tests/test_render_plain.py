@@ -36,8 +36,13 @@ def test_simulation_summaries_are_what_rich_draws(spec, monkeypatch):
         ours = render_plain.render(blocks, width)
         if ours is not None:
             assert ours == drawn_by_rich(blocks, width, monkeypatch), width
-    # the widths of a log (LOG_WIDTH) and of a wide terminal's COLUMNS are drawn here, not by rich
-    assert render_plain.render(blocks, 120) is not None and render_plain.render(blocks, 200) is not None
+    # the widths of a log (LOG_WIDTH) and of a wide terminal's COLUMNS are drawn here, not by rich,
+    # unless the summary's panel itself is wider (a long s- row: six coordinates of slip_hzd_tail),
+    # which rich folds: a panel is its two columns, their gap of 2, and a border and padding of 2 each side
+    grid = next(b for b in blocks if isinstance(b, render_plain.Grid))
+    panel = max(len(k) for k, _ in grid.rows) + 2 + max(len(v) for _, v in grid.rows) + 4
+    for width in (120, 200):
+        assert (render_plain.render(blocks, width) is not None) == (panel <= width), (width, panel)
 
 
 #: characters that exercise the rules: spaces to break at, runs to fold, rich's one-cell Latin and

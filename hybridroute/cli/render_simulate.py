@@ -140,7 +140,8 @@ def simulation_blocks(r: SimulationResult, written: list[Path] | None = None,
     sp = r.spectrum
     if sp is not None:
         at = " of DP at s-, which is NOT a fixed point of P" if r.not_periodic else ""
-        section = "W -> W (W = Z ∩ S)" if r.control else "S -> S"
+        # ASCII, like the rest of the summary: the plain writer then draws it without rich (docs/architecture.md)
+        section = "W -> W (W: S on Z)" if r.control else "S -> S"
         blocks.append(Table(
             f"Poincare map P: {section}, {plural(sp.DP.shape[0], 'eigenvalue')}{at} (variational + saltation)",
             (("lambda (DP)", "left"), ("|lambda|", "right")),
