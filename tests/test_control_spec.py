@@ -91,3 +91,20 @@ def test_fixed_point_off_Z_is_refused(tmp_path: Path) -> None:
     result = CliRunner().invoke(app, ["reduce", str(path)])
     assert result.exit_code == EXIT_INPUT
     assert result.stderr.startswith(f"{path}:36:3: fixed_point: the given components are not in Z ∩ Fix(Phi)")
+
+
+def test_a_declared_family_lives_in_Z_and_Fix_Phi(tmp_path: Path) -> None:
+    # Fix(Phi) = {phi = 0, xi_dot = 0} leaves xi and phi_dot free, but on Z xi = h(0) = a: the family of
+    # the hybrid zero dynamics has phi_dot (and the parameters, which move Z) only. The section is
+    # appended after the last line (BASE has 61 lines: the family key is line 62, its vary item line 63,
+    # column 10, after the 9 characters of "  vary: [").
+    assert len(BASE) == 61
+    good = variant({61: BASE[60] + "\nfamily:\n  vary: [phi_dot=0.9:1.1:3]"})
+    spec = parse_spec(good, "good.yaml")
+    assert spec.family is not None and [a.name for a in spec.family.vary] == ["phi_dot"]
+    path = tmp_path / "xi.yaml"
+    path.write_text(variant({61: BASE[60] + "\nfamily:\n  vary: [xi=0.85:0.95:3]"}))
+    result = CliRunner().invoke(app, ["reduce", str(path)])
+    assert result.exit_code == EXIT_INPUT and "Traceback" not in result.stderr + result.stdout
+    [line] = result.stderr.splitlines()
+    assert line.startswith(f"{path}:63:10: family.vary[0]: ") and "'xi'" in line

@@ -126,6 +126,28 @@ def projector(phi_jacobian: np.ndarray) -> np.ndarray:
     return 0.5 * (np.eye(J.shape[0]) + J)
 
 
+#: singular values below this (relative to max(1, σ_max)) count as 0 in :func:`on_z` (the matrices
+#: are exact derivatives evaluated in double precision: a structural zero is at rounding level)
+RANK_RTOL = 1e-10
+
+
+def on_z(P: np.ndarray, outputs_jacobian: np.ndarray) -> np.ndarray:
+    """The orthogonal projector onto T Fix(Φ) ∩ TZ, from the projector ``P`` onto T Fix(Φ) and the
+    Jacobian of the outputs (y, ẏ) at γ* (TZ is its kernel): a controlled system's family lives in
+    Z ∩ Fix(Φ) (docs/math.md §7)."""
+
+    def rank(sv: np.ndarray) -> int:
+        return int(np.sum(sv > RANK_RTOL * max(1.0, float(sv[0])))) if sv.size else 0
+
+    u, sv, _ = np.linalg.svd(P)
+    E = u[:, :rank(sv)]  # a basis of T Fix(Φ)
+    _, sg, vt = np.linalg.svd(np.atleast_2d(np.asarray(outputs_jacobian, dtype=float) @ E))
+    Q = E @ vt[rank(sg):].T  # the vectors of T Fix(Φ) that the outputs' derivative annihilates
+    if Q.size:
+        Q = np.linalg.qr(Q)[0]
+    return Q @ Q.T
+
+
 def free_of(state_names: Sequence[str], P: np.ndarray) -> tuple[str, ...]:
     """The components of γ* that are free in Fix(Φ): those whose row of the projector ``P`` is not zero."""
     scale = max(1.0, float(np.abs(P).max()))
@@ -174,4 +196,4 @@ def overlap_problems(varied: Sequence[str], solved: Sequence[str]) -> list[NameP
 
 
 __all__ = ["AXIS_SYNTAX", "MAX_MEMBERS", "MU", "Axis", "FamilyInputError", "NameProblem", "axis_problem", "free_of",
-           "grid_problem", "name_problems", "overlap_problems", "parse_vary", "projector"]
+           "grid_problem", "name_problems", "on_z", "overlap_problems", "parse_vary", "projector"]

@@ -13,9 +13,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hybridroute.numeric.model import NULL_RTOL, NumericModel, ZeroDynamicsSystem, null_space
+from hybridroute.numeric.model import NumericModel, ZeroDynamicsSystem
 
-from .axes import Axis, FamilyInputError, free_of, name_problems, parse_vary, projector
+from .axes import Axis, FamilyInputError, free_of, name_problems, on_z, parse_vary, projector
 
 
 def free_components(model: NumericModel) -> tuple[str, ...]:
@@ -33,13 +33,7 @@ def _projector(model: NumericModel) -> np.ndarray:
     P = projector(hs.phi_jac(star))
     if not isinstance(hs, ZeroDynamicsSystem):
         return P
-    # vectors v = E a with E a basis of T Fix(Φ) that lie in TZ: outputs_jac · E a = 0
-    u, sv, _ = np.linalg.svd(P)
-    E = u[:, : int(np.sum(sv > NULL_RTOL * max(1.0, float(sv[0]))))]
-    Q = E @ null_space(hs.outputs_jac(star, model.mu0) @ E)
-    if Q.size:
-        Q = np.linalg.qr(Q)[0]
-    return Q @ Q.T
+    return on_z(P, hs.outputs_jac(star, model.mu0))
 
 
 def check_names(model: NumericModel, names: Sequence[str], where: str) -> None:

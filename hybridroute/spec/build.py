@@ -238,7 +238,8 @@ class _Builder:
         expect = self.expectations(data, param_names, values)
         family = read_family(self, data, str(data.get("name") or self.default_name), [symbols[n] for n in
                              [*shape, *(c + "_dot" for c in shape)]], [n for n, _ in params], involution, fixed,
-                             param_names, values) if coords else None
+                             param_names, values,
+                             None if control is None else z_equations(symbols, control, values)) if coords else None
         name = data.get("name") or self.default_name
         if self.problems:
             raise self.error()
@@ -413,13 +414,8 @@ class _Builder:
             given[str(key)] = v
         if not ok:
             return None, frozenset(given)
-        constraints: tuple[sympy.Expr, ...] = ()
-        if control is not None:  # γ* in Z ∩ Fix(Φ) (docs/math.md §7)
-            y, ydot = virtual_outputs(
-                tuple(symbols[a] for a in control.actuated), tuple(symbols[a + "_dot"] for a in control.actuated),
-                tuple(symbols[u] for u in control.unactuated), tuple(symbols[u + "_dot"] for u in control.unactuated),
-                control.constraints)
-            constraints = tuple(e.subs(values) for e in y + ydot)
+        # γ* in Z ∩ Fix(Φ) with control (docs/math.md §7)
+        constraints = () if control is None else z_equations(symbols, control, values)
         completed = fixed_point_completion(
             tuple(symbols[c] for c in shape), tuple(symbols[c + "_dot"] for c in shape),
             tuple(e.subs(values) for e in involution), {symbols[k]: v for k, v in given.items()},
@@ -530,3 +526,14 @@ def _closest(name: str, candidates: list[str]) -> str | None:
 
     m = difflib.get_close_matches(name, candidates, n=1, cutoff=0.6)
     return m[0] if m else None
+
+
+def z_equations(symbols: Mapping[str, sympy.Symbol], control: Control,
+                values: Mapping[sympy.Symbol, sympy.Expr]) -> tuple[sympy.Expr, ...]:
+    """y and ẏ of the virtual constraints, with the parameters' values: Z is where they vanish
+    (docs/math.md §7)."""
+    y, ydot = virtual_outputs(
+        tuple(symbols[a] for a in control.actuated), tuple(symbols[a + "_dot"] for a in control.actuated),
+        tuple(symbols[u] for u in control.unactuated), tuple(symbols[u + "_dot"] for u in control.unactuated),
+        control.constraints)
+    return tuple(e.subs(values) for e in y + ydot)

@@ -24,6 +24,7 @@ from hybridroute.family.axes import (
     axis_problem,
     grid_problem,
     name_problems,
+    on_z,
     overlap_problems,
     projector,
 )
@@ -41,25 +42,34 @@ FAMILY: Path = ("family",)
 
 def _phi_projector(state: Sequence[sympy.Symbol], xdot_free: Sequence[sympy.Symbol],
                    involution: Sequence[sympy.Expr], fixed: Sequence[sympy.Expr],
-                   values: Mapping[sympy.Symbol, sympy.Expr]) -> np.ndarray | None:
-    """(I + DΦ(γ*))/2 from Φ's exact Jacobian at γ*, with the parameters' values; None when it
-    cannot be evaluated to finite numbers (the run time check of ``family`` then still applies)."""
+                   values: Mapping[sympy.Symbol, sympy.Expr],
+                   z: Sequence[sympy.Expr] | None = None) -> np.ndarray | None:
+    """(I + DΦ(γ*))/2 from Φ's exact Jacobian at γ*, with the parameters' values; with ``z`` (the
+    equations y, ẏ of Z of a controlled spec) the projector onto T Fix(Φ) ∩ TZ instead, where the
+    family lives (docs/math.md §7). None when it cannot be evaluated to finite numbers (the run time
+    check of ``family`` then still applies)."""
     n = len(involution)
     x, xdot = tuple(state[:n]), tuple(xdot_free)
     phi = sympy.Matrix(reversing_map(x, xdot, tuple(e.subs(values) for e in involution)))
     at = dict(zip(state, fixed, strict=True))
     try:
         J = np.array(phi.jacobian(list(state)).subs(at).evalf(20).tolist(), dtype=float)
+        G = None if z is None else np.array(sympy.Matrix(list(z)).jacobian(list(state)).subs(at).evalf(20).tolist(),
+                                             dtype=float)
     except (TypeError, ValueError):
         return None
-    return projector(J) if np.all(np.isfinite(J)) else None
+    if not np.all(np.isfinite(J)) or (G is not None and not np.all(np.isfinite(G))):
+        return None
+    return projector(J) if G is None else on_z(projector(J), G)
 
 
 def read_family(b: _Builder, data: dict[str, Any], spec_name: str, state: Sequence[sympy.Symbol],
                 parameter_names: Sequence[str], involution: Sequence[sympy.Expr] | None,
                 fixed: Sequence[sympy.Expr] | None, params: Mapping[str, sympy.Symbol],
-                values: Mapping[sympy.Symbol, sympy.Expr]) -> FamilyDeclaration | None:
-    """The spec's ``family:`` section, or None (absent, or a problem was added to ``b``)."""
+                values: Mapping[sympy.Symbol, sympy.Expr],
+                z: Sequence[sympy.Expr] | None = None) -> FamilyDeclaration | None:
+    """The spec's ``family:`` section, or None (absent, or a problem was added to ``b``); ``z``: the
+    equations of Z of a controlled spec (its family lives in Z ∩ Fix(Φ))."""
     raw = data.get("family")
     if not isinstance(raw, dict) or FAMILY in b.structural:
         return None
@@ -86,7 +96,7 @@ def read_family(b: _Builder, data: dict[str, Any], spec_name: str, state: Sequen
     P = None
     if involution is not None and fixed is not None:
         n = len(involution)
-        P = _phi_projector(state, state[n:], involution, fixed, values)
+        P = _phi_projector(state, state[n:], involution, fixed, values, z)
     if P is not None:
         for p in name_problems(names, state_names, parameter_names, P, spec_name):
             b.add(FAMILY + (("vary", axes[p.index][0]) if p.index >= 0 else ("vary",)), p.message, p.expected)
