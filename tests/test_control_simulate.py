@@ -190,3 +190,35 @@ def test_family_over_phi_dot_and_b_stays_on_Z_and_matches_the_quadrature(slip_hz
         assert m.outcome == "periodic"
         assert m.t_impact == pytest.approx(quadrature_impact_time(w, A, b), rel=1e-8)  # as in the first test
         assert len(m.eigenvalues) == 1 and abs(complex(*m.eigenvalues[0]) - 1) < 1e-6  # P = id on W
+
+
+@pytest.mark.slow
+def test_family_over_a_gain_reports_each_members_closed_loop(slip_hzd, tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """The members of a gain sweep are hybrid zero dynamics, the same at every gain; each carries the
+    full-order closed loop's spectrum at its gain, which is checked against the plain-scipy finite
+    differences of the closed loop written above (kd stays the spec's 40)."""
+    import csv
+
+    from hybridroute.family import io
+    from hybridroute.family.grid import Axis
+    from hybridroute.family.member import MemberResult
+    from hybridroute.family.run import run_family
+    from hybridroute.numeric.compile import compiled_model
+
+    fam = run_family(compiled_model(slip_hzd), [Axis("kp", 25.0, 100.0, 2)])
+    first, second = fam.members
+    # on Z the gains multiply y and y_dot, which vanish up to rounding (~1e-13): the members agree to
+    # far below the integration's rtol 1e-10, and with the quadrature to its rtol 1e-8 (first test)
+    assert first.t_impact == pytest.approx(second.t_impact, rel=1e-12)
+    assert first.t_impact == pytest.approx(quadrature_impact_time(1.0), rel=1e-8)
+    for m in fam.members:
+        assert m.closed_loop is not None and m.closed_loop["gains"] == [m.point["kp"], 40.0]
+        ours = np.sort_complex(np.array([complex(re, im) for re, im in m.closed_loop["eigenvalues"]]))
+        assert np.allclose(ours, _reference_spectrum(m.point["kp"], 40.0), atol=1e-5)  # as in the test above
+        assert MemberResult.from_dict(m.to_dict()) == m  # a resumed sweep reads the closed loop back
+    # the table has the closed loop's verdict and eigenvalues after the error column
+    path = io.write_table(tmp_path / "t.csv", ["kp"], [], fam.members, 1)
+    with path.open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert [float(r["closed_loop_eig0_re"]) for r in rows] == [m.closed_loop["eigenvalues"][0][0] for m in fam.members]
+    assert rows[0]["closed_loop_verdict"] == first.closed_loop["verdict"]

@@ -66,12 +66,18 @@ def print_family(r: FamilyResult, written: list[Path] | None = None) -> None:
         table.add_column(col, justify="right" if col not in ("outcome", "verdict") else "left")
     if r.solve:
         table.add_column("residual", justify="right")
+    loops = any(m.closed_loop is not None for m in r.members)
+    if loops:  # a controlled spec with feedback: the full-order closed loop at each member's gains
+        table.add_column("closed loop |lambda|", justify="right")
     for m in r.members[:SHOWN]:
         mx = max((math.hypot(*e) for e in m.eigenvalues), default=None)
         row = [_g(m.point.get(n)) for n in names] + [_g(m.solved.get(n)) for n in r.solve]
         row += [m.outcome.replace("_", " "), _g(m.period), _g(mx, 8), _g(m.Lambda0), _g(m.Lambda1), m.verdict or "-"]
         if r.solve:
             row.append("-" if m.residual is None else f"{m.residual:.1e}")
+        if loops:
+            eig = [] if m.closed_loop is None else m.closed_loop["eigenvalues"]
+            row.append(", ".join(f"{math.hypot(*e):.3g}" for e in eig) or "-")
         table.add_row(*row)
     out.print(table)
     if len(r.members) > SHOWN:

@@ -102,21 +102,31 @@ def _ends_with_newline(path: Path) -> bool:
         return fh.read(1) == b"\n"
 
 
-def csv_columns(names: Sequence[str], solved: Sequence[str], dim: int) -> list[str]:
+def csv_columns(names: Sequence[str], solved: Sequence[str], dim: int, closed_loop: int | None = None) -> list[str]:
+    """The table's columns; ``closed_loop``: the number of closed-loop eigenvalues of a controlled
+    spec with feedback (their columns, and the closed loop's verdict, come after the error; None:
+    no closed loop)."""
     cols = list(names) + [f"solved_{n}" for n in solved]
     cols += ["outcome", "t_impact", "period", "closure_error", "theta_advance", "Lambda0", "Lambda1", "tolerance",
              "verdict", "residual", "max_abs_eigenvalue"]
     for k in range(dim):
         cols += [f"eig{k}_re", f"eig{k}_im"]
-    return cols + ["error"]
+    cols.append("error")
+    if closed_loop is not None:
+        cols.append("closed_loop_verdict")
+        for k in range(closed_loop):
+            cols += [f"closed_loop_eig{k}_re", f"closed_loop_eig{k}_im"]
+    return cols
 
 
 def write_table(path: Path, axes: Sequence[str], solved: Sequence[str], members: Sequence[MemberResult],
                 eigen_count: int) -> Path:
     """One row per member, in grid order."""
+    loops = [m.closed_loop for m in members if m.closed_loop is not None]
+    loop_count = max((len(c["eigenvalues"]) for c in loops), default=0)
     with path.open("w", newline="", encoding="utf-8") as fh:
         w = csv.writer(fh)
-        w.writerow(csv_columns(axes, solved, eigen_count))
+        w.writerow(csv_columns(axes, solved, eigen_count, loop_count if loops else None))
         for m in members:
             row: list[Any] = [m.point.get(a) for a in axes] + [m.solved.get(s) for s in solved]
             row += [m.outcome, m.t_impact, m.period, m.closure_error, m.theta_advance, m.Lambda0, m.Lambda1,
@@ -125,6 +135,11 @@ def write_table(path: Path, axes: Sequence[str], solved: Sequence[str], members:
             for k in range(eigen_count):
                 row += list(m.eigenvalues[k]) if k < len(m.eigenvalues) else [None, None]
             row.append(m.error)
+            if loops:
+                eig = [] if m.closed_loop is None else m.closed_loop["eigenvalues"]
+                row.append(None if m.closed_loop is None else m.closed_loop["verdict"])
+                for k in range(loop_count):
+                    row += list(eig[k]) if k < len(eig) else [None, None]
             w.writerow(["" if v is None else (repr(v) if isinstance(v, float) else v) for v in row])
     return path
 

@@ -40,6 +40,11 @@ class MemberResult:
         residual: |Δ(s⁻) − Φ(s⁻)| (the reset condition at the impact; with ``--solve``, the
             residual the solve reached).
         error: the message of a failure or of an unusable point, else ''.
+        closed_loop: for a controlled spec with ``feedback`` (docs/math.md §7), the full-order closed
+            loop's Poincaré map at the member, as ``simulate`` reports it: ``gains`` [kp, kd],
+            ``eigenvalues`` ((re, im) pairs, sorted by decreasing modulus), ``verdict``, ``failure``
+            (why there is no spectrum, else None). None otherwise (and then not in :meth:`to_dict`).
+            The other fields are those of the hybrid zero dynamics, which do not depend on the gains.
     """
 
     point: Mapping[str, float]
@@ -57,6 +62,7 @@ class MemberResult:
     bounds: Mapping[str, Any] = field(default_factory=dict)
     residual: float | None = None
     error: str = ""
+    closed_loop: Mapping[str, Any] | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """JSON types only; non-finite numbers are None."""
@@ -69,7 +75,7 @@ class MemberResult:
             "Lambda0": self.Lambda0, "Lambda1": self.Lambda1, "tolerance": _num(self.tolerance),
             "verdict": self.verdict, "bounds": dict(self.bounds), "residual": _num(self.residual),
             "error": self.error,
-        }
+        } | ({} if self.closed_loop is None else {"closed_loop": dict(self.closed_loop)})
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> MemberResult:
@@ -82,7 +88,7 @@ class MemberResult:
             eigenvalues=tuple((_float(re), _float(im)) for re, im in data.get("eigenvalues", [])),
             Lambda0=data.get("Lambda0"), Lambda1=data.get("Lambda1"), tolerance=_opt(data.get("tolerance")),
             verdict=data.get("verdict"), bounds=dict(data.get("bounds", {})), residual=_opt(data.get("residual")),
-            error=str(data.get("error", "")),
+            error=str(data.get("error", "")), closed_loop=data.get("closed_loop"),
         )
 
 
@@ -121,8 +127,19 @@ def from_simulation(point: Mapping[str, float], r: SimulationResult,
         tolerance=None if sp is None else sp.tolerance, verdict=None if sp is None else str(sp.verdict),
         bounds=r.bounds.to_dict(),
         residual=residual if residual is not None else (None if r.reset is None else r.reset.residual),
-        error="" if r.outcome is None else r.outcome.message,
+        error="" if r.outcome is None else r.outcome.message, closed_loop=_closed_loop(r),
     )
+
+
+def _closed_loop(r: SimulationResult) -> dict[str, Any] | None:
+    """The member's ``closed_loop`` record (see :class:`MemberResult`), or None."""
+    if r.control is None or r.control.closed_loop is None:
+        return None
+    cl = r.control.closed_loop
+    sp = cl.poincare
+    return {"gains": [float(g) for g in cl.gains],
+            "eigenvalues": [] if sp is None else [[_num(v.real), _num(v.imag)] for v in sp.eigenvalues],
+            "verdict": None if sp is None else str(sp.verdict), "failure": cl.failure}
 
 
 def outcome_name(failure: FlowFailure | None, period: float | None) -> str:

@@ -77,11 +77,11 @@ class FamilyResult:
     def to_json(self) -> dict[str, Any]:
         """The shape of ``family --json`` (docs/family.md)."""
         keys = ("point", "solved", "outcome", "t_impact", "period", "closure_error", "eigenvalues", "Lambda0",
-                "Lambda1", "verdict", "residual")
+                "Lambda1", "verdict", "residual", "closed_loop")  # closed_loop: only a controlled spec's
         return {
             "spec": self.spec,
             "axes": [{"name": a.name, "values": list(a.values)} for a in self.axes],
-            "members": [{k: d[k] for k in keys} for d in (m.to_dict() for m in self.members)],
+            "members": [{k: d[k] for k in keys if k in d} for d in (m.to_dict() for m in self.members)],
             "boundaries": [b.to_dict(full=False) for b in self.boundaries],
         }
 
