@@ -402,10 +402,11 @@ class _Worker:
             return self._fallback(hs, s0, mu, t0, options, extra, samples, theta0, theta)
         if code == outcome.err_nf_state or not int(code) < 0 or int(code) < -1000:
             return fail(FlowFailureKind.non_finite, f"(after t = {t_now:g})", t_now, None), taken
-        s_star = np.array(state[:d])
+        s_l = state[:d].tolist()  # the generated functions take Python floats (model._floats)
+        s_star = np.array(s_l)
         try:
-            _h, lie = hs.h_lie(s_star, mu)
-            scale = _norm(hs.grad_h(s_star, mu).tolist()) * _norm(hs.f(s_star, mu).tolist())
+            _h, lie = hs.h_lie(s_l, mu)
+            scale = _norm(hs.grad_h(s_l, mu).tolist()) * _norm(hs.f(s_l, mu).tolist())
         except (ArithmeticError, ValueError):
             return fail(FlowFailureKind.non_finite, f"(near the impact at t = {t_now:g})", t_now, s_star), taken
         if abs(lie) <= GRAZING_TOL * scale:
@@ -732,13 +733,14 @@ class _Worker:
                     NEAR_POINTS, k)
             V = Z @ j.U0.T
             rows.append(s_minus + NEAR_RADIUS * size * V / np.linalg.norm(V, axis=1)[:, None])
-            dirs.append(np.tile(g, (NEAR_POINTS, 1)))
-            cols.append(np.tile(np.append(np.asarray(hs.p, dtype=float), mu)[:, None], (1, NEAR_POINTS)))
+            dirs.append(g)
+            cols.append([*hs.p, mu])
             kept.append((i, residual, size))
         if not kept:
             return out
-        pars = np.ascontiguousarray(np.hstack(cols))
-        Q = self._onto_guard(np.vstack(rows), np.vstack(dirs), pars)
+        # each member's ∇h(s⁻) and (parameters, μ) repeated for its NEAR_POINTS rows: copies, one call each
+        pars = np.ascontiguousarray(np.repeat(np.array(cols, dtype=float).T, NEAR_POINTS, axis=1))
+        Q = self._onto_guard(np.vstack(rows), np.repeat(np.array(dirs, dtype=float), NEAR_POINTS, axis=0), pars)
         gaps = self._gap_cf(np.ascontiguousarray(Q.T), pars=pars)[:d]
         near = np.linalg.norm(gaps, axis=0)
         near = np.where(np.isfinite(near), near, np.inf).reshape(len(kept), NEAR_POINTS).max(axis=1).tolist()
@@ -826,6 +828,7 @@ class _Worker:
         reset_cf = self._cfuncs()[2]
         ready: list[tuple[_Job, Array, Array, Array, float, float, int, int]] = []
         rows, dirs, cols, mus = [], [], [], []
+        first = 0  # the row of the member's first finite-difference start
         flowed: list[tuple[_Job, float, Array, Array, Array, _Impact]] = []
         for j in jobs:
             hs, s_minus, mu = j.hs, j.s_minus, j.mu0
@@ -861,22 +864,25 @@ class _Worker:
             chart_out = U1.T @ flow_projection(f_end, hs.grad_h(s_end, mu_next))
             DP = chart_out @ (Y @ (Xi @ U0))
             delta = options.fd_step if options.fd_step is not None else default_fd_step(options, s_minus)
-            f_minus = hs.f(s_minus, mu)
-            for jj in range(k):
-                for sign in (1.0, -1.0):
-                    rows.append(s_minus + sign * delta * U0[:, jj])
-            dirs.append(np.tile(f_minus, (2 * k, 1)))
+            # the starts s⁻ ± δ·U0[:, c], in the order (c, +), (c, −): the same products and sums as
+            # poincare_spectrum's s_minus + sign * delta * U0[:, c], for all 2k at once
+            signs = np.array([1.0, -1.0] * k)
+            rows.append(s_minus + (signs * delta)[:, None] * np.repeat(U0.T, 2, axis=0))
+            dirs.append(hs.f(s_minus, mu))
             # μ⁺ frozen at its value at s⁻ for the flows, as in the variational flow (poincare_spectrum)
-            cols.append(np.tile(np.append(np.asarray(hs.p, dtype=float), mu)[:, None], (1, 2 * k)))
-            mus.append(np.full(2 * k, mu_next))
-            ready.append((j, DP, chart_out, s_end, delta, var.t, len(rows) - 2 * k, k))
+            cols.append([*hs.p, mu])
+            mus.append(mu_next)
+            ready.append((j, DP, chart_out, s_end, delta, var.t, first, k))
+            first += 2 * k
         if not ready:
             return
-        pars = np.ascontiguousarray(np.hstack(cols))
-        starts = self._onto_guard(np.array(rows).reshape(len(rows), d), np.vstack(dirs), pars)
+        # each member's f(s⁻), (parameters, μ) and μ⁺ repeated for its 2k rows: copies, one call each
+        k_all = [2 * r[7] for r in ready]
+        pars = np.ascontiguousarray(np.repeat(np.array(cols, dtype=float).T, k_all, axis=1))
+        starts = self._onto_guard(np.vstack(rows), np.repeat(np.array(dirs, dtype=float), k_all, axis=0), pars)
         S = np.ascontiguousarray(reset_cf(np.ascontiguousarray(starts.T), pars=pars)[:d].T)
         flow_pars = pars.copy()
-        flow_pars[-1] = np.concatenate(mus)
+        flow_pars[-1] = np.repeat(np.array(mus, dtype=float), k_all)
         _, ends = self._batch_flows(S, flow_pars, options)
         done: list[tuple[_Job, Array, Array, Array, float, float]] = []
         for j, DP, chart_out, s_end, delta, period, first, k in ready:
@@ -892,8 +898,9 @@ class _Worker:
                 images.append(chart_out @ (end - s_end))
             if j.outcome is not None:
                 continue
-            DP_fd = np.column_stack([(images[2 * c] - images[2 * c + 1]) / (2 * delta) for c in range(k)]) if k \
-                else np.zeros((0, 0))
+            # column c is (image(c, +) − image(c, −)) / (2δ), row by row the same arithmetic as poincare_spectrum's
+            imgs = np.array(images).reshape(2 * k, -1)
+            DP_fd = ((imgs[0::2] - imgs[1::2]) / (2 * delta)).T if k else np.zeros((0, 0))
             done.append((j, DP, DP_fd, s_end, period, delta))
         by_k: dict[int, list[tuple[_Job, Array, Array, Array, float, float]]] = {}
         for item in done:
