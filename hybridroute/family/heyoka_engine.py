@@ -5,8 +5,9 @@ in generated symbols) become heyoka expressions with the parameters and μ as ru
 ``par[0..m-1]`` and ``par[m]``, so one compiled integrator serves every member of a family (γ*, μ
 and the parameters change per member; nothing is compiled again). Four integrators are built:
 the flow of (s, θ) with ṡ = X(s; μ), θ̇ = Θ(s; μ) for the run's first segment and those after the
-second, the same with its first-order variations with respect to s for the run's second segment
-(the flow of P from Δ(s⁻), whose Y(T) = ∂s(T)/∂s(0) DP needs), the flow of s alone for first
+second, the same with the tangent flow Ẇ = DX(s) W of the d − 1 directions W(0) = Ξ·U0 for the
+run's second segment (the flow of P from Δ(s⁻), whose W(T) = Y(T)·Ξ·U0 DP needs, as
+:func:`~hybridroute.poincare.spectrum.poincare_spectrum` integrates it), the flow of s alone for first
 impacts and the flows of P (no θ, no variational equations: the impact-times path), and the
 first-order variational system of ṡ = X (heyoka's ``var_ode_sys``: Ẏ = DX Y, Y(0) = I) for a
 spectrum whose flow of P the run did not give; and
@@ -275,10 +276,15 @@ class _Worker:
         self._events = make_events
         self._flow_sys = list(bp.flow)
         self._var_sys = hy.var_ode_sys(list(bp.flow[:d]), hy.var_args.vars, order=1)
-        # the run's flow after its first impact: (s, θ) and their variations with respect to s (Y and
-        # ∂θ/∂s), so that this segment, the flow of P from Δ(s⁻), gives DP's Y without a flow of its own
-        self._run_var_sys = hy.var_ode_sys(list(bp.flow), list(bp.state_vars), order=1)
-        self._w0 = np.concatenate([np.eye(d), np.zeros((1, d))]).ravel()
+        # the run's flow after its first impact: (s, θ) and the tangent flow Ẇ = DX(s) W of the d − 1
+        # directions W(0) = Ξ·U0 (poincare_spectrum's), so that this segment, the flow of P from Δ(s⁻),
+        # gives DP's W = Y(T)·Ξ·U0 without a flow of its own. Only these columns, and no ∂θ/∂s: 17
+        # states for the SLIP where the full Y of (s, θ) had 25, about 20 % less work per step
+        svars, xdot = list(bp.state_vars), [e for _, e in bp.flow[:d]]
+        cols = [[hy.make_vars(f"dP_w{i}_{c}") for c in range(d - 1)] for i in range(d)]
+        self._run_var_sys = list(bp.flow) + [
+            (cols[i][c], hy.sum([hy.diff(xdot[i], svars[m_]) * cols[m_][c] for m_ in range(d)]))
+            for i in range(d) for c in range(d - 1)]
         self._hy = hy
         self._ta: Any = None
         self._tv: Any = None
@@ -313,7 +319,7 @@ class _Worker:
         # the flow of s alone (no θ): first impacts and the flows of P, which need no θ
         self._tp = hy.taylor_adaptive(self._flow_sys[:d], [0.0] * d, tol=tol, t_events=te, nt_events=nte)
         te, nte = self._events()
-        self._tw = hy.taylor_adaptive(self._run_var_sys, [0.0] * (d + 1), tol=tol, t_events=te, nt_events=nte)
+        self._tw = hy.taylor_adaptive(self._run_var_sys, [0.0] * len(self._run_var_sys), tol=tol, t_events=te, nt_events=nte)
         self._tol = tol
         self.jit_seconds += time.perf_counter() - clock
         self._cfuncs()
@@ -790,20 +796,21 @@ class _Worker:
         s, mu, theta, t = start, mu0, 0.0, 0.0
         times: list[float] = []
         d = self.dim
+        W0: Array | None = None  # Ξ·U0 at the first impact: the directions the second segment carries
         while True:
-            second = len(segments) == 1
+            second = len(segments) == 1 and W0 is not None
             ta = self._tw if second else self._ta
-            c, taken = self._flow(ta, hs, s, mu, t, options, extra=self._w0 if second else None, samples=times,
-                                  theta0=theta, theta=True)
+            c, taken = self._flow(ta, hs, s, mu, t, options, extra=W0.ravel() if second and W0 is not None else None,
+                                  samples=times, theta0=theta, theta=True)
             if not segments and isinstance(c, _Impact):
                 inside = [a for a in self._watch.against if 0.0 < a < c.t]
                 early = inside[0] if inside else None
+                W0 = self._directions(hs, c.state, mu)
             if isinstance(c, FlowFailure):
                 flow_failed(run, c)
                 return run, segments, samples, early, var
             if second and not self._redone:
-                Y = np.array(ta.state[d + 1:]).reshape(d + 1, d)[:d]
-                var = _Variations(Y, c.state, c.t - t, mu)
+                var = _Variations(np.array(ta.state[d + 1:]).reshape(d, d - 1), c.state, c.t - t, mu)
             segments.append((t, c.t, mu))
             samples.update({k: (v[0], v[1], mu) for k, v in taken.items()})
             if run.t_end is None:
@@ -817,6 +824,16 @@ class _Worker:
             s, mu, theta = after
             t = c.t
 
+    def _directions(self, hs: CompiledSystem, s_minus: Array, mu: float) -> Array | None:
+        """Ξ·U0 at the impact s⁻ (poincare_spectrum's initial directions of the variational flow), or
+        None where they cannot be evaluated or the chart is not d × (d − 1) (the spectrum then flows
+        the variational system itself, and raises or fails as ``simulate`` does)."""
+        try:
+            W0 = saltation_matrix(hs, s_minus, mu) @ hs.section_basis(s_minus, mu)
+        except (ArithmeticError, ValueError):
+            return None
+        return W0 if W0.shape == (self.dim, self.dim - 1) and bool(np.isfinite(W0).all()) else None
+
     # -- the spectrum -----------------------------------------------------------------------------
 
     def _spectra(self, jobs: list[_Job], options: SimulationOptions, tolerance: float | None) -> None:
@@ -829,40 +846,40 @@ class _Worker:
         ready: list[tuple[_Job, Array, Array, Array, float, float, int, int]] = []
         rows, dirs, cols, mus = [], [], [], []
         first = 0  # the row of the member's first finite-difference start
-        flowed: list[tuple[_Job, float, Array, Array, Array, _Impact]] = []
+        flowed: list[tuple[_Job, float, Array, Array, _Impact]] = []
         for j in jobs:
             hs, s_minus, mu = j.hs, j.s_minus, j.mu0
             assert s_minus is not None
             mu_next = momentum_after(hs, s_minus, mu)
-            Xi = saltation_matrix(hs, s_minus, mu)
             U0 = j.U0 if j.U0 is not None else hs.section_basis(s_minus, mu)
             got = j.variations
-            if got is not None and got.mu == mu_next:  # the run's flow of P from Δ(s⁻), with its variations
-                Y, var = got.Y, _Impact(got.period, got.s_end, math.nan, math.nan)
+            if got is not None and got.mu == mu_next:  # the run's flow of P from Δ(s⁻), with W = Y(T)·Ξ·U0
+                W, var = got.W, _Impact(got.period, got.s_end, math.nan, math.nan)
             else:
+                Xi = saltation_matrix(hs, s_minus, mu)
                 flow, _ = self._flow(self._tv, hs, hs.reset(s_minus, mu), mu_next, 0.0, options,
                                      extra=np.eye(d).ravel())
                 if isinstance(flow, FlowFailure):
                     j.outcome = flow
                     continue
-                Y, var = np.array(self._tv.state[d:]).reshape(d, d), flow
-            flowed.append((j, mu_next, Xi, U0, Y, var))
+                W, var = np.array(self._tv.state[d:]).reshape(d, d) @ (Xi @ U0), flow
+            flowed.append((j, mu_next, U0, W, var))
         # the chart at each P(s⁻), aligned to U0 (poincare_spectrum's align(section_basis(s_end), U0)): stacked
         # when every chart is ker ∇hᵀ (CompiledSystem's), else member by member
-        if flowed and all(type(f[0].hs).section_basis is CompiledSystem.section_basis and f[3].shape == (d, d - 1)
+        if flowed and all(type(f[0].hs).section_basis is CompiledSystem.section_basis and f[2].shape == (d, d - 1)
                           for f in flowed):
-            grads = np.array([f[0].hs.grad_h(f[5].state, f[1]) for f in flowed]).reshape(len(flowed), d)
-            charts = list(aligned_bases(grads, np.stack([f[3] for f in flowed])))
+            grads = np.array([f[0].hs.grad_h(f[4].state, f[1]) for f in flowed]).reshape(len(flowed), d)
+            charts = list(aligned_bases(grads, np.stack([f[2] for f in flowed])))
         else:
-            charts = [align(f[0].hs.section_basis(f[5].state, f[1]), f[3]) for f in flowed]
-        for (j, mu_next, Xi, U0, Y, var), U1 in zip(flowed, charts, strict=True):
+            charts = [align(f[0].hs.section_basis(f[4].state, f[1]), f[2]) for f in flowed]
+        for (j, mu_next, U0, W, var), U1 in zip(flowed, charts, strict=True):
             hs, s_minus, mu = j.hs, j.s_minus, j.mu0
             assert s_minus is not None
             k = U0.shape[1]
             s_end = var.state
             f_end = hs.f(s_end, mu_next)
             chart_out = U1.T @ flow_projection(f_end, hs.grad_h(s_end, mu_next))
-            DP = chart_out @ (Y @ (Xi @ U0))
+            DP = chart_out @ W
             delta = options.fd_step if options.fd_step is not None else default_fd_step(options, s_minus)
             # the starts s⁻ ± δ·U0[:, c], in the order (c, +), (c, −): the same products and sums as
             # poincare_spectrum's s_minus + sign * delta * U0[:, c], for all 2k at once
@@ -1072,9 +1089,9 @@ class _Job:
 
 @dataclass(frozen=True)
 class _Variations:
-    """Y(T) along the flow of P from Δ(s⁻) (the run's second segment), its end P(s⁻), T, and its μ."""
+    """W = Y(T)·Ξ·U0 along the flow of P from Δ(s⁻) (the run's second segment), its end P(s⁻), T, and its μ."""
 
-    Y: Array
+    W: Array
     s_end: Array
     period: float
     mu: float
