@@ -683,7 +683,9 @@ class _Worker:
         for j in jobs:
             assert j.s_minus is not None
             try:
-                U = j.hs.section_basis(j.s_minus, j.mu0)
+                # the chart the run formed at this s⁻ for the second segment's directions, if it did
+                got = j.variations
+                U = got.U0 if got is not None else j.hs.section_basis(j.s_minus, j.mu0)
                 j.restricted = j.hs.reset_jac(j.s_minus, j.mu0) @ U
             except (ArithmeticError, ValueError):
                 continue
@@ -797,6 +799,7 @@ class _Worker:
         times: list[float] = []
         d = self.dim
         W0: Array | None = None  # Ξ·U0 at the first impact: the directions the second segment carries
+        U0: Array | None = None
         while True:
             second = len(segments) == 1 and W0 is not None
             ta = self._tw if second else self._ta
@@ -805,12 +808,12 @@ class _Worker:
             if not segments and isinstance(c, _Impact):
                 inside = [a for a in self._watch.against if 0.0 < a < c.t]
                 early = inside[0] if inside else None
-                W0 = self._directions(hs, c.state, mu)
+                W0, U0 = self._directions(hs, c.state, mu)
             if isinstance(c, FlowFailure):
                 flow_failed(run, c)
                 return run, segments, samples, early, var
-            if second and not self._redone:
-                var = _Variations(np.array(ta.state[d + 1:]).reshape(d, d - 1), c.state, c.t - t, mu)
+            if second and not self._redone and U0 is not None:
+                var = _Variations(np.array(ta.state[d + 1:]).reshape(d, d - 1), c.state, c.t - t, mu, U0)
             segments.append((t, c.t, mu))
             samples.update({k: (v[0], v[1], mu) for k, v in taken.items()})
             if run.t_end is None:
@@ -824,15 +827,18 @@ class _Worker:
             s, mu, theta = after
             t = c.t
 
-    def _directions(self, hs: CompiledSystem, s_minus: Array, mu: float) -> Array | None:
-        """Ξ·U0 at the impact s⁻ (poincare_spectrum's initial directions of the variational flow), or
-        None where they cannot be evaluated or the chart is not d × (d − 1) (the spectrum then flows
-        the variational system itself, and raises or fails as ``simulate`` does)."""
+    def _directions(self, hs: CompiledSystem, s_minus: Array, mu: float) -> tuple[Array | None, Array | None]:
+        """(Ξ·U0, U0) at the impact s⁻: poincare_spectrum's initial directions of the variational flow
+        and the chart of S there (which :meth:`_impact_geometry` then reuses); (None, None) where
+        they cannot be evaluated or the chart is not d × (d − 1) (the spectrum then flows the
+        variational system itself, and raises or fails as ``simulate`` does)."""
         try:
-            W0 = saltation_matrix(hs, s_minus, mu) @ hs.section_basis(s_minus, mu)
+            U0 = hs.section_basis(s_minus, mu)
+            W0 = saltation_matrix(hs, s_minus, mu) @ U0
         except (ArithmeticError, ValueError):
-            return None
-        return W0 if W0.shape == (self.dim, self.dim - 1) and bool(np.isfinite(W0).all()) else None
+            return None, None
+        ok = W0.shape == (self.dim, self.dim - 1) and bool(np.isfinite(W0).all())
+        return (W0, U0) if ok else (None, None)
 
     # -- the spectrum -----------------------------------------------------------------------------
 
@@ -1089,12 +1095,13 @@ class _Job:
 
 @dataclass(frozen=True)
 class _Variations:
-    """W = Y(T)·Ξ·U0 along the flow of P from Δ(s⁻) (the run's second segment), its end P(s⁻), T, and its μ."""
+    """W = Y(T)·Ξ·U0 along the flow of P from Δ(s⁻) (the run's second segment), its end P(s⁻), T, its μ and U0."""
 
     W: Array
     s_end: Array
     period: float
     mu: float
+    U0: Array  #: the chart of S at s⁻ that W started from
 
 
 def _member_result(j: _Job, options: SimulationOptions) -> MemberResult:
