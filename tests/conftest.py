@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import atexit
+import functools
 import os
 import shutil
 import tempfile
@@ -31,6 +32,17 @@ def specs_dir() -> Path:
 def shipped_specs() -> list[Path]:
     """Every spec shipped in specs/ (tests parametrize over these)."""
     return sorted(SPECS.glob("*.yaml"))
+
+
+@functools.cache
+def reduced(path: str | Path):  # type: ignore[no-untyped-def]
+    """``reduce_spec(load_spec(path))``, once per test process: a controlled spec's reduction takes
+    seconds, and the tests that parametrize over the shipped specs only read it (a ReducedSystem is
+    frozen). Tests of the reduction itself call reduce_spec directly."""
+    from hybridroute.spec import load_spec
+    from hybridroute.symbolic.routh import reduce_spec
+
+    return reduce_spec(load_spec(Path(path).resolve()))
 
 # Fuzzing profiles (tests/test_fuzz.py): "ci" (the default) runs about 2 400 examples in tens of
 # seconds; "manual" runs 50 000 per test. Select with HYBRIDROUTE_FUZZ_PROFILE=manual. No deadline:

@@ -18,12 +18,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import reduced
 from scipy.integrate import quad, solve_ivp
 
 from hybridroute.analysis.simulate import simulate
 from hybridroute.checks import certify
-from hybridroute.spec import load_spec
-from hybridroute.symbolic.routh import reduce_spec
 from hybridroute.vocab import CheckStatus
 
 SPECS = Path(__file__).resolve().parents[1] / "specs"
@@ -32,7 +31,7 @@ M, G, KAPPA, L0, A, B = 1.0, 9.81, 200.0, 1.0, 0.9, 0.5
 
 @pytest.fixture(scope="module")
 def slip_hzd():  # type: ignore[no-untyped-def]
-    return reduce_spec(load_spec(SPECS / "slip_hzd.yaml"))
+    return reduced(SPECS / "slip_hzd.yaml")
 
 
 @pytest.fixture(scope="module")
@@ -87,7 +86,7 @@ def test_hzd_orbit_stays_on_Z(result) -> None:  # type: ignore[no-untyped-def]
 
 
 def test_two_unactuated_coordinates_give_three_eigenvalues_of_modulus_one() -> None:
-    r = simulate(reduce_spec(load_spec(SPECS / "slip_hzd_tail.yaml")))
+    r = simulate(reduced(SPECS / "slip_hzd_tail.yaml"))
     sp = r.spectrum
     assert sp.DP.shape == (3, 3)  # 2(n - k) - 1 with n = 3, k = 1
     # Delta = Phi on W and Phi(W) = W: P∘P = id, so every eigenvalue is ±1 (to the achieved accuracy)
@@ -158,7 +157,7 @@ def test_transverse_multipliers_shrink_as_the_gains_grow(slip_hzd) -> None:  # t
 
 
 def test_asymmetric_constraint_fails_the_named_checks_and_the_theorem_does_not_apply() -> None:
-    cert = certify(reduce_spec(load_spec(SPECS / "slip_hzd_asymmetric.yaml")))
+    cert = certify(reduced(SPECS / "slip_hzd_asymmetric.yaml"))
     for cid in ("zero_dynamics_Phi_invariant", "hybrid_invariant", "feedback_equivariant"):
         c = cert.check(cid)
         assert c.status is CheckStatus.failed and c.counterexample is not None
@@ -170,7 +169,7 @@ def test_asymmetric_constraint_fails_the_named_checks_and_the_theorem_does_not_a
 
 
 def test_even_constraint_is_certified_with_gamma_one() -> None:
-    cert = certify(reduce_spec(load_spec(SPECS / "slip_hzd.yaml")))
+    cert = certify(reduced(SPECS / "slip_hzd.yaml"))
     assert cert.ok and cert.theorem is not None and "applies" in cert.theorem
     assert "Gamma = 1" in cert.check("input_reversal").detail  # C = (0, 0, 1/m, 0) and DPhi C = -C by hand
     assert cert.fix_dim == 1 and cert.reset_rank == 1

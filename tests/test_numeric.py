@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import sympy
-from conftest import shipped_specs
+from conftest import reduced, shipped_specs
 from numpy.testing import assert_allclose
 
 from hybridroute.numeric.compile import ThetaDependenceError, compile_system
@@ -33,7 +33,7 @@ def _points(ns, count=8, seed=1):
 
 @pytest.mark.parametrize("path", shipped_specs(), ids=lambda p: p.stem)
 def test_cse_and_plain_lambdify_agree(path):
-    system = reduce_spec(load_spec(path))
+    system = reduced(path)
     a, b = compile_system(system, cse=True), compile_system(system, cse=False)
     for s in _points(a):
         for mu in (a.model.mu0, 0.7 * a.model.mu0 + 0.1):
@@ -47,7 +47,7 @@ def test_cse_and_plain_lambdify_agree(path):
 @pytest.mark.parametrize("path", shipped_specs(), ids=lambda p: p.stem)
 def test_compiled_functions_match_the_symbolic_model(path):
     """Against sympy's own evaluation of the reduced expressions (an independent code path)."""
-    system = reduce_spec(load_spec(path))
+    system = reduced(path)
     ns = compile_system(system)
     for s in _points(ns, 4):
         at = dict(zip(system.state, [sympy.Float(v, 30) for v in s], strict=True))

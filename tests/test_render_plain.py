@@ -9,15 +9,13 @@ import io
 import random
 
 import pytest
-from conftest import shipped_specs
+from conftest import reduced, shipped_specs
 from rich.console import Console
 
 from hybridroute.analysis.simulate import simulate
 from hybridroute.cli import render_plain, render_simulate
 from hybridroute.cli.render_plain import Grid, Lines, Table
 from hybridroute.numeric.compile import compiled_model
-from hybridroute.spec import load_spec
-from hybridroute.symbolic.routh import reduce_spec
 
 
 def drawn_by_rich(blocks, width: int, monkeypatch) -> str:
@@ -30,7 +28,7 @@ def drawn_by_rich(blocks, width: int, monkeypatch) -> str:
 
 @pytest.mark.parametrize("spec", shipped_specs(), ids=lambda p: p.stem)
 def test_simulation_summaries_are_what_rich_draws(spec, monkeypatch):
-    result = simulate(compiled_model(reduce_spec(load_spec(spec))))
+    result = simulate(compiled_model(reduced(spec)))
     blocks = render_simulate.simulation_blocks(result, solve_hint="hybridroute family x.yaml --solve xi")
     for width in (200, 120, 100, 80, 60, 40):  # narrower than the panel: declined, rich folds it
         ours = render_plain.render(blocks, width)

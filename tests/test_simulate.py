@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import ROOT, shipped_specs
+from conftest import ROOT, reduced, shipped_specs
 from numpy.testing import assert_allclose
 from reference_systems import slip_rhs
 from scipy.integrate import solve_ivp
@@ -23,7 +23,7 @@ SPECS = ROOT / "specs"
 
 
 def run(name, **kwargs):
-    return simulate(reduce_spec(load_spec(SPECS / f"{name}.yaml")), **kwargs)
+    return simulate(reduced(SPECS / f"{name}.yaml"), **kwargs)
 
 
 # -- spring pendulum: closed form ----------------------------------------------------------------
