@@ -9,7 +9,7 @@ numerics).
 from __future__ import annotations
 
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -94,6 +94,12 @@ def print_rich(blocks: Sequence[Block]) -> None:
             out.print(table)
 
 
+def _eigenvalue_table(title: str, eigenvalues: Iterable[complex]) -> Table:
+    """The eigenvalues of DP and their moduli, one row each."""
+    return Table(title, (("lambda (DP)", "left"), ("|lambda|", "right")),
+                 tuple((f"{v.real:+.10f} {v.imag:+.10f}i", f"{abs(v):.10f}") for v in eigenvalues))
+
+
 def _line(text: str, style: str = "") -> Lines:
     return Lines(((text, style),))
 
@@ -142,10 +148,9 @@ def simulation_blocks(r: SimulationResult, written: list[Path] | None = None,
         at = " of DP at s-, which is NOT a fixed point of P" if r.not_periodic else ""
         # ASCII, like the rest of the summary: the plain writer then draws it without rich (docs/architecture.md)
         section = "W -> W (W: S on Z)" if r.control else "S -> S"
-        blocks.append(Table(
+        blocks.append(_eigenvalue_table(
             f"Poincare map P: {section}, {plural(sp.DP.shape[0], 'eigenvalue')}{at} (variational + saltation)",
-            (("lambda (DP)", "left"), ("|lambda|", "right")),
-            tuple((f"{v.real:+.10f} {v.imag:+.10f}i", f"{abs(v):.10f}") for v in sp.eigenvalues)))
+            sp.eigenvalues))
         mono = ", ".join(f"{v.real:+.6f}{v.imag:+.6f}i" for v in sp.monodromy)
         b = r.bounds
         lines: list[tuple[str, str]] = []
@@ -180,11 +185,10 @@ def _closed_loop_blocks(r: SimulationResult) -> list[Block]:
     blocks: list[Block] = []
     kp, kd = cl.gains
     if cl.poincare is not None:
-        blocks.append(Table(
+        blocks.append(_eigenvalue_table(
             f"full-order closed loop (kp = {kp:g}, kd = {kd:g}): P: S -> S, "
             f"{plural(cl.poincare.DP.shape[0], 'eigenvalue')} (measured; not reversible off Z)",
-            (("lambda (DP)", "left"), ("|lambda|", "right")),
-            tuple((f"{v.real:+.10f} {v.imag:+.10f}i", f"{abs(v):.10f}") for v in cl.poincare.eigenvalues)))
+            cl.poincare.eigenvalues))
         blocks.append(_line(f"finite differences: eigenvalues within {cl.poincare.eigen_disagreement:.2e}; "
                             f"verdict: {cl.poincare.verdict}"))
     if cl.failure:
