@@ -36,7 +36,7 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 
 from hybridroute.errors import HybridRouteError
-from hybridroute.numeric.model import NumericModel
+from hybridroute.numeric.model import NumericModel, finite_value
 from hybridroute.options import SimulationOptions
 
 from .member import MemberResult, evaluate_member, split_point
@@ -108,9 +108,9 @@ def first_impact(model: NumericModel, point: Point, options: SimulationOptions) 
         start, mu, params = split_point(model, point)
         hs = model.bind(params or None)
         s0 = start_state(hs, model, start or None)
+        mu0 = model.mu0 if mu is None else finite_value(mu, "mu")
     except HybridRouteError as exc:
         return Impact(point=dict(point), outcome="error", error=str(exc))
-    mu0 = model.mu0 if mu is None else mu
     c = flow_to_guard(hs, s0, mu0, options)
     if isinstance(c, FlowFailure):
         return Impact(point=dict(point), outcome=c.kind.name, start=tuple(map(float, s0)), error=c.message)

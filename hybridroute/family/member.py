@@ -16,7 +16,7 @@ from typing import Any
 
 from hybridroute.analysis.result import SimulationResult
 from hybridroute.analysis.simulate import simulate
-from hybridroute.errors import HybridRouteError
+from hybridroute.errors import HybridRouteError, UsageError
 from hybridroute.flow.outcomes import FlowFailure
 from hybridroute.numeric.model import NumericModel
 from hybridroute.options import SimulationOptions
@@ -97,22 +97,31 @@ def split_point(model: NumericModel, point: Mapping[str, float]) -> tuple[dict[s
     """A member's point as (γ* components, μ, parameters) by name.
 
     Raises:
-        HybridRouteError: a name that is none of a state component, ``mu``, or a parameter.
+        HybridRouteError: a name that is none of a state component, ``mu``, or a parameter, or a
+            value that is not a number.
     """
     start: dict[str, float] = {}
     params: dict[str, float] = {}
     mu: float | None = None
     for name, value in point.items():
         if name == MU:
-            mu = float(value)
+            mu = _number(value, name)
         elif name in model.state_names:
-            start[name] = float(value)
+            start[name] = _number(value, name)
         elif name in model.parameter_names:
-            params[name] = float(value)
+            params[name] = _number(value, name)
         else:
             raise HybridRouteError(f"'{name}' is neither a component of gamma* ({', '.join(model.state_names)}), "
                                    f"'mu', nor a parameter ({', '.join(model.parameter_names) or 'none'})")
     return start, mu, params
+
+
+def _number(value: object, name: str) -> float:
+    """``value`` as a float (nan and ±inf pass: the member's own checks name them), or a UsageError."""
+    try:
+        return float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise UsageError(f"'{name}' must be a number, got {value!r}") from None
 
 
 def from_simulation(point: Mapping[str, float], r: SimulationResult,
