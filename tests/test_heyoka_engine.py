@@ -16,6 +16,7 @@ import importlib.util
 import math
 import re
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -227,8 +228,14 @@ def test_impacts_match_the_reference_first_impact(slip) -> None:
     from hybridroute.family import engines
 
     model, engine, options = slip
+    # the engine parses points that share their names column by column and groups them by their
+    # parameters: mixed names and orders, two κ groups, μ given, and bad values beside good ones
+    # (each bad point must get its own per-point message, as the reference's)
     points = [{"xi": 0.9, "phi_dot": 1.0}, {"xi": 0.924, "phi_dot": 1.458, "kappa": NEAR_KAPPA},
-              {"xi": 0.93, "phi_dot": 0.0}, {"nonsense": 1.0}]
+              {"xi": 0.93, "phi_dot": 0.0}, {"nonsense": 1.0}, {"phi_dot": 1.1, "xi": 0.88},
+              {"xi": 0.91, "phi_dot": 1.2, "kappa": 180.0}, {"xi": 0.89, "phi_dot": 0.9, "kappa": NEAR_KAPPA},
+              {"xi": 0.9, "phi_dot": float("nan")}, {"xi": 0.9, "phi_dot": "fast"}, {"xi": 0.87, "phi_dot": 1.0},
+              {"xi": 0.9, "phi_dot": 1.0, "mu": 0.3}, {"xi": 0.9, "phi_dot": 1.0, "mu": float("inf")}]
     options = dataclasses.replace(options, t_max=5.0)
     for ref, fast in zip([engines.first_impact(model, p, options) for p in points],
                          engine.impacts(model, points, options), strict=True):
@@ -237,6 +244,28 @@ def test_impacts_match_the_reference_first_impact(slip) -> None:
             assert_allclose(fast.t_impact, ref.t_impact, rtol=1e-9)  # as in assert_same_member
             assert_allclose(fast.s_minus, ref.s_minus, atol=1e-9)
         assert (fast.start is None) == (ref.start is None)
+    outcomes = [i.outcome for i in engine.impacts(model, points, options)]
+    assert outcomes.count("error") == 4 and outcomes.count("impact") >= 6  # the test has teeth both ways
+
+
+@needs_heyoka
+def test_decimal_constants_in_the_spec(tmp_path) -> None:
+    """A decimal such as 0.3 is the rational 3/10 for sympy, which heyoka's from_sympy refuses:
+    the engine hands it over as its nearest double (binary_rationals)."""
+    from hybridroute.family.heyoka_engine import HeyokaEngine
+
+    text = Path("specs/slip.yaml").read_text(encoding="utf-8")
+    assert "kappa/2*(xi - l0)**2" in text
+    spec = tmp_path / "slip_decimal.yaml"
+    spec.write_text(text.replace("kappa/2*(xi - l0)**2", "0.3*kappa*(xi - l0)**2"), encoding="utf-8")
+    system = reduce_spec(hr.load_spec(str(spec)))
+    model = compiled_model(system)
+    options = dataclasses.replace(model.options, periods=1)
+    point = {"xi": 0.9, "phi_dot": 1.0}
+    fast = HeyokaEngine(system).evaluate(model, [point], options)[0]
+    assert_same_member(evaluate_member(model, point, options), fast)
+    # independently: the spring is 0.3 κ (xi − l0)² = (0.6 κ)/2 (xi − l0)², plain solve_ivp at κ = 120
+    assert_allclose(fast.t_impact, reference_t_impact(0.9, 1.0, kappa=0.6 * 200.0), rtol=1e-9)
 
 
 @needs_heyoka

@@ -101,6 +101,7 @@ from hybridroute.poincare.impact import ResetCondition, momentum_after, reset_ra
 from hybridroute.poincare.spectrum import choose_tau, default_fd_step, eigen_distance, sorted_eigenvalues
 from hybridroute.vocab import Direction, Verdict
 
+from .axes import MU
 from .member import MemberResult, outcome_name, split_point
 
 if TYPE_CHECKING:
@@ -143,7 +144,6 @@ class _Watch:
     touch: float | None = None  # a tangential touch within the rounding band: when
     touch_state: Array | None = None
     entered_at: float | None = None  # when the flow entered the band |h| <= ε (None: not inside, or crossed S since)
-    entered_side: float = 0.0  # through which edge: −1 the lower (h = −ε), +1 the upper (h = ε)
     error: bool = False  # a callback could not evaluate h (a domain error)
     missed: bool = False  # a reported crossing or the end of the flow contradicts the side: heyoka missed a root
 
@@ -210,7 +210,7 @@ def blueprint(system: ReducedSystem, direction: Direction | str | None = None) -
 
     def conv(e: Any) -> Any:
         e = as_sympy(e)  # sympy objects and numbers only: never text
-        return hy.from_sympy(e, table) if e.free_symbols else hy.expression(float(e))
+        return hy.from_sympy(binary_rationals(e), table) if e.free_symbols else hy.expression(float(e))
 
     field = pre.explicit_field()
     X = [conv(e) for e in field]
@@ -221,6 +221,18 @@ def blueprint(system: ReducedSystem, direction: Direction | str | None = None) -
                      flow=flow, state_vars=svars, guard=conv(pre.guard), lie=conv(lie),
                      grad=tuple(conv(sympy.diff(pre.guard, v)) for v in pre.state), phi=tuple(conv(e) for e in pre.phi),
                      reset=tuple(conv(e) for e in pre.reset))
+
+
+def binary_rationals(e: Any) -> Any:
+    """``e`` with each rational constant whose denominator is not a power of 2 (a decimal of the
+    spec, 0.3 = 3/10, or 1/3) as its nearest double: heyoka's ``from_sympy`` takes only dyadic
+    rationals. The generated scipy code evaluates such a constant as a float division, which IEEE
+    rounds to the same nearest double, so both engines see the same number."""
+    import sympy
+
+    odd = {r: sympy.Float(float(r)) for r in e.atoms(sympy.Rational)
+           if not r.is_Integer and r.q & (r.q - 1)}
+    return e.xreplace(odd) if odd else e
 
 
 class _Worker:
@@ -243,34 +255,31 @@ class _Worker:
             d_sgn = int(d_sgn)
             if watch.spurious(d_sgn):
                 return True  # continue: the start's rounding-level root is not a crossing
-            t = float(ta.time)
             watch.crossed(d_sgn)
             watch.entered_at = None  # a crossing inside the band: not a touch
             if d_sgn in impact:
                 return False  # stop here: the impact
-            watch.against.append(t)
+            watch.against.append(float(ta.time))
+            ta.pars[m + 1] = d_sgn * watch.eps_h  # the flow is on the other side now: watch that side's edge
             return True
 
-        def edge(side: float) -> Callable[[Any, float, int], None]:
-            """The callback of the band's edge h = side·ε (side −1 the lower edge, +1 the upper)."""
+        def edge_cb(ta: Any, t: float, d_sgn: int) -> None:
+            """The band's edge on the flow's side of S, h = side·ε (:func:`band_edge`), crossed."""
+            if d_sgn == -(watch.side or 1.0):  # towards S: entering the band
+                watch.entered_at = float(t)
+                return
+            # leaving it, on the side it came in from (no crossing of S since: that resets entered_at): a touch
+            if watch.entered_at is not None and watch.touch is None:
+                watch.touch = 0.5 * (watch.entered_at + float(t))
+            watch.entered_at = None
 
-            def cb(ta: Any, t: float, d_sgn: int) -> None:
-                if d_sgn == -side:  # the lower edge rising, or the upper falling: entering the band
-                    watch.entered_at, watch.entered_side = float(t), side
-                    return
-                # leaving it: on the side it came in from, with no crossing of S since, is a touch
-                if watch.entered_at is not None and watch.entered_side == side and watch.touch is None:
-                    watch.touch = 0.5 * (watch.entered_at + float(t))
-                watch.entered_at = None
-
-            return cb
-
-        eps = hy.par[m + 1]
-        lower, upper = edge(-1.0), edge(1.0)
+        # one edge, not both: a flow can enter the band only from the side it is on, and a crossing of
+        # S moves the edge to the other side (crossing_cb). One event equation less per step: about 1 µs
+        # of a SLIP flow's 10 (bench/bench_heyoka.py)
+        edge = bp.guard - hy.par[m + 1]
 
         def make_events() -> tuple[list[Any], list[Any]]:
-            return [hy.t_event(bp.guard, callback=crossing_cb)], [hy.nt_event(bp.guard + eps, lower),
-                                                                  hy.nt_event(bp.guard - eps, upper)]
+            return [hy.t_event(bp.guard, callback=crossing_cb)], [hy.nt_event(edge, edge_cb)]
 
         self._tol: float | None = None
         self._events = make_events
@@ -371,7 +380,7 @@ class _Worker:
             state[d] = theta0
         self._pars[: self._mu_index] = hs.p
         self._pars[self._mu_index] = mu
-        self._pars[self._mu_index + 1] = eps_h
+        self._pars[self._mu_index + 1] = band_edge(w.side, eps_h)
         pars = ta.pars
         pars[:] = self._pars[: len(pars)]
         ta.time = t0
@@ -550,22 +559,28 @@ class _Worker:
         usable = (np.isfinite(S).all(axis=1) & np.isfinite(eps)).tolist()
         rows, eps_l, par_l = S.tolist(), eps.tolist(), pars.T.tolist()
         band_l, side_l, start_l = in_band.tolist(), side.tolist(), np.sign(lie0).tolist()
+        edge_l = (np.where(side == 0, 1.0, side) * eps).tolist()  # band_edge of every row
         times: list[float | None] = [None] * n
-        stops = (outcome.time_limit, outcome.step_limit, outcome.err_nf_state)
+        impact = outcome(-1)  # the terminal event (the only one) stopped the flow: an impact
+        edge_at = used - 1  # par[m + 1], the band's edge (see build)
+        last: list[float] | None = None
         for j in range(n):
             if not usable[j]:
                 continue
-            w.mu, w.eps_h, w.in_band = par_l[j][-1], eps_l[j], band_l[j]
+            pr = par_l[j]
+            w.mu, w.eps_h, w.in_band = pr[-1], eps_l[j], band_l[j]
             w.start_side = start_l[j] if band_l[j] else 0.0
             w.side = side_l[j]
             w.seen, w.touch, w.error, w.missed, w.entered_at = False, None, False, False, None
             w.against = []
-            tp[:] = [*par_l[j], eps_l[j]][:used]
+            if pr != last:  # rows of one call mostly share their parameters and μ
+                tp[:edge_at] = last = pr
+            tp[edge_at] = edge_l[j]
             state[:] = rows[j]
             ta.time = 0.0
             ta.reset_cooldowns()
-            code = ta.propagate_until(t_end, max_steps=MAX_STEPS)[0]
-            if w.touch is not None or w.error or w.missed or code in stops or int(code) < -1000:
+            if ta.propagate_until(t_end, max_steps=MAX_STEPS)[0] != impact or w.touch is not None or w.error \
+                    or w.missed:
                 continue
             ends[j] = state[:d]
             times[j] = float(ta.time)
@@ -590,30 +605,26 @@ class _Worker:
         :meth:`impact`, so the outcome and message are the per-point path's."""
         self.build(min(options.rtol, options.atol))
         out: list[tuple[str, float | None, Array | None, Array | None, str] | None] = [None] * len(points)
-        groups: dict[tuple[Any, ...], list[int]] = {}
-        parsed: list[Any] = []
+        # (given names, parameters) → blocks (indices, μ, the given values): the points that share a flow's setup
+        groups: dict[tuple[Any, ...], list[_Block]] = {}
+        by_names: dict[tuple[str, ...], list[int]] = {}
         for i, p in enumerate(points):
-            try:
-                start_d, mu, params = split_point(model, p)
-                mu0 = model.mu0 if mu is None else finite_value(mu, "mu")
-                vals = [finite_value(v, f"fixed_point.{k}") for k, v in start_d.items()]
-            except HybridRouteError as exc:
-                out[i] = ("error", None, None, None, str(exc))
-                parsed.append(None)
-                continue
-            parsed.append((mu0, vals))
-            key = (tuple(start_d), tuple(sorted(params.items())))
-            groups.setdefault(key, []).append(i)
+            by_names.setdefault(tuple(p), []).append(i)
+        for keys, idx in by_names.items():
+            if not self._parse_columns(model, keys, idx, points, groups):
+                for i in idx:  # one point at a time: each bad point gets its own message
+                    self._parse_point(model, i, points[i], groups, out)
         redo: list[int] = []
-        for (names, params), idx in groups.items():
+        for (names, params), blocks in groups.items():
+            idx = [i for b in blocks for i in b[0]]
             try:
                 hs = model.bind(dict(params) or None)
             except HybridRouteError as exc:
                 for i in idx:
                     out[i] = ("error", None, None, None, str(exc))
                 continue
-            values = np.array([parsed[i][1] for i in idx], dtype=float).reshape(len(idx), len(names))
-            mus = np.array([parsed[i][0] for i in idx])
+            values = np.concatenate([b[2] for b in blocks]).reshape(len(idx), len(names))
+            mus = np.concatenate([b[1] for b in blocks])
             S = self._starts(model, hs, names, values) if names else np.tile(model.fixed_point, (len(idx), 1))
             pars = np.vstack([np.tile(np.asarray(hs.p, dtype=float)[:, None], (1, len(idx))), mus[None, :]])
             for j, (t, end) in enumerate(zip(*self._batch_flows(S, pars, options), strict=True)):
@@ -624,6 +635,51 @@ class _Worker:
         for i in redo:
             out[i] = self.impact(model, points[i], options)
         return [o for o in out if o is not None]
+
+    @staticmethod
+    def _parse_point(model: NumericModel, i: int, p: Mapping[str, float], groups: dict[tuple[Any, ...], list[_Block]],
+                     out: list[Any]) -> None:
+        """Point ``i`` into its group of :meth:`impacts` (μ and the given values checked), or its error into ``out``."""
+        try:
+            start_d, mu, params = split_point(model, p)
+            mu0 = model.mu0 if mu is None else finite_value(mu, "mu")
+            vals = [finite_value(v, f"fixed_point.{k}") for k, v in start_d.items()]
+        except HybridRouteError as exc:
+            out[i] = ("error", None, None, None, str(exc))
+            return
+        groups.setdefault((tuple(start_d), tuple(sorted(params.items()))), []).append(
+            ([i], np.array([mu0]), np.array([vals], dtype=float)))
+
+    @staticmethod
+    def _parse_columns(model: NumericModel, keys: tuple[str, ...], idx: list[int],
+                       points: Sequence[Mapping[str, float]], groups: dict[tuple[Any, ...], list[_Block]]) -> bool:
+        """The points ``idx``, whose names are ``keys`` in this order, into their groups of
+        :meth:`impacts` column by column (what :meth:`_parse_point` does per point, for all at
+        once: per point it costs about a third of the point's flow). False, and nothing grouped,
+        when a name is unknown or a value is not a finite number: then each point goes through
+        :meth:`_parse_point`, whose messages name the point's own bad value."""
+        try:
+            split_point(model, dict.fromkeys(keys, 0.0))  # the names: each a component, mu or a parameter
+            # the same keys in the same order: each point's values are the columns of ``keys``
+            values = np.array([tuple(points[i].values()) for i in idx], dtype=float).reshape(len(idx), len(keys))
+        except (HybridRouteError, TypeError, ValueError):
+            return False
+        if not np.isfinite(values).all():
+            return False
+        names = tuple(k for k in keys if k in model.state_names)
+        given = values[:, [keys.index(k) for k in names]]
+        mus = values[:, keys.index(MU)] if MU in keys else np.full(len(idx), model.mu0)
+        pnames = sorted(k for k in keys if k in model.parameter_names)
+        if not pnames:
+            groups.setdefault((names, ()), []).append((idx, mus, given))
+            return True
+        rows, which = np.unique(values[:, [keys.index(k) for k in pnames]], axis=0, return_inverse=True)
+        which = which.reshape(-1)
+        for r, row in enumerate(rows.tolist()):
+            sel = np.flatnonzero(which == r)
+            groups.setdefault((names, tuple(zip(pnames, row, strict=True))), []).append(
+                ([idx[k] for k in sel.tolist()], mus[sel], given[sel]))
+        return True
 
     def member(self, model: NumericModel, point: Mapping[str, float], options: SimulationOptions,
                tolerance: float | None = None) -> MemberResult:
@@ -1070,6 +1126,10 @@ class HeyokaEngine:
         return None
 
 
+#: points of :meth:`_Worker.impacts` that share a flow's setup: (their indices, μ, the given values as rows)
+_Block = tuple[list[int], Array, Array]
+
+
 @dataclass(slots=True)
 class _Job:
     """One member on its way through :meth:`_Worker.members`."""
@@ -1134,6 +1194,12 @@ class _Spectrum:
     verdict: Verdict
     return_residual: float
     period: float
+
+
+def band_edge(side: float, eps_h: float) -> float:
+    """The value of h at the edge of the rounding band that a flow on ``side`` of S (±1; 0 on S
+    exactly, taken as +1) would enter it through: the parameter ``par[m + 1]`` of the edge event."""
+    return (side or 1.0) * eps_h
 
 
 def rounding_band(grad0: list[float], s0: list[float], atol: float) -> float:
