@@ -27,6 +27,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -34,8 +35,8 @@ ROOT = Path(__file__).resolve().parent.parent
 M, G, KAPPA, L0 = 1.0, 9.81, 200.0, 1.0
 
 
-def plain_heyoka_loop(starts: np.ndarray, tol: float) -> tuple[np.ndarray, float, float]:
-    """t_i of each start by a plain heyoka loop; returns (times, seconds, jit seconds)."""
+def plain_heyoka_integrator(tol: float) -> tuple[Any, float]:
+    """The plain loop's integrator (the SLIP by hand, one terminal event at lift-off) and its JIT seconds."""
     import heyoka as hy
 
     xi, phi, xid, phid = hy.make_vars("xi", "phi", "xid", "phid")
@@ -44,16 +45,19 @@ def plain_heyoka_loop(starts: np.ndarray, tol: float) -> tuple[np.ndarray, float
         [(xi, xid), (phi, phid), (xid, xi * phid**2 - G * hy.cos(phi) - KAPPA * (xi - L0) / M),
          (phid, (G / xi) * hy.sin(phi) - 2.0 * phid * xid / xi)],
         [0.9, 0.0, 0.0, 1.0], tol=tol, t_events=[hy.t_event(xi - L0, direction=hy.event_direction.positive)])
-    jit = time.perf_counter() - clock
+    return ta, time.perf_counter() - clock
+
+
+def plain_heyoka_loop(ta: Any, starts: np.ndarray) -> np.ndarray:
+    """t_i of each start by the plain scalar loop on ``ta``: the state set and ``propagate_until`` per start."""
     out = np.empty(len(starts))
-    clock = time.perf_counter()
     for k, s in enumerate(starts):
         ta.time = 0.0
         ta.state[:] = s
         ta.reset_cooldowns()
         ta.propagate_until(100.0)
         out[k] = ta.time
-    return out, time.perf_counter() - clock, jit
+    return out
 
 
 def cold_jit() -> tuple[float, float]:
@@ -80,7 +84,7 @@ def main() -> None:
     ap.add_argument("--sample", type=int, default=100, help="members of the simulate loop timed")
     ap.add_argument("--grid", type=int, default=100, help="the family is grid x grid")
     ap.add_argument("--impacts", type=int, default=10_000, help="members of part (a)")
-    ap.add_argument("--repeats", type=int, default=5, help="interleaved runs of part (a)")
+    ap.add_argument("--repeats", type=int, default=9, help="interleaved runs of part (a)")
     args = ap.parse_args()
 
     import hybridroute as hr
@@ -106,13 +110,14 @@ def main() -> None:
     xis, phids = rng.uniform(0.85, 0.95, args.impacts), rng.uniform(0.8, 1.4, args.impacts)
     points = [{"xi": float(x), "phi_dot": float(p)} for x, p in zip(xis, phids, strict=True)]
     starts = np.column_stack([xis, np.zeros_like(xis), np.zeros_like(xis), phids])
+    plain, plain_jit = plain_heyoka_integrator(tol)  # its JIT is not counted, as the engine's is not
     cpu_e, cpu_p, ratios = [], [], []
     for _ in range(args.repeats):  # interleaved, CPU time of this process; medians
         cpu = time.process_time()
         t_engine = engine.impact_times(model, points, options)
         cpu_e.append(time.process_time() - cpu)
         cpu = time.process_time()
-        t_plain, _, plain_jit = plain_heyoka_loop(starts, tol)
+        t_plain = plain_heyoka_loop(plain, starts)
         cpu_p.append(time.process_time() - cpu)
         ratios.append(cpu_e[-1] / cpu_p[-1])
     med_e, med_p = float(np.median(cpu_e)), float(np.median(cpu_p))

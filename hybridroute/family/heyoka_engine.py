@@ -78,10 +78,12 @@ tol = min(rtol, atol) of the run's options, which meets both of the scipy path's
 
 from __future__ import annotations
 
+import gc
 import math
 import os
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -117,6 +119,24 @@ LOCAL_BATCH = 64  #: members per :meth:`_Worker.members` call in this process (a
 INSTALL_HINT = "pip install 'hybridroute[fast]' (heyoka >= 7)"
 
 
+@contextmanager
+def gc_paused() -> Iterator[None]:
+    """Python's cyclic garbage collector off for the block (as it was before, after it).
+
+    The member loops allocate small acyclic objects (heyoka's result tuples, lists of floats),
+    which reference counting frees; but their count triggers collections that walk the whole
+    heap, sympy's caches included when the reduction ran in this process: measured at 4 µs per
+    first impact of 13 (bench/bench_heyoka.py). Any cycle made inside is collected afterwards."""
+    if not gc.isenabled():
+        yield
+        return
+    gc.disable()
+    try:
+        yield
+    finally:
+        gc.enable()
+
+
 def require_heyoka() -> Any:
     """The heyoka module, imported on first use.
 
@@ -132,32 +152,31 @@ def require_heyoka() -> Any:
 
 @dataclass(slots=True)
 class _Watch:
-    """The state of one flow that the event callbacks read and write (one flow at a time)."""
+    """The state of one flow that the event callbacks read and write (one flow at a time).
 
-    mu: float = 0.0
-    eps_h: float = 0.0
-    in_band: bool = False  # the flow started on S (|h| within the rounding band) moving off it
-    start_side: float = 0.0  # sign(L_X h(s₀)) then
+    A flow starts with :meth:`start`. ``touch``, ``missed`` and ``against`` are set only when
+    something happens; :meth:`clear` resets them after a flow that set them (the batched flows
+    skip three stores per flow this way: their per-flow Python is a third of a flow's time)."""
+
+    skip: float = 0.0  # the direction of the start's rounding-level root (0: none, or already passed)
     side: float = 0.0  # the side of S the flow is on now
-    seen: bool = False  # a crossing (or the start's rounding-level root) has been reported
+    fresh: bool = False  # inside the band for a reason (it started on S moving off, or just crossed S): its exit is no touch
     against: list[float] = field(default_factory=list)  # crossings against the guard direction
-    touch: float | None = None  # a tangential touch within the rounding band: when
-    touch_state: Array | None = None
-    entered_at: float | None = None  # when the flow entered the band |h| <= ε (None: not inside, or crossed S since)
-    error: bool = False  # a callback could not evaluate h (a domain error)
+    touch: float | None = None  # when the flow left the rounding band without having crossed S in it
     missed: bool = False  # a reported crossing or the end of the flow contradicts the side: heyoka missed a root
 
-    def crossed(self, d_sgn: int) -> None:
-        """A crossing in direction ``d_sgn``: the flow must have been on the side −d_sgn before it."""
-        if self.side == d_sgn:
-            self.missed = True
-        self.side = float(d_sgn)
+    def start(self, in_band: bool, start_side: float, side: float) -> None:
+        """A new flow, on ``side`` of S; ``in_band``: it starts on S (|h| within the rounding band)
+        moving off it to ``start_side`` = sign(L_X h(s₀)), so that its first root in that
+        direction, at rounding level, is not a crossing."""
+        self.skip, self.side, self.fresh = start_side if in_band else 0.0, side, in_band
+        self.clear()
 
-    def spurious(self, d_sgn: int) -> bool:
-        """Whether a root in direction ``d_sgn`` is the start's rounding-level root (not a crossing)."""
-        first = not self.seen
-        self.seen = True
-        return first and self.in_band and d_sgn == self.start_side
+    def clear(self) -> None:
+        """Forget what the last flow's callbacks reported."""
+        self.touch, self.missed = None, False
+        if self.against:
+            self.against = []
 
 
 @dataclass(frozen=True)
@@ -252,34 +271,41 @@ class _Worker:
         impact = {Direction.rising: (1,), Direction.falling: (-1,)}.get(direction, (1, -1))
 
         def crossing_cb(ta: Any, d_sgn: int) -> bool:
+            # called once or more per flow: written out, not through _Watch methods (each call costs)
             d_sgn = int(d_sgn)
-            if watch.spurious(d_sgn):
-                return True  # continue: the start's rounding-level root is not a crossing
-            watch.crossed(d_sgn)
-            watch.entered_at = None  # a crossing inside the band: not a touch
+            skip = watch.skip
+            if skip:  # only the flow's first root can be the start's rounding-level root
+                watch.skip = 0.0
+                if d_sgn == skip:
+                    return True  # continue: that root is not a crossing
+            if watch.side == d_sgn:  # it must have been on the side −d_sgn before: heyoka missed a root
+                watch.missed = True
+            watch.side = float(d_sgn)
+            watch.fresh = True  # inside the band after a crossing: leaving it is not a touch
             if d_sgn in impact:
                 return False  # stop here: the impact
             watch.against.append(float(ta.time))
-            ta.pars[m + 1] = d_sgn * watch.eps_h  # the flow is on the other side now: watch that side's edge
+            ta.pars[m + 1] = d_sgn  # the flow is on the other side now: watch that side's edge
             return True
 
         def edge_cb(ta: Any, t: float, d_sgn: int) -> None:
-            """The band's edge on the flow's side of S, h = side·ε (:func:`band_edge`), crossed."""
-            if d_sgn == -(watch.side or 1.0):  # towards S: entering the band
-                watch.entered_at = float(t)
-                return
-            # leaving it, on the side it came in from (no crossing of S since: that resets entered_at): a touch
-            if watch.entered_at is not None and watch.touch is None:
-                watch.touch = 0.5 * (watch.entered_at + float(t))
-            watch.entered_at = None
+            """The flow left the rounding band through the edge on its side of S."""
+            if watch.fresh:
+                watch.fresh = False
+            elif watch.touch is None:  # it came into the band and leaves it on the same side: a touch
+                watch.touch = float(t)
 
-        # one edge, not both: a flow can enter the band only from the side it is on, and a crossing of
-        # S moves the edge to the other side (crossing_cb). One event equation less per step: about 1 µs
-        # of a SLIP flow's 10 (bench/bench_heyoka.py)
-        edge = bp.guard - hy.par[m + 1]
+        # the band's edge on the flow's side σ of S, σ·h = ε (par[m + 1] = σ, par[m + 2] = ε), watched
+        # only for exits (σ·h − ε rising): entering the band needs no callback, since a flow inside it
+        # either crosses S (crossing_cb) or leaves on the side it came from (a touch). One edge, not
+        # both: a flow can enter the band only from the side it is on, and a crossing moves the edge
+        # to the other side. One event equation and no callback per flow less: about 1.5 µs of a
+        # SLIP flow's 10 (bench/bench_heyoka.py)
+        edge = hy.par[m + 1] * bp.guard - hy.par[m + 2]
+        rising = hy.event_direction.positive
 
         def make_events() -> tuple[list[Any], list[Any]]:
-            return [hy.t_event(bp.guard, callback=crossing_cb)], [hy.nt_event(edge, edge_cb)]
+            return [hy.t_event(bp.guard, callback=crossing_cb)], [hy.nt_event(edge, edge_cb, direction=rising)]
 
         self._tol: float | None = None
         self._events = make_events
@@ -300,7 +326,7 @@ class _Worker:
         self._tp: Any = None
         self._tw: Any = None
         self._redone = False  # the last flow was redone by the scipy flow (see _fallback)
-        self._pars = np.zeros(m + 2)  # the parameters, μ, the rounding band ε of the flow
+        self._pars = np.zeros(m + 3)  # the parameters, μ, the flow's side σ of S and its rounding band ε
         self._guard_cf: Any = None
         self._phi_cf: Any = None
         self._gap_cf: Any = None
@@ -362,12 +388,9 @@ class _Worker:
         except (ArithmeticError, ValueError):
             return fail(FlowFailureKind.non_finite, f"(X, h or L_X h cannot be evaluated at the start, t = {t0:g})",
                         t0, s0), taken
-        w.mu, w.eps_h = mu, eps_h
-        w.in_band = abs(h0) <= eps_h and lie0 != 0
-        w.start_side = math.copysign(1.0, lie0) if w.in_band else 0.0
-        w.side = w.start_side if w.in_band else (math.copysign(1.0, h0) if h0 != 0 else 0.0)
-        w.seen, w.against, w.touch, w.touch_state, w.error, w.missed = False, [], None, None, False, False
-        w.entered_at = None
+        in_band = abs(h0) <= eps_h and lie0 != 0
+        start_side = math.copysign(1.0, lie0) if in_band else 0.0
+        w.start(in_band, start_side, start_side if in_band else (math.copysign(1.0, h0) if h0 != 0 else 0.0))
         self._redone = False
         state = ta.state
         state[:d] = s0_l
@@ -380,7 +403,8 @@ class _Worker:
             state[d] = theta0
         self._pars[: self._mu_index] = hs.p
         self._pars[self._mu_index] = mu
-        self._pars[self._mu_index + 1] = band_edge(w.side, eps_h)
+        self._pars[self._mu_index + 1] = w.side or 1.0
+        self._pars[self._mu_index + 2] = eps_h
         pars = ta.pars
         pars[:] = self._pars[: len(pars)]
         ta.time = t0
@@ -392,7 +416,7 @@ class _Worker:
         for ts in [*samples, t_end]:
             if ts <= t0 or ts > t_end:
                 continue
-            res = ta.propagate_until(ts, max_steps=MAX_STEPS - steps)
+            res = ta.propagate_until(ts, MAX_STEPS - steps)  # positional: a keyword costs 1 µs per call
             steps += int(res[3])
             if res[0] != outcome.time_limit:
                 break
@@ -406,14 +430,10 @@ class _Worker:
             # on contradicts the crossings it reported. This flow is redone by the scipy flow.
             self.fallbacks += 1
             return self._fallback(hs, s0, mu, t0, options, extra, samples, theta0, theta)
-        if w.error:
-            return fail(FlowFailureKind.non_finite, f"(h cannot be evaluated near t = {t_now:g})", t_now, None), taken
-        if w.touch is not None:
-            return fail(FlowFailureKind.grazing, f"(h comes within {eps_h:.2g} of 0 tangentially at t = "
-                        f"{w.touch:.12g})", w.touch, w.touch_state), taken
-        if code in (outcome.time_limit, outcome.step_limit):
-            # guard not reached: the scipy flow redoes it, so that the outcome's message (how close the
-            # flow came to S, and whether it stalled) is the reference's own; failing members only
+        if w.touch is not None or code in (outcome.time_limit, outcome.step_limit):
+            # a touch of S inside the rounding band (a grazing flow), or the guard not reached: the
+            # scipy flow redoes it, so that the outcome and its message (when and how close the flow
+            # came to S, whether it stalled) are the reference's own; failing members only
             return self._fallback(hs, s0, mu, t0, options, extra, samples, theta0, theta)
         if code == outcome.err_nf_state or not int(code) < 0 or int(code) < -1000:
             return fail(FlowFailureKind.non_finite, f"(after t = {t_now:g})", t_now, None), taken
@@ -530,13 +550,12 @@ class _Worker:
                 S[i] = np.nan
         return S
 
-    def _batch_flows(self, S: Array, pars: Array, options: SimulationOptions
-                     ) -> tuple[list[float | None], list[Array | None]]:
+    def _batch_flows(self, S: Array, pars: Array, options: SimulationOptions) -> tuple[Array, Array, Array]:
         """The flows of the main integrator from the rows of ``S`` (θ₀ = 0, t₀ = 0) to their impacts,
         with the per-flow work of :meth:`_flow` done for all rows at once: h, L_X h, ∇h (the
         rounding band, the start-on-S rule) at the starts and L_X h, ∇h, X (the grazing test) at the
         ends by one compiled call each. ``pars``: each row's parameters and μ, as columns
-        ((m + 1) × rows). Returns (t_i, s⁻) per row; (None, None) for a row whose
+        ((m + 1) × rows). Returns the arrays (t_i, s⁻ as rows, ok): ok is False for a row whose
         flow needs :meth:`_flow` (anything but a clean, transversal impact: t_max, a touch, a missed
         root, a non-finite value), which the caller redoes there."""
         guard_cf = self._cfuncs()[0]
@@ -550,51 +569,47 @@ class _Worker:
             1.0 + np.linalg.norm(S, axis=1))
         in_band = (np.abs(h0) <= eps) & (lie0 != 0)
         side = np.where(in_band, np.sign(lie0), np.sign(h0))
-        ends = np.zeros((n, d))
         tp = ta.pars
-        used = len(tp)  # the parameters the integrator uses (see build)
+        edge_at = len(tp) - 2  # par[m + 1] = σ and par[m + 2] = ε, the band's edge (see _Worker.__init__)
         t_end = options.t_max
         state = ta.state
-        # plain Python floats in the loop: indexing numpy arrays per flow costs more than the flow
+        # plain Python values in the loop: indexing numpy arrays per flow costs more than the flow
         usable = (np.isfinite(S).all(axis=1) & np.isfinite(eps)).tolist()
-        rows, eps_l, par_l = S.tolist(), eps.tolist(), pars.T.tolist()
-        band_l, side_l, start_l = in_band.tolist(), side.tolist(), np.sign(lie0).tolist()
-        edge_l = (np.where(side == 0, 1.0, side) * eps).tolist()  # band_edge of every row
-        times: list[float | None] = [None] * n
+        rows = S.tolist()
+        # each row's σ and ε, and (where they differ from the row before) its parameters and μ
+        edges = np.column_stack([np.where(side == 0, 1.0, side), eps]).tolist()
+        new_pars = np.r_[True, (pars[:, 1:] != pars[:, :-1]).any(axis=0)].tolist()
+        starts = zip(in_band.tolist(), np.sign(lie0).tolist(), side.tolist(), strict=True)
         impact = outcome(-1)  # the terminal event (the only one) stopped the flow: an impact
-        edge_at = used - 1  # par[m + 1], the band's edge (see build)
-        last: list[float] | None = None
-        for j in range(n):
+        t_l: list[float] = [math.nan] * n
+        end_l: list[list[float]] = [[0.0] * d] * n  # (rows not reached stay 0: the grazing test needs numbers)
+        for j, (band, start_side, side_j) in enumerate(starts):
             if not usable[j]:
                 continue
-            pr = par_l[j]
-            w.mu, w.eps_h, w.in_band = pr[-1], eps_l[j], band_l[j]
-            w.start_side = start_l[j] if band_l[j] else 0.0
-            w.side = side_l[j]
-            w.seen, w.touch, w.error, w.missed, w.entered_at = False, None, False, False, None
-            w.against = []
-            if pr != last:  # rows of one call mostly share their parameters and μ
-                tp[:edge_at] = last = pr
-            tp[edge_at] = edge_l[j]
+            # _Watch.start, written out (a call per flow costs): touch, missed, against were cleared after the flow that set them
+            w.skip, w.side, w.fresh = start_side if band else 0.0, side_j, band
+            if new_pars[j]:
+                tp[:edge_at] = pars[:, j]
+            tp[edge_at:] = edges[j]
             state[:] = rows[j]
             ta.time = 0.0
             ta.reset_cooldowns()
-            if ta.propagate_until(t_end, max_steps=MAX_STEPS)[0] != impact or w.touch is not None or w.error \
-                    or w.missed:
+            # max_steps positional: pybind11's keyword parsing costs 1 µs per call, a sixth of a SLIP flow
+            if ta.propagate_until(t_end, MAX_STEPS)[0] != impact or w.touch is not None or w.missed:
+                w.clear()
                 continue
-            ends[j] = state[:d]
-            times[j] = float(ta.time)
+            if w.against:  # crossings against the direction before the impact: its t_i and s⁻ stand
+                w.against = []
+            end_l[j] = state.tolist()
+            t_l[j] = ta.time
+        ends = np.array(end_l, dtype=float).reshape(n, d)
+        times = np.array(t_l, dtype=float)
         G = guard_cf(np.ascontiguousarray(ends.T), pars=pars)
         lie, grad, X = G[1], G[2: 2 + d], G[2 + d: 2 + 2 * d]
-        clear = (np.abs(lie) > GRAZING_TOL * np.linalg.norm(grad, axis=0) * np.linalg.norm(X, axis=0)).tolist()
-        out_t: list[float | None] = []
-        out_s: list[Array | None] = []
-        for j in range(n):
-            ok = times[j] is not None and clear[j]
-            out_t.append(times[j] if ok else None)
-            out_s.append(ends[j].copy() if ok else None)
-        return out_t, out_s
+        ok = ~np.isnan(times) & (np.abs(lie) > GRAZING_TOL * np.linalg.norm(grad, axis=0) * np.linalg.norm(X, axis=0))
+        return times, ends, ok
 
+    @gc_paused()
     def impacts(self, model: NumericModel, points: Sequence[Mapping[str, float]], options: SimulationOptions
                 ) -> list[tuple[str, float | None, Array | None, Array | None, str]]:
         """:meth:`impact` of each point, in order, with the per-point work batched: the points that
@@ -627,11 +642,12 @@ class _Worker:
             mus = np.concatenate([b[1] for b in blocks])
             S = self._starts(model, hs, names, values) if names else np.tile(model.fixed_point, (len(idx), 1))
             pars = np.vstack([np.tile(np.asarray(hs.p, dtype=float)[:, None], (1, len(idx))), mus[None, :]])
-            for j, (t, end) in enumerate(zip(*self._batch_flows(S, pars, options), strict=True)):
-                if t is None:
-                    redo.append(idx[j])
+            times, ends, ok = self._batch_flows(S, pars, options)
+            for r, (j, t, good) in enumerate(zip(idx, times.tolist(), ok.tolist(), strict=True)):
+                if good:
+                    out[j] = ("impact", t, ends[r], S[r], "")
                 else:
-                    out[idx[j]] = ("impact", t, end, S[j], "")
+                    redo.append(j)
         for i in redo:
             out[i] = self.impact(model, points[i], options)
         return [o for o in out if o is not None]
@@ -686,6 +702,7 @@ class _Worker:
         """The member at ``point``, with the meaning of :func:`hybridroute.family.member.evaluate_member`."""
         return self.members(model, [point], options, tolerance)[0]
 
+    @gc_paused()
     def members(self, model: NumericModel, points: Sequence[Mapping[str, float]], options: SimulationOptions,
                 tolerance: float | None = None) -> list[MemberResult]:
         """The members at ``points``, in order, each with the meaning of
@@ -962,13 +979,14 @@ class _Worker:
         S = np.ascontiguousarray(reset_cf(np.ascontiguousarray(starts.T), pars=pars)[:d].T)
         flow_pars = pars.copy()
         flow_pars[-1] = np.repeat(np.array(mus, dtype=float), k_all)
-        _, ends = self._batch_flows(S, flow_pars, options)
+        _, ends, ok = self._batch_flows(S, flow_pars, options)
+        clean = ok.tolist()
         done: list[tuple[_Job, Array, Array, Array, float, float]] = []
         for j, DP, chart_out, s_end, delta, period, first, k in ready:
             images = []
             for r in range(first, first + 2 * k):
                 end = ends[r]
-                if end is None:
+                if not clean[r]:
                     out, _ = self._flow(self._tp, j.hs, S[r], float(flow_pars[-1, r]), 0.0, options)
                     if isinstance(out, FlowFailure):
                         j.outcome = out
@@ -1194,12 +1212,6 @@ class _Spectrum:
     verdict: Verdict
     return_residual: float
     period: float
-
-
-def band_edge(side: float, eps_h: float) -> float:
-    """The value of h at the edge of the rounding band that a flow on ``side`` of S (±1; 0 on S
-    exactly, taken as +1) would enter it through: the parameter ``par[m + 1]`` of the edge event."""
-    return (side or 1.0) * eps_h
 
 
 def rounding_band(grad0: list[float], s0: list[float], atol: float) -> float:
