@@ -28,6 +28,7 @@ against :class:`ScipyEngine` member by member.
 from __future__ import annotations
 
 import os
+import threading
 from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass
@@ -272,6 +273,14 @@ class DaskEngine:
         self.client.close()
 
 
+def _take(out: list[MemberResult | None], on_result: OnMember | None, r: range, members: list[MemberResult]) -> None:
+    """The members of the chunk of indices ``r`` into ``out``, each reported."""
+    for i, m in zip(r, members, strict=True):
+        out[i] = m
+        if on_result is not None:
+            on_result(i, m)
+
+
 def collect(pool: ProcessPoolExecutor, pending: dict[Future[list[MemberResult]], range],
             out: list[MemberResult | None], on_result: OnMember | None,
             local: Callable[[range], list[MemberResult]] | None = None) -> None:
@@ -282,27 +291,58 @@ def collect(pool: ProcessPoolExecutor, pending: dict[Future[list[MemberResult]],
     too: from the end of the queue it takes every chunk that no worker has started (while the
     workers start up, that is all of them), so their start-up is not waited for; then it gathers
     the workers' chunks."""
-
-    def take(r: range, members: list[MemberResult]) -> None:
-        for i, m in zip(r, members, strict=True):
-            out[i] = m
-            if on_result is not None:
-                on_result(i, m)
-
     try:
         if local is not None:
             for fut in reversed(list(pending)):
                 if not fut.cancel():
                     break  # the workers have reached this chunk, so every chunk before it too
                 r = pending.pop(fut)
-                take(r, local(r))
+                _take(out, on_result, r, local(r))
         while pending:
             finished, _ = wait(pending, return_when=FIRST_COMPLETED)
             for fut in finished:
-                take(pending.pop(fut), fut.result())
+                _take(out, on_result, pending.pop(fut), fut.result())
     except BaseException:
         pool.shutdown(wait=False, cancel_futures=True)
         raise
+
+
+def share(pool: ProcessPoolExecutor, ranges: Sequence[range], submit: Callable[[range], Future[list[MemberResult]]],
+          out: list[MemberResult | None], on_result: OnMember | None,
+          local: Callable[[range], list[MemberResult]]) -> None:
+    """The chunks ``ranges`` between ``pool`` (each sent by ``submit``) and this process (``local``).
+
+    The pool's first submit starts its first worker, and with a forkserver it returns only when the
+    server has imported its preload: for heyoka's engine 0.5–1 s, a third of a 100 × 100 family. So
+    that submit runs in a thread, while this process evaluates chunks from the end of the list;
+    then the rest are submitted and :func:`collect` shares them (this process again taking, from
+    the end, every chunk no worker has started)."""
+    first: list[Future[list[MemberResult]]] = []
+    failed: list[BaseException] = []
+
+    def start() -> None:
+        try:
+            first.append(submit(ranges[0]))
+        except BaseException as exc:  # re-raised below, in the caller's thread
+            failed.append(exc)
+
+    starter = threading.Thread(target=start, name="hybridroute-pool-start", daemon=True)
+    starter.start()
+    back = len(ranges)
+    try:
+        while starter.is_alive() and back > 1:
+            back -= 1
+            _take(out, on_result, ranges[back], local(ranges[back]))
+    except BaseException:
+        starter.join()
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    starter.join()
+    if failed:
+        raise failed[0]
+    pending = {first[0]: ranges[0]}
+    pending.update({submit(r): r for r in ranges[1:back]})
+    collect(pool, pending, out, on_result, local=local)
 
 
 def make_engine(jobs: int | None = None, scheduler: str | None = None) -> Engine:
@@ -318,4 +358,4 @@ def make_engine(jobs: int | None = None, scheduler: str | None = None) -> Engine
 
 
 __all__ = ["DaskEngine", "Engine", "Impact", "OnImpact", "OnMember", "Point", "PoolEngine", "ScipyEngine",
-           "collect", "evaluate_chunk", "first_impact", "make_engine"]
+           "collect", "evaluate_chunk", "first_impact", "make_engine", "share"]

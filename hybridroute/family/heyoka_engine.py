@@ -1099,12 +1099,12 @@ class HeyokaEngine:
                         on_result(len(out), m)
                     out.append(m)
             return out
-        from concurrent.futures import Future, ProcessPoolExecutor
+        from concurrent.futures import ProcessPoolExecutor
 
         from hybridroute.processes import context
         from hybridroute.report.runner import _exit_with
 
-        from .engines import collect
+        from .engines import share
 
         data = model.to_data()
         size = max(8, min(256, math.ceil(len(points) / (16 * self.jobs))))
@@ -1112,13 +1112,11 @@ class HeyokaEngine:
         results: list[MemberResult | None] = [None] * len(points)
         with ProcessPoolExecutor(max_workers=self.jobs - 1, mp_context=context(PRELOAD), initializer=_exit_with,
                                  initargs=(os.getpid(),)) as pool:
-            pending: dict[Future[list[MemberResult]], range] = {
-                pool.submit(evaluate_chunk, self.blueprint, data, [dict(points[i]) for i in r], options,
-                            tolerance): r for r in ranges}
-            # this process is the jobs-th worker (collect's local)
-            w = self.local
-            collect(pool, pending, results, on_result,
-                    local=lambda r: w.members(model, [points[i] for i in r], options, tolerance))
+            w = self.local  # this process is the jobs-th worker
+            share(pool, ranges,
+                  lambda r: pool.submit(evaluate_chunk, self.blueprint, data, [dict(points[i]) for i in r], options,
+                                        tolerance),
+                  results, on_result, local=lambda r: w.members(model, [points[i] for i in r], options, tolerance))
         return [m for m in results if m is not None]
 
     def impact_times(self, model: NumericModel, points: Sequence[Mapping[str, float]],
