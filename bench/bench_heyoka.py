@@ -11,6 +11,8 @@
     over ``hybridroute.simulate`` on a sample of the same members (timed and extrapolated, half
     before and half after the family); and CPU time per member, one process each, the steadier
     ratio on a shared machine.
+(c) The same family as the command a user runs (`hybridroute family ... --engine heyoka --jobs J
+    --json`), the whole process timed, caches warm.
 
 Run:  python bench/bench_heyoka.py [--jobs 2] [--sample 100] [--grid 100]
 Prints the figures and the ratios. The machine's load average is printed too: the ratios are
@@ -165,6 +167,20 @@ def main() -> None:
     print(f"    CPU per member: engine {engine_cpu * 1e3:.3f} ms (over {len(subset)} members, one process), "
           f"simulate {loop_cpu * 1e3:.1f} ms; CPU ratio {loop_cpu / engine_cpu:.0f}x; the family's CPU time "
           f"{engine_cpu * len(grid):.1f} s, i.e. {engine_cpu * len(grid) / args.jobs:.1f} s on {args.jobs} idle cores")
+    # (c) what a user waits for: the whole command, from a fresh process (the spec's reduction and
+    # model from hybridroute's cache and the integrators from heyoka's disk cache, both warm after
+    # the first run; the forkserver is started before the spec is read: cmd_family's prestart)
+    cmd = [sys.executable, "-m", "hybridroute", "family", str(ROOT / "specs/slip.yaml"),
+           "--vary", f"xi=0.85:0.95:{args.grid}", "--vary", f"phi_dot=0.8:1.4:{args.grid}",
+           "--engine", "heyoka", "--jobs", str(args.jobs), "--json"]
+    subprocess.run(cmd, cwd=ROOT, capture_output=True, check=True)  # warm the caches
+    walls = []
+    for _ in range(3):
+        clock = time.perf_counter()
+        subprocess.run(cmd, cwd=ROOT, capture_output=True, check=True)
+        walls.append(time.perf_counter() - clock)
+    print(f"(c) `hybridroute family` on the same grid, --engine heyoka --jobs {args.jobs}, whole command in a fresh "
+          f"process (warm caches): {np.median(walls):.2f} s wall, median of 3 ({', '.join(f'{w:.2f}' for w in walls)})")
     print(f"load average at the end {os.getloadavg()[0]:.2f}")
 
 

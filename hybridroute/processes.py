@@ -37,6 +37,19 @@ def context(preload: Sequence[str]) -> multiprocessing.context.BaseContext:
     return multiprocessing.get_context("spawn")
 
 
+def prestart(preload: Sequence[str]) -> None:
+    """Start the forkserver of :func:`context` now, without waiting for it to import ``preload``.
+
+    A pool's first worker waits for the server's imports (heyoka's engine: 0.5–1 s); started
+    while the caller still reads and compiles its spec, the server is ready by the time the
+    pool needs it. Nothing happens where there is no forkserver, or when it already runs."""
+    ctx = context(preload)
+    if ctx.get_start_method() == "forkserver":
+        from multiprocessing import forkserver
+
+        forkserver.ensure_running()
+
+
 def running(pid: int) -> bool:
     """Whether process ``pid`` exists and has not exited (a zombie has)."""
     try:

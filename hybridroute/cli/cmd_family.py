@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 from pathlib import Path
 from typing import Annotated
 
@@ -97,6 +98,13 @@ def family(
         raise FamilyInputError(f"--engine: {engine_name!r} is not an engine (scipy or heyoka)")
     if engine_name == "heyoka" and scheduler:
         raise FamilyInputError("--engine heyoka runs on local processes (--jobs); --scheduler takes the scipy engine")
+    if engine_name == "heyoka":
+        from hybridroute.family.heyoka_engine import POOL_FROM, PRELOAD
+        from hybridroute.processes import default_jobs, prestart
+
+        workers = jobs or default_jobs()
+        if workers > 1 and math.prod(a.count for a in axes) >= POOL_FROM:
+            prestart(PRELOAD)  # its workers' imports overlap with reading and compiling the spec
     model = load_model(spec)
     options = dataclasses.replace(model.options, periods=periods or 1)
     if engine_name == "heyoka" and model.controlled:
@@ -105,9 +113,8 @@ def family(
     if engine_name == "heyoka":
         from hybridroute.cache import reduce_file
         from hybridroute.family.heyoka_engine import HeyokaEngine
-        from hybridroute.processes import default_jobs
 
-        engine: Engine = HeyokaEngine(reduce_file(spec), jobs=jobs or default_jobs())
+        engine: Engine = HeyokaEngine(reduce_file(spec), jobs=workers)
     else:
         engine = make_engine(jobs, scheduler)
     from .render_family import print_family, progress
