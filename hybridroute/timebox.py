@@ -66,6 +66,9 @@ def cpu_seconds() -> float:
 
 #: CPU seconds after which a timer that fired inside a garbage-collector callback fires again
 GC_RETRY = 1e-3
+#: CPU seconds after which an expired bound fires again, in case the timeout it raised was caught
+#: and dropped by the bounded code (sympy has ``except Exception:`` blocks): the bound is kept
+SWALLOWED_RETRY = 0.05
 
 
 def _in_gc_callback(frame: FrameType | None) -> bool:
@@ -97,6 +100,9 @@ def timeboxed(fn: Callable[[], T], seconds: float, what: str = "symbolic computa
         if _in_gc_callback(frame):  # an exception there would be swallowed (printed as unraisable)
             signal.setitimer(_TIMER, GC_RETRY)  # and the bound lost: try again once it is over
             return
+        # where the bounded code catches the timeout (a broad except inside a library) and goes on,
+        # it is raised again soon after; once it leaves fn, the finally below disarms the timer
+        signal.setitimer(_TIMER, SWALLOWED_RETRY)
         raise SymbolicTimeout(f"{what} did not finish within {seconds:g} s of CPU time")
 
     previous_handler = signal.signal(_SIGNAL, _on_timer)

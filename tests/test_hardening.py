@@ -262,6 +262,30 @@ def test_a_timeout_that_falls_inside_a_gc_callback_is_not_lost() -> None:
         gc.callbacks.remove(slow)
 
 
+def test_a_timeout_caught_by_the_bounded_code_is_raised_again() -> None:
+    # library code with a broad ``except Exception`` (sympy has them) swallows the first timeout
+    # and carries on: the bound must fire again and stop the call soon after, not at its end
+    caught = []
+
+    def work() -> str:
+        started = cpu_seconds()
+        while cpu_seconds() - started < 3.0:
+            try:
+                sum(i * i for i in range(10_000))
+            except Exception as exc:  # noqa: BLE001 (the point of the test)
+                if not caught:
+                    caught.append(exc)
+                    continue
+                raise
+        return "finished"
+
+    started = cpu_seconds()
+    with pytest.raises(SymbolicTimeout):
+        timeboxed(work, 0.1)
+    assert caught and isinstance(caught[0], SymbolicTimeout)  # the first one was swallowed
+    assert cpu_seconds() - started < 1.5  # and the second stopped it: far from the 3 s of work
+
+
 def test_an_infinite_budget_does_not_overflow_the_timer() -> None:
     assert timeboxed(lambda: 7, math.inf) == 7  # setitimer(1e300) raised OverflowError
     assert timeboxed(lambda: 7, 1e300) == 7
