@@ -11,6 +11,7 @@ can name its option.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -42,8 +43,9 @@ class Axis:
     stop: float
     count: int
 
-    @property
+    @functools.cached_property
     def values(self) -> tuple[float, ...]:
+        """The axis's values (computed once: a grid's points read them member by member)."""
         if self.count == 1:
             return (self.start,)
         return tuple(float(v) for v in np.linspace(self.start, self.stop, self.count))
