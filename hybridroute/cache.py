@@ -41,6 +41,7 @@ from .errors import SpecError
 
 if TYPE_CHECKING:
     from .checks.result import Certification
+    from .family.heyoka_engine import Blueprint
     from .numeric.model import NumericModel
     from .spec import Spec
     from .symbolic.routh import ReducedSystem
@@ -187,6 +188,32 @@ def load_model(path: str | os.PathLike[str]) -> NumericModel:
     if entry is not None:
         _write(entry, json.dumps(model.to_data(), allow_nan=False).encode())
     return model
+
+
+def load_blueprint(path: str | os.PathLike[str]) -> Blueprint:
+    """The heyoka engine's :class:`~hybridroute.family.heyoka_engine.Blueprint` of the spec at
+    ``path`` (its expressions as heyoka's, which its processes JIT-compile), from the cache when
+    the spec has not changed: a warm ``family --engine heyoka`` then neither reads nor reduces the
+    spec (0.5–0.6 s of CPU on the SLIP). Keyed by heyoka's version too.
+
+    Raises:
+        SpecError: the spec cannot be read or reduced, as :func:`reduce_file`.
+        HybridRouteError: heyoka is not installed.
+    """
+    from .family.heyoka_engine import Blueprint, blueprint, require_heyoka
+
+    version = str(getattr(require_heyoka(), "__version__", "?"))
+    p = Path(path)
+    raw = read_spec_bytes(p)
+    entry = None if raw is None else cache_dir() / f"{_key(p, raw, 'heyoka-blueprint', version)}.pickle"
+    if entry is not None:
+        cached = _load(entry, Blueprint)
+        if cached is not None:
+            return cached
+    bp = blueprint(reduce_file(p))
+    if entry is not None:
+        _store(entry, bp)
+    return bp
 
 
 def _load(entry: Path, kind: type) -> Any:

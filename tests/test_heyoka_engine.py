@@ -348,3 +348,28 @@ def test_a_tangential_touch_is_grazing_as_in_the_reference(text: str, fmt: dict[
     assert_allclose(float(re.search(r"t = ([-+0-9.e]+)", fast.error)[1]), t_touch, rtol=1e-4)
     member, reference = engine.evaluate(model, [point], model.options)[0], evaluate_member(model, point, model.options)
     assert member.outcome == reference.outcome == "grazing"
+
+
+@needs_heyoka
+def test_a_cached_blueprint_gives_the_members_of_the_reduction(tmp_path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """`family --engine heyoka` builds its engine from the cached Blueprint (no reading or
+    reducing of the spec when warm): the same expressions, so the same members to the bit."""
+    from hybridroute import cache
+    from hybridroute.family.heyoka_engine import Blueprint, HeyokaEngine
+
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    spec = "specs/slip.yaml"
+    first = cache.load_blueprint(spec)
+    assert len(list((tmp_path / "hybridroute").glob("*.pickle"))) == 2  # the reduction and the blueprint
+    calls = []
+    monkeypatch.setattr(cache, "reduce_file", lambda p: calls.append(p))  # a hit must not reduce
+    again = cache.load_blueprint(spec)
+    assert isinstance(again, Blueprint) and not calls and again.key == first.key
+    system = reduce_spec(hr.load_spec(spec))
+    model = compiled_model(system)
+    options = dataclasses.replace(model.options, periods=1)
+    points = [{"xi": 0.9, "phi_dot": 1.0}, {"xi": 0.87, "phi_dot": 1.3}]
+    a = HeyokaEngine(system).evaluate(model, points, options)
+    b = HeyokaEngine(again).evaluate(model, points, options)
+    assert [m.to_dict() for m in a] == [m.to_dict() for m in b]
+    assert HeyokaEngine(again, direction="falling").blueprint.direction == "falling"

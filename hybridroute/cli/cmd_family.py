@@ -111,10 +111,10 @@ def family(
         raise FamilyInputError(f"{spec}: --engine heyoka does not integrate the hybrid zero dynamics of a "
                                "controlled spec (control:); use --engine scipy (docs/family.md)")
     if engine_name == "heyoka":
-        from hybridroute.cache import reduce_file
+        from hybridroute.cache import load_blueprint
         from hybridroute.family.heyoka_engine import HeyokaEngine
 
-        engine: Engine = HeyokaEngine(reduce_file(spec), jobs=workers)
+        engine: Engine = HeyokaEngine(load_blueprint(spec), jobs=workers)
     else:
         engine = make_engine(jobs, scheduler)
     from .render_family import print_family, progress

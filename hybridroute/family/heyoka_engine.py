@@ -84,7 +84,7 @@ import os
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -1049,7 +1049,8 @@ class HeyokaEngine:
 
     Args:
         system: the reduced system: its expressions become heyoka's (:func:`blueprint`, needs
-            sympy, here only); each process JIT-compiles them once.
+            sympy, here only); each process JIT-compiles them once. Or that :class:`Blueprint`
+            itself (:func:`hybridroute.cache.load_blueprint`, with no sympy work).
         jobs: processes for :meth:`evaluate`: this one and ``jobs`` − 1 workers (1: this process alone).
         pool_from: fewer members than this are evaluated in this process alone (:data:`POOL_FROM`).
         direction: override the guard direction (as the model's, when the caller overrides it).
@@ -1061,11 +1062,15 @@ class HeyokaEngine:
 
     name = "heyoka"
 
-    def __init__(self, system: ReducedSystem, jobs: int = 1, direction: Direction | str | None = None,
+    def __init__(self, system: ReducedSystem | Blueprint, jobs: int = 1, direction: Direction | str | None = None,
                  pool_from: int = POOL_FROM):
         clock = time.perf_counter()
         self.pool_from = max(1, int(pool_from))
-        self.blueprint = blueprint(system, direction)
+        if isinstance(system, Blueprint):
+            self.blueprint = system if direction is None else replace(
+                system, direction=str(Direction(direction)))
+        else:
+            self.blueprint = blueprint(system, direction)
         self.prepare_seconds = time.perf_counter() - clock
         self.jobs = max(1, int(jobs))
 
