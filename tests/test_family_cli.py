@@ -150,3 +150,18 @@ def test_the_heyoka_engine_from_the_command_line_gives_the_scipy_members(tmp_pat
     hzd = CliRunner().invoke(app, ["family", str(ROOT / "specs" / "slip_hzd.yaml"), "--vary", "phi_dot=0.9:1.1:2",
                                    "--engine", "heyoka", "--jobs", "1"])
     assert hzd.exit_code == 2 and "hybrid zero dynamics" in hzd.stderr and "Traceback" not in hzd.output
+
+
+def test_json_output_reads_back_exactly_with_a_member_per_line() -> None:
+    from hybridroute.cli.cmd_family import dumps_members
+
+    tricky = {"spec": 'a "members": [] name', "axes": [{"name": "xi", "values": [0.85, 0.9]}],
+              "members": [{"point": {"xi": 0.85}, "eigenvalues": [[1.0, 0.0], [-1.0, 0.0]], "error": "x\n\"y\""},
+                          {"point": {"xi": 0.9}, "eigenvalues": [], "error": ""}],
+              "boundaries": [{"axis": "xi", "at": 0.87, "kind": "fold", "between": [0.85, 0.9]}]}
+    text = dumps_members(tricky)
+    assert json.loads(text) == tricky
+    lines = text.splitlines()
+    assert sum(line.startswith('    {"point"') for line in lines) == 2  # one line per member
+    for empty in ({**tricky, "members": []}, {"spec": "s"}):
+        assert json.loads(dumps_members(empty)) == empty

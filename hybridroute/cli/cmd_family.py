@@ -140,7 +140,22 @@ def family(
 
             written += write_plots(result, target)
     if as_json:
-        print(json.dumps(result.to_json(), indent=2, allow_nan=False))
+        print(dumps_members(result.to_json()))
     else:
         print_family(result, written)
     raise typer.Exit(code=EXIT_OK if any(m.outcome == "periodic" for m in result.members) else EXIT_FAILED)
+
+
+def dumps_members(data: dict[str, object]) -> str:
+    """``family --json``: the document indented, each member on one line.
+
+    json's ``indent=`` goes through its pure-Python encoder (0.5 s for 10 000 members); a member
+    per line is written by the C encoder, and stays one line to grep or to read with ``jq -c``."""
+    members = data.get("members")
+    if not isinstance(members, list) or not members:
+        return json.dumps(data, indent=2, allow_nan=False)
+    marker = '"members": []'  # a key: inside a string value its quotes would be escaped
+    head = json.dumps({**data, "members": []}, indent=2, allow_nan=False)
+    rows = ",\n".join("    " + json.dumps(m, allow_nan=False) for m in members)
+    return head.replace(marker, '"members": [\n' + rows + "\n  ]", 1)
+
