@@ -277,6 +277,9 @@ def _boundaries(engine: Engine, model: NumericModel, grid: Grid, members: Sequen
                 pinned: Sequence[Pinned], solve: Sequence[str], options: SimulationOptions,
                 tolerance: float | None, rtol: float) -> list[Boundary]:
     by_index = dict(zip(grid.indices(), members, strict=True))
+    # each member's count of unpinned eigenvalues outside the circle, once (each member has a
+    # neighbour along every axis: counted per pair, it was 4 times per member of a 2-D grid)
+    counts = {index: outside(m, pinned) if has_spectrum(m) else None for index, m in by_index.items()}
     found: list[Boundary] = []
     for ax, axis in enumerate(grid.axes):
         if axis.count < 2:
@@ -287,7 +290,7 @@ def _boundaries(engine: Engine, model: NumericModel, grid: Grid, members: Sequen
                 continue
             nxt = index[:ax] + (index[ax] + 1,) + index[ax + 1:]
             n = by_index[nxt]
-            if not (has_spectrum(m) and has_spectrum(n)) or outside(m, pinned) == outside(n, pinned):
+            if counts[index] is None or counts[nxt] is None or counts[index] == counts[nxt]:
                 continue
             base = grid.point(index)
 
