@@ -101,3 +101,26 @@ def test_counting_and_verdict():
     assert count_eigenvalues(ev, 1e-6)[1] == 0
     assert count_eigenvalues(ev, 1e-3)[1] == 2
     assert eigen_distance(np.array([1.0, -1.0]), np.array([-1.0 + 1e-3, 1.0])) == pytest.approx(1e-3)
+
+
+def test_eigen_distance_is_the_optimal_matching_distance() -> None:
+    # against brute force over every one-to-one matching (itertools.permutations), on random complex
+    # spectra of sizes 1..6, with repeated values and exact ties among the distances
+    import itertools
+
+    rng = np.random.default_rng(7)
+    for n in range(1, 7):
+        for trial in range(40):
+            a = rng.normal(size=n) + 1j * rng.normal(size=n)
+            b = a[rng.permutation(n)] + (rng.normal(size=n) + 1j * rng.normal(size=n)) * 10.0 ** -rng.integers(1, 8)
+            if trial % 4 == 0:  # repeated eigenvalues (a Jordan block's pair), on a lattice: ties in the costs
+                a = np.round(a * 2) / 2
+                b = np.round(b * 2) / 2
+                a[0] = a[-1]
+            brute = min(max(abs(a[i] - b[p[i]]) for i in range(n)) for p in itertools.permutations(range(n)))
+            # numpy's |z| and Python's may differ in the last bit: the same distance to 1e-15 relative
+            assert eigen_distance(a, b) == pytest.approx(brute, rel=1e-15, abs=0), (a, b)
+    # the smallest largest distance, not the largest distance of a smallest-sum matching: a = {0, 1},
+    # b = {0, -1}: both matchings have the sum 2; pairing 0 with -1 and 1 with 0 has largest distance 1
+    assert eigen_distance(np.array([0.0, 1.0]), np.array([0.0, -1.0])) == 1.0
+    assert eigen_distance(np.zeros(0), np.zeros(0)) == 0.0

@@ -97,14 +97,45 @@ def count_eigenvalues(eigenvalues: Array, tau: float) -> tuple[int, int, Verdict
 
 
 def eigen_distance(a: Array, b: Array) -> float:
-    """The largest distance between partners in the best one-to-one matching of ``a`` and ``b``."""
-    from scipy.optimize import linear_sum_assignment
+    """The optimal matching distance of two spectra of the same size: over the one-to-one
+    matchings of ``a`` with ``b``, the smallest largest distance between partners,
+    min_π max_i |a_i − b_π(i)| (the usual distance between spectra in matrix perturbation theory).
 
+    The distances that occur are sorted, and the smallest one at which the pairs within it admit
+    a perfect matching (:func:`_perfect_matching`) is the answer: a bisection over at most n²
+    values, each test O(n³) in plain Python (n = 2n_s − 1 eigenvalues: 3 for the SLIP). Not
+    scipy's assignment solver: importing scipy.optimize costs 0.3 s, in the family engines'
+    processes the only import of it."""
     if a.size == 0:
         return 0.0
-    cost = np.abs(a[:, None] - b[None, :])
-    rows, cols = linear_sum_assignment(cost)
-    return float(cost[rows, cols].max())
+    cost = np.abs(np.asarray(a)[:, None] - np.asarray(b)[None, :])
+    levels = np.unique(cost)
+    lo, hi = 0, len(levels) - 1  # a perfect matching exists at levels[hi], the largest distance
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if _perfect_matching((cost <= levels[mid]).tolist()):
+            hi = mid
+        else:
+            lo = mid + 1
+    return float(levels[lo])
+
+
+def _perfect_matching(allowed: list[list[bool]]) -> bool:
+    """Whether the bipartite graph ``allowed[i][j]`` (row i may take column j) matches every row,
+    by augmenting paths (Kuhn's algorithm)."""
+    n = len(allowed)
+    owner = [-1] * n  # owner[j]: the row column j is matched to
+
+    def augment(i: int, seen: list[bool]) -> bool:
+        for j in range(n):
+            if allowed[i][j] and not seen[j]:
+                seen[j] = True
+                if owner[j] < 0 or augment(owner[j], seen):
+                    owner[j] = i
+                    return True
+        return False
+
+    return all(augment(i, [False] * n) for i in range(n))
 
 
 def _variational(system: HybridSystem, s_plus: Array, mu: float, W0: Array,
