@@ -59,18 +59,21 @@ How the crossing rule of :mod:`hybridroute.flow.events` maps onto heyoka's event
 * **Grazing.** At an impact, |L_X h| ≤ GRAZING_TOL·|∇h||X| (:data:`hybridroute.flow.integrate.
   GRAZING_TOL`) is the ``grazing`` outcome. A tangential touch without a sign change (the
   flow's scan: |h| within the rounding band ε at a dip that does not cross S) is ``grazing``
-  too: two non-terminal events on the band's edges h + ε and h − ε (ε a runtime parameter set
-  per flow; simple roots, where one event on h² − ε² had a near-double root at every crossing
-  and doubled the cost of a flow) see the flow enter the band through an edge and leave it;
-  leaving through the edge it came in by, with no crossing of S since, is the touch (at the
-  midpoint of the two times, where a quadratic dip has its minimum). A touch exactly at h = 0
+  too. One non-terminal event watches the band's edge on the side σ of S the flow is on,
+  σ·h − ε = 0 (σ and ε runtime parameters set per flow; a crossing of S moves it to the other
+  side), for exits only: a flow can come into the band only through that edge, and once in it
+  either crosses S or leaves the way it came. An exit with no crossing since the flow entered
+  (nor since it started inside, on S moving off) is the touch, and that flow is redone by the
+  scipy flow, so that the outcome and its message (the time of the dip) are the reference's. (A
+  simple root: one event on h² − ε² had a near-double root at every crossing and doubled the cost
+  of a flow; two events on both edges cost a band event more per step.) A touch exactly at h = 0
   is a double root of h, which heyoka may report as a crossing from the wrong side: the side
   check below sends that flow to the scipy flow (a test covers both).
 * **Guard not reached**: heyoka's ``time_limit`` at t₀ + t_max (or its ``step_limit`` at
   :data:`hybridroute.flow.integrate.MAX_STEPS`) is redone by the scipy flow, whose
   ``guard_not_reached`` outcome and message (the closest approach to S, the work bound) are then
   the reference's own; a crossing heyoka missed would be found there too. Only failing members
-  pay the reference's cost. ``err_nf_state`` (and a domain error in a callback) is ``non_finite``.
+  pay the reference's cost. ``err_nf_state`` is ``non_finite``.
 
 Accuracy: heyoka's ``tol`` is relative and absolute at once, so the engine uses
 tol = min(rtol, atol) of the run's options, which meets both of the scipy path's controls.
