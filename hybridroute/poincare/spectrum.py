@@ -103,13 +103,19 @@ def eigen_distance(a: Array, b: Array) -> float:
 
     The distances that occur are sorted, and the smallest one at which the pairs within it admit
     a perfect matching (:func:`_perfect_matching`) is the answer: a bisection over at most n²
-    values, each test O(n³) in plain Python (n = 2n_s − 1 eigenvalues: 3 for the SLIP). Not
+    values above a lower bound (often the answer itself), each test O(n³) in plain Python (n = 2n_s − 1 eigenvalues: 3 for the SLIP). Not
     scipy's assignment solver: importing scipy.optimize costs 0.3 s, in the family engines'
     processes the only import of it."""
     if a.size == 0:
         return 0.0
     cost = np.abs(np.asarray(a)[:, None] - np.asarray(b)[None, :])
-    levels = np.unique(cost)
+    # every row and every column needs a partner, so the answer is at least the largest of their
+    # nearest distances; for spectra that agree closely that bound is the answer (one test)
+    lower = max(float(cost.min(axis=1).max()), float(cost.min(axis=0).max()))
+    nearest = cost.argmin(axis=1).tolist()
+    if len(set(nearest)) == len(nearest) or _perfect_matching((cost <= lower).tolist()):
+        return lower  # (each row's nearest column distinct: that matching itself stays within lower)
+    levels = np.unique(cost[cost > lower])
     lo, hi = 0, len(levels) - 1  # a perfect matching exists at levels[hi], the largest distance
     while lo < hi:
         mid = (lo + hi) // 2
