@@ -108,18 +108,21 @@ def eigen_distance(a: Array, b: Array) -> float:
     processes the only import of it."""
     if a.size == 0:
         return 0.0
-    cost = np.abs(np.asarray(a)[:, None] - np.asarray(b)[None, :])
+    # plain Python: for the few eigenvalues of a Poincaré map, numpy's per-call cost would dominate
+    bs = np.ravel(b).astype(complex).tolist()
+    cost = [[abs(x - y) for y in bs] for x in np.ravel(a).astype(complex).tolist()]
+    row_min = [min(r) for r in cost]
     # every row and every column needs a partner, so the answer is at least the largest of their
-    # nearest distances; for spectra that agree closely that bound is the answer (one test)
-    lower = max(float(cost.min(axis=1).max()), float(cost.min(axis=0).max()))
-    nearest = cost.argmin(axis=1).tolist()
-    if len(set(nearest)) == len(nearest) or _perfect_matching((cost <= lower).tolist()):
+    # nearest distances; for spectra that agree closely that bound is the answer
+    lower = max(max(row_min), max(min(c) for c in zip(*cost, strict=True)))
+    nearest = [r.index(m) for r, m in zip(cost, row_min, strict=True)]
+    if len(set(nearest)) == len(nearest) or _perfect_matching([[c <= lower for c in r] for r in cost]):
         return lower  # (each row's nearest column distinct: that matching itself stays within lower)
-    levels = np.unique(cost[cost > lower])
+    levels = sorted({c for r in cost for c in r if c > lower})
     lo, hi = 0, len(levels) - 1  # a perfect matching exists at levels[hi], the largest distance
     while lo < hi:
         mid = (lo + hi) // 2
-        if _perfect_matching((cost <= levels[mid]).tolist()):
+        if _perfect_matching([[c <= levels[mid] for c in r] for r in cost]):
             hi = mid
         else:
             lo = mid + 1
