@@ -298,6 +298,8 @@ def collect(pool: ProcessPoolExecutor, pending: dict[Future[list[MemberResult]],
                     break  # the workers have reached this chunk, so every chunk before it too
                 r = pending.pop(fut)
                 _take(out, on_result, r, local(r))
+                for done in [f for f in pending if f.done()]:  # the workers' chunks as they finish (progress)
+                    _take(out, on_result, pending.pop(done), done.result())
         while pending:
             finished, _ = wait(pending, return_when=FIRST_COMPLETED)
             for fut in finished:
