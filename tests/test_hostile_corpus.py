@@ -16,9 +16,10 @@ from __future__ import annotations
 import json
 import os
 import re
-import resource
 import subprocess
 import sys
+import tempfile
+import threading
 from pathlib import Path
 
 import pytest
@@ -76,15 +77,33 @@ def _strict_json(text: str) -> object:
 LOCATED = re.compile(r"(?P<file>.+?):(?P<line>\d+):(?P<col>\d+): (?P<field>[^ ]+): (?P<message>.+)\Z")
 
 
+def _run_measured(cmd: list[str], env: dict[str, str]) -> tuple[subprocess.CompletedProcess[str], float]:
+    """Run ``cmd`` and return it with its own CPU time (user + system, its waited children
+    included), from ``os.wait4`` on its pid: not a difference of this process's RUSAGE_CHILDREN,
+    which also counts any earlier test's process that subprocess happens to reap meanwhile (it
+    reaps finished Popen objects left behind whenever it starts a new one). Killed after
+    WALL_SECONDS of wall time (a hang)."""
+    with tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err:
+        child = subprocess.Popen(cmd, stdout=out, stderr=err, env=env)
+        guard = threading.Timer(WALL_SECONDS, child.kill)
+        guard.start()
+        try:
+            _, status, usage = os.wait4(child.pid, 0)
+        finally:
+            guard.cancel()
+        child.returncode = os.waitstatus_to_exitcode(status)
+        out.seek(0)
+        err.seek(0)
+        proc = subprocess.CompletedProcess(cmd, child.returncode, out.read().decode(), err.read().decode())
+    assert child.returncode != -9, f"killed after {WALL_SECONDS} s of wall time (a hang)"
+    return proc, usage.ru_utime + usage.ru_stime
+
+
 @pytest.mark.parametrize(("path", "command", "codes"), _cases())
 def test_hostile_spec_ends_with_a_documented_exit_code(path: Path, command: str, codes: set[int]) -> None:
     env = dict(os.environ, HYBRIDROUTE_NO_CACHE="1", COLUMNS="120")
     env.pop("HYBRIDROUTE_DEBUG", None)
-    before = resource.getrusage(resource.RUSAGE_CHILDREN)
-    proc = subprocess.run([sys.executable, "-m", "hybridroute", command, "--json", str(path)], capture_output=True,
-                          text=True, env=env, timeout=WALL_SECONDS, check=False)
-    after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    proc, cpu = _run_measured([sys.executable, "-m", "hybridroute", command, "--json", str(path)], env)
     assert cpu <= CPU_SECONDS, f"{cpu:.1f} s of CPU time"
     assert proc.returncode in DOCUMENTED_CODES, proc.stderr[-2000:]
     assert proc.returncode in codes, (proc.returncode, proc.stderr[-2000:])
