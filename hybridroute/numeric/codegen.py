@@ -34,6 +34,10 @@ class Function:
             in the body) or with one symbol (a scalar).
         exprs: the returned expressions.
         shape: 'list' (returns a list), 'tuple' (a tuple) or 'scalar' (``exprs`` has one entry).
+        solve: the function solves a symmetric linear system itself (:class:`SymmetricSolve`).
+        temps: when given, ``exprs`` are already written in these temporaries (assigned in this
+            order, e.g. by :func:`eliminate` and :func:`program_jacobian`), and no further
+            elimination is done.
     """
 
     name: str
@@ -41,6 +45,7 @@ class Function:
     exprs: tuple[sympy.Expr, ...]
     shape: str = "list"
     solve: SymmetricSolve | None = None
+    temps: tuple[tuple[sympy.Symbol, sympy.Expr], ...] | None = None
 
 
 @dataclass(frozen=True)
@@ -72,6 +77,70 @@ class _Printer(PythonCodePrinter):
 
     def _print_Dummy(self, expr: sympy.Dummy) -> str:
         return str(expr.name)
+
+
+Program = list[tuple[sympy.Symbol, sympy.Expr]]  #: straight-line code: (temporary, its expression), in order
+
+
+def eliminate(exprs: Sequence[sympy.Expr]) -> tuple[Program, list[sympy.Expr]]:
+    """The common-subexpression elimination :func:`generate` does for each function: the
+    temporaries (``x0``, ``x1``, ... as :class:`sympy.Dummy`) and ``exprs`` written in them."""
+    temps, reduced = sympy.cse(list(exprs), symbols=sympy.numbered_symbols("x", cls=sympy.Dummy))
+    return list(temps), list(reduced)
+
+
+def program_jacobian(temps: Program, outputs: Sequence[sympy.Expr],
+                     variables: Sequence[sympy.Symbol]) -> tuple[Program, list[list[sympy.Expr]]]:
+    """The Jacobian ∂outputs/∂variables of a straight-line program, by forward-mode
+    differentiation line by line.
+
+    For each temporary xᵢ = eᵢ(…) in order, dxᵢ/dvⱼ = Σₖ (∂eᵢ/∂uₖ) duₖ/dvⱼ over the symbols uₖ
+    of eᵢ that depend on the variables (earlier temporaries and the variables themselves, with
+    dvₗ/dvⱼ = δₗⱼ); zero derivatives are not written. Each partial ∂eᵢ/∂uₖ is one small
+    expression and is assigned once, whatever the number of variables, so the work and the code
+    grow linearly with the program's length times the number of variables, where differentiating
+    the expanded outputs (sympy's ``Matrix.jacobian``) repeats every shared subexpression.
+
+    Args:
+        temps: the program (e.g. :func:`eliminate`'s), in which ``outputs`` are written.
+        outputs: the expressions to differentiate.
+        variables: the symbols to differentiate by.
+
+    Returns:
+        the derivative temporaries (``dx0``, ``dx1``, ..., to be assigned after ``temps``) and
+        the Jacobian, one row per output, in terms of the temporaries of both.
+    """
+    position = {v: k for k, v in enumerate(variables)}
+    position.update((lhs, len(variables) + k) for k, (lhs, _) in enumerate(temps))
+    grads: dict[sympy.Symbol, dict[int, sympy.Expr]] = {v: {j: sympy.S.One} for j, v in enumerate(variables)}
+    lines: Program = []
+    names = sympy.numbered_symbols("dx", cls=sympy.Dummy)
+
+    def named(e: sympy.Expr) -> sympy.Expr:
+        if e.is_Atom:
+            return e
+        symbol = next(names)
+        lines.append((symbol, e))
+        return symbol
+
+    def grad_of(e: sympy.Expr) -> dict[int, sympy.Expr]:
+        out: dict[int, sympy.Expr] = {}
+        for u in sorted((u for u in e.free_symbols if grads.get(u)), key=position.__getitem__):
+            partial = e.diff(u)
+            if partial == 0:
+                continue
+            partial = named(partial)
+            for j, g in grads[u].items():
+                out[j] = out[j] + partial * g if j in out else partial * g
+        return out
+
+    for lhs, rhs in temps:
+        grads[lhs] = {j: named(e) for j, e in grad_of(rhs).items() if e != 0}
+    jacobian = []
+    for e in outputs:
+        g = grad_of(e)
+        jacobian.append([g.get(j, sympy.S.Zero) for j in range(len(variables))])
+    return lines, jacobian
 
 
 def generate(functions: Sequence[Function], cse: bool = True, header: str = "") -> str:
@@ -175,9 +244,11 @@ def _function(printer: _Printer, fn: Function, cse: bool) -> str:
         elif str(symbols.name) != name:
             unpack.append(f"    {symbols.name} = {name}")
     exprs = list(fn.exprs)
-    temps: list[tuple[sympy.Symbol, sympy.Expr]] = []
-    if cse and exprs:
-        temps, exprs = sympy.cse(exprs, symbols=sympy.numbered_symbols("x", cls=sympy.Dummy))
+    temps: Program = []
+    if fn.temps is not None:
+        temps = list(fn.temps)
+    elif cse and exprs:
+        temps, exprs = eliminate(exprs)
     if fn.solve is not None:
         body = unpack + _solve_body(printer, fn, list(temps), exprs)
         return f"def {fn.name}({', '.join(params)}):\n" + "\n".join(body) + "\n"

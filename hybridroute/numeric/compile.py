@@ -23,7 +23,7 @@ from hybridroute.symbolic.routh import ReducedSystem
 from hybridroute.symbolic.tools import as_sympy
 from hybridroute.vocab import Direction
 
-from .codegen import Function, SymmetricSolve, generate
+from .codegen import Function, SymmetricSolve, eliminate, generate, program_jacobian
 from .model import CompiledSystem, NumericModel
 
 #: how many times :func:`compile_model` has generated code in this process (a test reads it)
@@ -122,7 +122,7 @@ def _compile_model(system: ReducedSystem, cse: bool = True) -> NumericModel:
             Function("h_lie", std, (h, lie), "tuple"),
         ]
     else:
-        functions = _mass_matrix_functions(pre, std, t, w)
+        functions = _mass_matrix_functions(pre, std, t, w, cse)
     functions += [
         Function("h", std, (h,), "scalar"),
         Function("grad_h", std, tuple(grad)),
@@ -160,7 +160,7 @@ def _compile_model(system: ReducedSystem, cse: bool = True) -> NumericModel:
 
 
 def _mass_matrix_functions(pre: Prepared, std: tuple[tuple[str, Any], ...], t: sympy.Dummy,
-                           w: tuple[sympy.Dummy, ...]) -> list[Function]:
+                           w: tuple[sympy.Dummy, ...], cse: bool = True) -> list[Function]:
     """The generated functions of the mass-matrix form M(s) ẍ = f(s) (docs/architecture.md):
 
     ``mf(s, mu, p)``: the n(n+1)/2 entries of M on and above the diagonal, row by row, then f;
@@ -171,6 +171,11 @@ def _mass_matrix_functions(pre: Prepared, std: tuple[tuple[str, Any], ...], t: s
     variational field (X, DX·W) and the smallest pivot. :class:`~hybridroute.numeric.model.
     CompiledSystem` uses the last two when the pivots are positive (M positive definite) and
     otherwise solves with numpy's pivoting LU; nothing is inverted symbolically.
+
+    With ``cse`` (the default), M and f are eliminated once (the program all four functions
+    share) and ∂M/∂s, ∂f/∂s are the forward-mode derivatives of that program
+    (:func:`~hybridroute.numeric.codegen.program_jacobian`); without it, sympy's
+    ``Matrix.jacobian`` of the expanded M and f (the reference a test compares them with).
     """
     s = pre.state
     n = len(s) // 2
@@ -179,15 +184,28 @@ def _mass_matrix_functions(pre: Prepared, std: tuple[tuple[str, Any], ...], t: s
     f = sympy.Matrix(pre.forcing)
     a = tuple(sympy.Dummy(f"a{i}") for i in range(n))
     upper = tuple(M[i, j] for i in range(n) for j in range(i, n))
-    Ma = M * sympy.Matrix(a)
-    G = f.jacobian(sympy.Matrix(s)) - Ma.jacobian(sympy.Matrix(s))
-    flat_G = tuple(G[i, k] for i in range(n) for k in range(2 * n))
+    if cse:
+        temps, outputs = eliminate(upper + tuple(f))
+        lines, J = program_jacobian(temps, outputs, s)
+        row = {(i, j): q for q, (i, j) in enumerate((i, j) for i in range(n) for j in range(i, n))}
+        entry = {(i, j): row[min(i, j), max(i, j)] for i in range(n) for j in range(n)}
+        k = len(upper)
+        flat_G = tuple(J[k + i][c] - sum((J[entry[i, j]][c] * a[j] for j in range(n)), sympy.S.Zero)
+                       for i in range(n) for c in range(2 * n))
+        base, full = tuple(temps), tuple(temps + lines)
+        mf_exprs, var_exprs = tuple(outputs), tuple(outputs) + flat_G
+    else:
+        Ma = M * sympy.Matrix(a)
+        G = f.jacobian(sympy.Matrix(s)) - Ma.jacobian(sympy.Matrix(s))
+        flat_G = tuple(G[i, c] for i in range(n) for c in range(2 * n))
+        base = full = None
+        mf_exprs, var_exprs = upper + tuple(f), upper + tuple(f) + flat_G
     return [
-        Function("mf", std, upper + tuple(f)),
-        Function("mf_jac", (("s", s), ("a", a), ("mu", pre.mu), ("p", pre.parameters)), flat_G),
-        Function("mf_acc", std, upper + tuple(f), solve=SymmetricSolve(n, s)),
+        Function("mf", std, mf_exprs, temps=base),
+        Function("mf_jac", (("s", s), ("a", a), ("mu", pre.mu), ("p", pre.parameters)), flat_G, temps=full),
+        Function("mf_acc", std, mf_exprs, solve=SymmetricSolve(n, s), temps=base),
         Function("mf_var_ode", (("mu", pre.mu), ("p", pre.parameters), ("t", t), ("y", s + w)),
-                 upper + tuple(f) + flat_G, solve=SymmetricSolve(n, s, a, 2 * n - 1, w)),
+                 var_exprs, solve=SymmetricSolve(n, s, a, 2 * n - 1, w), temps=full),
     ]
 
 
