@@ -184,6 +184,8 @@ def _mass_matrix_functions(pre: Prepared, std: tuple[tuple[str, Any], ...], t: s
     f = sympy.Matrix(pre.forcing)
     a = tuple(sympy.Dummy(f"a{i}") for i in range(n))
     upper = tuple(M[i, j] for i in range(n) for j in range(i, n))
+    base: tuple[tuple[sympy.Symbol, sympy.Expr], ...] | None
+    full: tuple[tuple[sympy.Symbol, sympy.Expr], ...] | None
     if cse:
         temps, outputs = eliminate(upper + tuple(f))
         lines, J = program_jacobian(temps, outputs, s)
