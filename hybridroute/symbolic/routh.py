@@ -365,7 +365,8 @@ def _reduce(spec: Spec, seconds: float) -> ReducedSystem:
             (sympy.diff(L_v[i], xdot[j]) - b[i] * b[j] / d2).subs(at), seconds) if j >= i else 0)
         M = M + M.T - sympy.diag(*[M[i, i] for i in range(len(x))])
         dR_dxdot = sympy.Matrix([_cancel(e.subs(at), seconds) for e in L_v])
-        dR_dx = sympy.Matrix([_cancel(sympy.diff(L, xi).subs(at), seconds) for xi in x])  # ∂R/∂x = ∂L/∂x at θ̇ = Θ
+        # ∂R/∂x = ∂L/∂x at θ̇ = Θ; cancelled only when short (GRADIENT_CANCEL_MAX_OPS)
+        dR_dx = sympy.Matrix([_cancel(sympy.diff(L, xi).subs(at), seconds, GRADIENT_CANCEL_MAX_OPS) for xi in x])
     if _singular(M, x + xdot + spec.parameter_symbols + (MU,), seconds, explicit):
         raise _fail(spec, "lagrangian", "the Routhian is singular: det d2R/dx_dot2 = 0",
                     "a Routhian whose velocity Hessian is invertible")
@@ -430,13 +431,19 @@ def _explicit_form(L: sympy.Expr, xdot: tuple[sympy.Symbol, ...], theta_dot: sym
 #: bound without shortening anything, while the terms it does shorten (M's entries, ∂R/∂ẋ, Θ)
 #: have at most ~150; a size, not a time, keeps the outcome independent of the machine's load
 CANCEL_MAX_OPS = 200
+#: the same bound for the terms of ∂R/∂x = ∂L/∂x at θ̇ = Θ in the mass-matrix form. Θ puts
+#: 1/L_θ̇θ̇ into them, and on every shipped and scaling spec (the rotor chains, the 2-, 3- and
+#: 5-link turntable pendulums, the particle on a turntable) cancel never shortened such a term
+#: of more than 25 operations: it wrote the 85 of the 2-link turntable's as 1082 and took
+#: 0.1-0.5 s for each, up to 1.3 s for the 3-link's, only for the result to be discarded
+GRADIENT_CANCEL_MAX_OPS = 40
 
 
-def _cancel(e: sympy.Expr, seconds: float) -> sympy.Expr:
+def _cancel(e: sympy.Expr, seconds: float, max_ops: int = CANCEL_MAX_OPS) -> sympy.Expr:
     """``sympy.cancel(e)`` (a normal form of rational functions, much cheaper than simplify) when
-    ``e`` has at most :data:`CANCEL_MAX_OPS` operations, and it finishes within a tenth of
-    ``seconds`` and gives fewer operations; else ``e``."""
-    if sympy.count_ops(e) > CANCEL_MAX_OPS:
+    ``e`` has at most ``max_ops`` operations, and it finishes within a tenth of ``seconds`` and
+    gives fewer operations; else ``e``."""
+    if sympy.count_ops(e) > max_ops:
         return e
     try:
         out = timeboxed(lambda: sympy.cancel(e), seconds / 10, "cancel")
