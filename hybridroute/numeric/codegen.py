@@ -74,6 +74,15 @@ class _Printer(PythonCodePrinter):
 
     def __init__(self) -> None:
         super().__init__({"fully_qualified_modules": False, "inline": True})
+        self._printed: dict[sympy.Basic, str] = {}
+
+    def text(self, expr: sympy.Basic) -> str:
+        """``doprint(expr)``, printed once per module: the functions of the mass-matrix form share
+        their temporaries (the same expressions, printed the same way)."""
+        out = self._printed.get(expr)
+        if out is None:
+            out = self._printed[expr] = self.doprint(expr)
+        return out
 
     def _print_Dummy(self, expr: sympy.Dummy) -> str:
         return str(expr.name)
@@ -208,8 +217,8 @@ def _solve_body(printer: _Printer, fn: Function, temps: list[tuple[sympy.Symbol,
             after.append((lhs, rhs))
         else:
             before.append((lhs, rhs))
-    body = [f"    {printer.doprint(lhs)} = {printer.doprint(rhs)}" for lhs, rhs in before]
-    printed = [printer.doprint(e) for e in exprs]
+    body = [f"    {printer.text(lhs)} = {printer.text(rhs)}" for lhs, rhs in before]
+    printed = [printer.text(e) for e in exprs]
     upper = [(i, j) for i in range(n) for j in range(i, n)]
     body += [f"    ldl_m{i}_{j} = {printed[q]}" for q, (i, j) in enumerate(upper)]
     body += [f"    ldl_f{i} = {printed[k + i]}" for i in range(n)]
@@ -220,7 +229,7 @@ def _solve_body(printer: _Printer, fn: Function, temps: list[tuple[sympy.Symbol,
     pivot = f"min({', '.join(f'ldl_d{i}' for i in range(n))})" if n > 1 else "ldl_d0"
     if not solve.columns:
         return body + [f"    return [{', '.join(xdot + a)}, {pivot}]"]
-    body += [f"    {printer.doprint(lhs)} = {printer.doprint(rhs)}" for lhs, rhs in after]
+    body += [f"    {printer.text(lhs)} = {printer.text(rhs)}" for lhs, rhs in after]
     dim, cols = 2 * n, solve.columns
     G = printed[k + n:]
     body += [f"    ldl_g{i}_{c} = {G[i * dim + c]}" for i in range(n) for c in range(dim)]
@@ -252,8 +261,8 @@ def _function(printer: _Printer, fn: Function, cse: bool) -> str:
     if fn.solve is not None:
         body = unpack + _solve_body(printer, fn, list(temps), exprs)
         return f"def {fn.name}({', '.join(params)}):\n" + "\n".join(body) + "\n"
-    body = unpack + [f"    {printer.doprint(lhs)} = {printer.doprint(rhs)}" for lhs, rhs in temps]
-    printed = [printer.doprint(e) for e in exprs]
+    body = unpack + [f"    {printer.text(lhs)} = {printer.text(rhs)}" for lhs, rhs in temps]
+    printed = [printer.text(e) for e in exprs]
     if fn.shape == "scalar":
         body.append(f"    return {printed[0]}")
     elif fn.shape == "tuple":
