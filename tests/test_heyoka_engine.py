@@ -15,6 +15,7 @@ import dataclasses
 import importlib.util
 import math
 import re
+import subprocess
 import sys
 from pathlib import Path
 
@@ -373,3 +374,19 @@ def test_a_cached_blueprint_gives_the_members_of_the_reduction(tmp_path, monkeyp
     b = HeyokaEngine(again).evaluate(model, points, options)
     assert [m.to_dict() for m in a] == [m.to_dict() for m in b]
     assert HeyokaEngine(again, direction="falling").blueprint.direction == "falling"
+
+
+@needs_heyoka
+def test_the_workers_preload_imports_heyoka_without_sympy_and_leaves_sympy_importable() -> None:
+    # a fresh process, as the forkserver is: heyoka usable, sympy not imported by it, and importable after
+    code = ("import sys, hybridroute.family.heyoka_preload\n"
+            "assert 'heyoka' in sys.modules and 'sympy' not in sys.modules\n"
+            "import heyoka as hy\n"
+            "x, v = hy.make_vars('x', 'v')\n"
+            "ta = hy.taylor_adaptive([(x, v), (v, -x)], [0.0, 1.0], tol=1e-15)\n"
+            "ta.propagate_until(1.0)\n"
+            "import math, sympy\n"
+            "print(abs(ta.state[0] - math.sin(1.0)), sympy.__name__)\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    err, name = out.stdout.split()
+    assert float(err) < 1e-13 and name == "sympy"  # x(1) = sin 1 of the oscillator, to the Taylor tolerance

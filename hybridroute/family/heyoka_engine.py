@@ -114,7 +114,7 @@ if TYPE_CHECKING:
 
 Array = np.ndarray
 #: what the forkserver of the worker processes imports once, so that each worker it forks has it loaded
-PRELOAD = ("heyoka", "hybridroute.family.heyoka_engine", "hybridroute.analysis.simulate")
+PRELOAD = ("hybridroute.family.heyoka_preload", "hybridroute.family.heyoka_engine", "hybridroute.analysis.simulate")
 #: fewer members than this run in this process alone: a worker process needs about a second to start
 #: (importing heyoka and numpy, JIT from heyoka's disk cache), which is about 2000 members' work
 POOL_FROM = 2000
