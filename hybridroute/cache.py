@@ -198,7 +198,7 @@ def load_blueprint(path: str | os.PathLike[str]) -> Blueprint:
 
     Raises:
         SpecError: the spec cannot be read or reduced, as :func:`reduce_file`.
-        HybridRouteError: heyoka is not installed.
+        UsageError: heyoka is not installed (exit 2).
     """
     from .family.heyoka_engine import Blueprint, blueprint, require_heyoka
 

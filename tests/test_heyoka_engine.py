@@ -197,6 +197,14 @@ def test_missing_heyoka_is_a_clear_error(monkeypatch: pytest.MonkeyPatch) -> Non
     monkeypatch.setitem(sys.modules, "heyoka", None)  # import heyoka now raises ImportError
     with pytest.raises(HybridRouteError, match=r"pip install 'hybridroute\[fast\]'"):
         heyoka_engine.require_heyoka()
+    # from the command line: exit 2 (an option that cannot be used here), one line, no traceback
+    from typer.testing import CliRunner
+
+    from hybridroute.cli.main import app
+
+    result = CliRunner().invoke(app, ["family", "specs/slip.yaml", "--vary", "xi=0.85:0.95:3", "--engine", "heyoka"])
+    assert result.exit_code == 2, result.output
+    assert "pip install 'hybridroute[fast]'" in result.output and "Traceback" not in result.output
 
 
 @needs_heyoka

@@ -95,7 +95,7 @@ import numpy as np
 from hybridroute.analysis.orbit import RunReading, judge_orbit, read_run
 from hybridroute.analysis.simulate import fix_dimensions, start_state
 from hybridroute.analysis.verdict import stabilities
-from hybridroute.errors import HybridRouteError
+from hybridroute.errors import HybridRouteError, UsageError
 from hybridroute.flow.hybrid import HybridRun, ImpactEvent, apply_impact, flow_failed
 from hybridroute.flow.integrate import GRAZING_TOL, MAX_STEPS
 from hybridroute.flow.outcomes import FlowFailure, FlowFailureKind
@@ -144,12 +144,13 @@ def require_heyoka() -> Any:
     """The heyoka module, imported on first use.
 
     Raises:
-        HybridRouteError: heyoka is not installed (it is the optional ``fast`` extra).
+        UsageError: heyoka is not installed (it is the optional ``fast`` extra): exit 2, an
+            option that cannot be used here, not a bug.
     """
     try:
         import heyoka
     except ImportError:
-        raise HybridRouteError(f"the heyoka engine needs heyoka, which is not installed: {INSTALL_HINT}") from None
+        raise UsageError(f"the heyoka engine needs heyoka, which is not installed: {INSTALL_HINT}") from None
     return heyoka
 
 
@@ -1059,7 +1060,7 @@ class HeyokaEngine:
         direction: override the guard direction (as the model's, when the caller overrides it).
 
     Raises:
-        HybridRouteError: heyoka is not installed.
+        UsageError: heyoka is not installed (exit 2).
         ThetaDependenceError: the guard or reset depends on θ (no reduced system).
     """
 
