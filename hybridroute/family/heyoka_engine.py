@@ -128,8 +128,9 @@ def gc_paused() -> Iterator[None]:
 
     The member loops allocate small acyclic objects (heyoka's result tuples, lists of floats),
     which reference counting frees; but their count triggers collections that walk the whole
-    heap, sympy's caches included when the reduction ran in this process: measured at 4 µs per
-    first impact of 13 (bench/bench_heyoka.py). Any cycle made inside is collected afterwards."""
+    heap, sympy's caches included when the reduction ran in this process: 18.3 µs per first
+    impact with the collector, 13.8 µs without it (one run, load 1.2; docs/performance.md,
+    "Families"). Any cycle made inside is collected afterwards."""
     if not gc.isenabled():
         yield
         return
